@@ -1,0 +1,139 @@
+#include <algorithm>
+#include <cmath>
+
+#include "limbwave/motion.hpp"
+#include "limbwave/scenario.hpp"
+
+namespace limbwave {
+
+const char* role_name(Role r) { return r == Role::target ? "target" : "obstacle"; }
+const char* shape_name(ShapeType s) {
+  switch (s) {
+    case ShapeType::sphere: return "sphere";
+    case ShapeType::box: return "box";
+    case ShapeType::capsule: return "capsule";
+    case ShapeType::polygon: return "polygon";
+  }
+  return "?";
+}
+const char* motion_name(MotionType m) {
+  switch (m) {
+    case MotionType::dynamic: return "dynamic";
+    case MotionType::fixed: return "static";
+    case MotionType::kinematic: return "kinematic";
+  }
+  return "?";
+}
+const char* space_name(Space s) { return s == Space::H2 ? "H2" : "H3"; }
+const char* stencil_name(StencilKind s) { return s == StencilKind::compact ? "compact" : "isotropic"; }
+const char* policy_name(TargetPolicy p) {
+  switch (p) {
+    case TargetPolicy::earliest: return "earliest";
+    case TargetPolicy::kick_angle: return "kick_angle";
+    case TargetPolicy::least_effort: return "least_effort";
+  }
+  return "?";
+}
+
+int default_r(Space s) { return s == Space::H2 ? 100 : 64; }
+
+double Shape::bounding_radius() const {
+  switch (type) {
+    case ShapeType::sphere: return radius;
+    case ShapeType::box: return 0.5 * size.norm();
+    case ShapeType::capsule: return 0.5 * length + radius;
+    case ShapeType::polygon: {
+      double r = 0;
+      for (const Vec2& v : vertices) r = std::max(r, v.norm());
+      return r;
+    }
+  }
+  return 0;
+}
+
+int Scenario::first_target() const {
+  for (size_t i = 0; i < objects.size(); ++i)
+    if (objects[i].role == Role::target) return static_cast<int>(i);
+  return -1;
+}
+
+ObjectState predict(const Object& o, double t, double g) {
+  const Motion& m = o.motion;
+  ObjectState s;
+  switch (m.type) {
+    case MotionType::fixed:
+      s.position = m.position;
+      s.angle = m.angle;
+      break;
+    case MotionType::dynamic:
+      s.position = m.position + m.velocity * t + Vec2(0, -0.5 * g * t * t);
+      s.velocity = m.velocity + Vec2(0, -g * t);
+      s.angle = m.angle;  // spheres: orientation is irrelevant; others are not spun by the planner
+      break;
+    case MotionType::kinematic:
+      if (m.waypoints.empty()) {
+        s.position = m.position + m.velocity * t;
+        s.velocity = m.velocity;
+        s.angle = m.angle + m.angular_velocity * t;
+        s.angular_velocity = m.angular_velocity;
+      } else {
+        const auto& w = m.waypoints;
+        if (t <= w.front().t) {
+          s.position = w.front().position;
+          s.angle = w.front().angle;
+        } else if (t >= w.back().t) {
+          s.position = w.back().position;
+          s.angle = w.back().angle;
+        } else {
+          size_t i = 1;
+          while (w[i].t < t) ++i;
+          const double dt = w[i].t - w[i - 1].t;
+          const double a = (t - w[i - 1].t) / dt;
+          s.position = (1 - a) * w[i - 1].position + a * w[i].position;
+          s.angle = (1 - a) * w[i - 1].angle + a * w[i].angle;
+          s.velocity = (w[i].position - w[i - 1].position) / dt;
+          s.angular_velocity = (w[i].angle - w[i - 1].angle) / dt;
+        }
+      }
+      break;
+  }
+  return s;
+}
+
+double lost_time(const Object& o, double g) {
+  const Motion& m = o.motion;
+  if (!std::isfinite(o.lost_below)) return std::numeric_limits<double>::infinity();
+  const double z0 = m.position.y() - o.lost_below;  // height above the loss line
+  if (z0 < 0) return 0.0;
+  if (m.type != MotionType::dynamic) {
+    // Scripted bodies are lost when their predicted centre crosses the line: sample is not needed
+    // for constant velocity; waypoints are rarely targets, handle them by stepping.
+    if (m.waypoints.empty()) {
+      if (m.velocity.y() >= 0) return std::numeric_limits<double>::infinity();
+      return z0 / -m.velocity.y();
+    }
+    for (double t = 0; t <= m.waypoints.back().t; t += 1e-3)
+      if (predict(o, t, g).position.y() < o.lost_below) return t;
+    return std::numeric_limits<double>::infinity();
+  }
+  // z(t) = z0 + vz t − g t²/2 = 0, the later root.
+  const double vz = m.velocity.y();
+  if (g <= 0) return vz >= 0 ? std::numeric_limits<double>::infinity() : z0 / -vz;
+  return (vz + std::sqrt(vz * vz + 2 * g * z0)) / g;
+}
+
+Object advance(const Object& o, double t0, double g) {
+  Object r = o;
+  const ObjectState s = predict(o, t0, g);
+  if (o.motion.type == MotionType::kinematic && !o.motion.waypoints.empty()) {
+    for (Waypoint& w : r.motion.waypoints) w.t -= t0;
+  }
+  r.motion.position = s.position;
+  r.motion.angle = s.angle;
+  if (o.motion.type != MotionType::fixed) r.motion.velocity = s.velocity;
+  if (o.motion.type == MotionType::kinematic && o.motion.waypoints.empty())
+    r.motion.angular_velocity = s.angular_velocity;
+  return r;
+}
+
+}  // namespace limbwave

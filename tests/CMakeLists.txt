@@ -1,0 +1,29 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# limbwave_test(<name> SOURCES ... LIBS ...): one executable per file, discovered by ctest.
+function(limbwave_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main limbwave_flags)
+  target_compile_definitions(${name} PRIVATE LIMBWAVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                             LIMBWAVE_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  set(labels unit)
+  if(T_LABELS)
+    set(labels ${T_LABELS})
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 60)
+endfunction()
+
+limbwave_test(test_limb SOURCES test_limb.cpp LIBS limbwave::core)
+limbwave_test(test_lattice SOURCES test_lattice.cpp LIBS limbwave::core)
+limbwave_test(test_analytic SOURCES test_analytic.cpp LIBS limbwave::core)
+limbwave_test(test_scenario_io SOURCES test_scenario_io.cpp LIBS limbwave::sim)
+add_dependencies(test_scenario_io limbwave)  # the test runs the built `limbwave validate`
+limbwave_test(test_scenario_json SOURCES test_scenario_json.cpp LIBS limbwave::scenario_json limbwave::sim)
+
+# The installed package works for a project of its own (find_package(limbwave)).
+add_test(NAME consumer_build
+         COMMAND ${CMAKE_COMMAND} -D BIN=${PROJECT_BINARY_DIR} -D SRC=${PROJECT_SOURCE_DIR}
+                 -D WORK=${PROJECT_BINARY_DIR}/consumer-check -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
+set_tests_properties(consumer_build PROPERTIES LABELS "unit;install" TIMEOUT 600 RUN_SERIAL TRUE)
