@@ -1,0 +1,240 @@
+#include "limbwave/extended.hpp"
+
+#include <fcl/narrowphase/collision.h>
+#include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/capsule.h>
+#include <fcl/geometry/shape/convex.h>
+#include <fcl/geometry/shape/sphere.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+
+namespace limbwave {
+
+const char* cell_class_name(CellClass c) {
+  switch (c) {
+    case CellClass::free: return "free";
+    case CellClass::target: return "target";
+    case CellClass::obstacle: return "obstacle";
+  }
+  return "?";
+}
+
+namespace {
+
+// Rotation by a counter-clockwise angle in the x–z plane (x right, z up) = about −y.
+Eigen::Matrix3d plane_rotation(double angle) {
+  return Eigen::AngleAxisd(angle, -Eigen::Vector3d::UnitY()).toRotationMatrix();
+}
+
+fcl::Transform3d pose3(const Vec2& p, double angle) {
+  fcl::Transform3d tf = fcl::Transform3d::Identity();
+  tf.linear() = plane_rotation(angle);
+  tf.translation() = Eigen::Vector3d(p.x(), 0.0, p.y());
+  return tf;
+}
+
+// A capsule (FCL: axis along local z) covering the segment [a, b].
+fcl::Transform3d segment_pose(const Vec2& a, const Vec2& b) {
+  const Vec2 d = b - a;
+  // plane_rotation(φ) maps local z to (−sin φ, cos φ) in (x, z); we want it along d.
+  const double phi = std::atan2(-d.x(), d.y());
+  return pose3(0.5 * (a + b), phi);
+}
+
+std::shared_ptr<fcl::CollisionGeometryd> make_geometry(const Shape& s) {
+  switch (s.type) {
+    case ShapeType::sphere: return std::make_shared<fcl::Sphered>(s.radius);
+    case ShapeType::box: return std::make_shared<fcl::Boxd>(s.size.x(), s.depth, s.size.y());
+    case ShapeType::capsule: return std::make_shared<fcl::Capsuled>(s.radius, s.length);
+    case ShapeType::polygon: {
+      // Prism: front face at y = −depth/2 (outward −y, seen counter-clockwise from the viewer at
+      // −y), back face at +depth/2 (reversed), one quad per edge.
+      const int n = static_cast<int>(s.vertices.size());
+      auto verts = std::make_shared<std::vector<Eigen::Vector3d>>();
+      for (const Vec2& v : s.vertices) verts->emplace_back(v.x(), -0.5 * s.depth, v.y());
+      for (const Vec2& v : s.vertices) verts->emplace_back(v.x(), 0.5 * s.depth, v.y());
+      auto faces = std::make_shared<std::vector<int>>();
+      faces->push_back(n);
+      for (int i = 0; i < n; ++i) faces->push_back(i);
+      faces->push_back(n);
+      for (int i = n - 1; i >= 0; --i) faces->push_back(n + i);
+      for (int i = 0; i < n; ++i) {
+        const int j = (i + 1) % n;
+        faces->insert(faces->end(), {4, i, n + i, n + j, j});
+      }
+      return std::make_shared<fcl::Convexd>(verts, n + 2, faces);
+    }
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+struct ExtendedObjects::Posed {
+  bool present = false;
+  PlacedShape shape;
+  Aabb2 cull;  // shape bounds inflated by the largest limb radius used against it
+  std::shared_ptr<fcl::CollisionGeometryd> geom;
+  fcl::Transform3d tf = fcl::Transform3d::Identity();
+};
+
+// FCL capsules of the three segments at the two radii (against obstacles / against targets).
+struct ExtendedObjects::FclLimb {
+  std::shared_ptr<fcl::Capsuled> cap[2][kSegments];  // [role: 0 obstacle-radius, 1 target-radius]
+};
+
+ExtendedObjects::ExtendedObjects(const LimbModel& model, std::vector<Object> objects, double g,
+                                 ExtendedOptions opt)
+    : model_(model), objects_(std::move(objects)), g_(g), opt_(opt) {
+  posed_.resize(objects_.size());
+  lost_.resize(objects_.size());
+  for (size_t i = 0; i < objects_.size(); ++i) {
+    posed_[i].geom = make_geometry(objects_[i].shape);
+    lost_[i] = lost_time(objects_[i], g_);
+  }
+  fcl_limb_ = std::make_unique<FclLimb>();
+  const double len[3] = {model_.upper_arm, model_.forearm, model_.hand};
+  for (int s = 0; s < kSegments; ++s) {
+    fcl_limb_->cap[0][s] = std::make_shared<fcl::Capsuled>(limb_radius(Segment(s), Role::obstacle), len[s]);
+    fcl_limb_->cap[1][s] = std::make_shared<fcl::Capsuled>(limb_radius(Segment(s), Role::target), len[s]);
+  }
+  set_time(0.0);
+}
+
+ExtendedObjects::~ExtendedObjects() = default;
+
+double ExtendedObjects::limb_radius(Segment s, Role r) const {
+  // The hand reaching for a target may be inflated by target_margin; every other pair keeps the
+  // obstacle margin (a target is an obstacle for the upper arm and forearm).
+  if (r == Role::target && s == Segment::hand) return model_.radius + opt_.target_margin;
+  return model_.radius + opt_.obstacle_margin;
+}
+
+void ExtendedObjects::set_time(double t) {
+  t_ = t;
+  const double pad = model_.radius + std::max(opt_.obstacle_margin, opt_.target_margin);
+  for (size_t i = 0; i < objects_.size(); ++i) {
+    Posed& p = posed_[i];
+    p.present = t < lost_[i];
+    if (!p.present) continue;
+    const ObjectState st = predict(objects_[i], t, g_);
+    p.shape = place(objects_[i].shape, st);
+    p.cull = p.shape.box.inflated(pad);
+    p.tf = pose3(st.position, st.angle);
+  }
+}
+
+bool ExtendedObjects::present(int i) const { return posed_[i].present; }
+const PlacedShape& ExtendedObjects::placed(int i) const { return posed_[i].shape; }
+
+bool ExtendedObjects::target_ahead() const {
+  for (size_t i = 0; i < objects_.size(); ++i)
+    if (objects_[i].role == Role::target && t_ < lost_[i]) return true;
+  return false;
+}
+
+bool ExtendedObjects::any_present() const {
+  return std::any_of(posed_.begin(), posed_.end(), [](const Posed& p) { return p.present; });
+}
+
+bool ExtendedObjects::touching(const Vec2& a, const Vec2& b, Segment s, int obj, double radius) const {
+  const Posed& p = posed_[obj];
+  if (opt_.narrowphase == Narrowphase::fast) return segment_shape_distance(a, b, p.shape) <= radius;
+  // The capsule radius is fixed per (role, segment) and matches limb_radius().
+  const int role = (objects_[obj].role == Role::target && s == Segment::hand) ? 1 : 0;
+  const fcl::CollisionGeometryd* cap = fcl_limb_->cap[role][static_cast<int>(s)].get();
+  fcl::CollisionRequestd req;
+  fcl::CollisionResultd res;
+  return fcl::collide(cap, segment_pose(a, b), p.geom.get(), p.tf, req, res) > 0;
+}
+
+static Aabb2 segment_box(const Vec2& a, const Vec2& b) { return {a.cwiseMin(b), a.cwiseMax(b)}; }
+
+Touch ExtendedObjects::classify(const LimbPose& lp) const {
+  // The arm part first (any touch there is forbidden), then the hand; the planner caches the arm
+  // part per wrist position because it does not depend on α.
+  const int arm = arm_touch(lp.elbow, lp.wrist);
+  if (arm != -1) return {CellClass::obstacle, arm};
+  return hand_touch(lp.wrist, lp.tip);
+}
+
+int ExtendedObjects::arm_touch(const Vec2& elbow, const Vec2& wrist) const {
+  const Vec2 sh(0, 0);
+  if (opt_.ground_z > -std::numeric_limits<double>::infinity() &&
+      std::min({0.0, elbow.y(), wrist.y()}) - model_.radius - opt_.obstacle_margin <= opt_.ground_z)
+    return kGroundObject;
+  const Aabb2 b0 = segment_box(sh, elbow), b1 = segment_box(elbow, wrist);
+  const double rad = model_.radius + opt_.obstacle_margin;
+  for (size_t i = 0; i < posed_.size(); ++i) {
+    const Posed& p = posed_[i];
+    if (!p.present) continue;
+    const Aabb2 ob = p.shape.box.inflated(rad);
+    if (ob.overlaps(b0) && touching(sh, elbow, Segment::upper_arm, static_cast<int>(i), rad)) return static_cast<int>(i);
+    if (ob.overlaps(b1) && touching(elbow, wrist, Segment::forearm, static_cast<int>(i), rad)) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+Touch ExtendedObjects::hand_touch(const Vec2& wrist, const Vec2& tip) const {
+  Touch out;
+  if (opt_.ground_z > -std::numeric_limits<double>::infinity() &&
+      std::min(wrist.y(), tip.y()) - model_.radius - opt_.obstacle_margin <= opt_.ground_z)
+    return {CellClass::obstacle, kGroundObject};
+  const Aabb2 hb = segment_box(wrist, tip);
+  for (size_t i = 0; i < posed_.size(); ++i) {
+    const Posed& p = posed_[i];
+    if (!p.present) continue;
+    const Role role = objects_[i].role;
+    const double rad = limb_radius(Segment::hand, role);
+    if (!p.shape.box.inflated(rad).overlaps(hb)) continue;
+    if (!touching(wrist, tip, Segment::hand, static_cast<int>(i), rad)) continue;
+    if (role == Role::obstacle) return {CellClass::obstacle, static_cast<int>(i)};
+    if (out.cls == CellClass::free) out = {CellClass::target, static_cast<int>(i)};
+  }
+  return out;
+}
+
+std::vector<SegmentTouch> ExtendedObjects::touches(const LimbPose& lp) const {
+  const Vec2 pts[4] = {lp.shoulder, lp.elbow, lp.wrist, lp.tip};
+  std::vector<SegmentTouch> v;
+  for (size_t i = 0; i < posed_.size(); ++i) {
+    if (!posed_[i].present) continue;
+    for (int s = 0; s < kSegments; ++s)
+      if (touching(pts[s], pts[s + 1], Segment(s), static_cast<int>(i), limb_radius(Segment(s), objects_[i].role)))
+        v.push_back({static_cast<int>(i), Segment(s)});
+  }
+  return v;
+}
+
+double ExtendedObjects::clearance(const LimbPose& lp) const {
+  const Vec2 pts[4] = {lp.shoulder, lp.elbow, lp.wrist, lp.tip};
+  double best = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < posed_.size(); ++i) {
+    if (!posed_[i].present) continue;
+    const bool target = objects_[i].role == Role::target;
+    for (int s = 0; s < kSegments; ++s) {
+      if (target && s == static_cast<int>(Segment::hand)) continue;
+      const double d = segment_shape_distance(pts[s], pts[s + 1], posed_[i].shape) - model_.radius;
+      best = std::min(best, std::max(0.0, d));
+    }
+  }
+  return best;
+}
+
+void rasterise(const Lattice& lat, ExtendedObjects& ext, double t, std::vector<uint8_t>& cls,
+               std::vector<int16_t>& obj) {
+  ext.set_time(t);
+  cls.assign(lat.size(), 0);
+  obj.assign(lat.size(), -1);
+  const auto& open = lat.open();
+  for (size_t idx = 0; idx < lat.size(); ++idx) {
+    if (!open[idx]) continue;
+    const Touch tch = ext.classify(lat.pose(idx));
+    cls[idx] = static_cast<uint8_t>(tch.cls);
+    obj[idx] = static_cast<int16_t>(tch.object);
+  }
+}
+
+}  // namespace limbwave
