@@ -1,0 +1,312 @@
+// Scenario <-> JSON. Each struct's members are listed once, in a `fields` function shared by the
+// writer and the reader, so a member added to scenario.hpp needs one line here and cannot be
+// written without also being read.
+#include "limbwave/scenario_json.hpp"
+
+#include <array>
+#include <cmath>
+#include <concepts>
+#include <cstdint>
+#include <limits>
+#include <set>
+#include <stdexcept>
+#include <type_traits>
+
+namespace limbwave {
+namespace {
+
+using nlohmann::json;
+
+template <class S, class T>
+concept Is = std::same_as<std::remove_const_t<S>, T>;
+
+template <class V, Is<JointLimits> S>
+void fields(V& v, S& x) {
+  v("lo", x.lo);
+  v("hi", x.hi);
+}
+
+template <class V, Is<LimbModel> S>
+void fields(V& v, S& x) {
+  v("upper_arm", x.upper_arm);
+  v("forearm", x.forearm);
+  v("hand", x.hand);
+  v("radius", x.radius);
+  v("shoulder", x.shoulder);
+  v("elbow", x.elbow);
+  v("wrist", x.wrist);
+  v("shoulder_continuous", x.shoulder_continuous);
+  v("c", x.c);
+  v("gamma0", x.gamma0);
+}
+
+template <class V, Is<LimbPhysics> S>
+void fields(V& v, S& x) {
+  v("mass", x.mass);
+  v("torque_limit", x.torque_limit);
+  v("joint_damping", x.joint_damping);
+  v("kp", x.kp);
+  v("kd", x.kd);
+}
+
+template <class V, Is<World> S>
+void fields(V& v, S& x) {
+  v("gravity", x.gravity);
+  v("ground_z", x.ground_z);
+  v("duration", x.duration);
+  v("physics_rate", x.physics_rate);
+  v("control_rate", x.control_rate);
+  v("workspace_radius", x.workspace_radius);
+}
+
+template <class V, Is<Shape> S>
+void fields(V& v, S& x) {
+  v("type", x.type);
+  v("radius", x.radius);
+  v("size", x.size);
+  v("length", x.length);
+  v("vertices", x.vertices);
+  v("depth", x.depth);
+}
+
+template <class V, Is<Waypoint> S>
+void fields(V& v, S& x) {
+  v("t", x.t);
+  v("position", x.position);
+  v("angle", x.angle);
+}
+
+template <class V, Is<Motion> S>
+void fields(V& v, S& x) {
+  v("type", x.type);
+  v("position", x.position);
+  v("angle", x.angle);
+  v("velocity", x.velocity);
+  v("angular_velocity", x.angular_velocity);
+  v("waypoints", x.waypoints);
+}
+
+template <class V, Is<Object> S>
+void fields(V& v, S& x) {
+  v("name", x.name);
+  v("role", x.role);
+  v("shape", x.shape);
+  v("motion", x.motion);
+  v("mass", x.mass);
+  v("restitution", x.restitution);
+  v("friction", x.friction);
+  v("lost_below", x.lost_below);
+}
+
+template <class V, Is<PlannerSettings> S>
+void fields(V& v, S& x) {
+  v("space", x.space);
+  v("r", x.r);
+  v("K", x.K);
+  v("alpha_star", x.alpha_star);
+  v("stencil", x.stencil);
+  v("d0", x.d0);
+  v("h", x.h);
+  v("u_th", x.u_th);
+  v("start_radius", x.start_radius);
+  v("horizon", x.horizon);
+  v("policy", x.policy);
+  v("kick_angle", x.kick_angle);
+  v("effort_weights", x.effort_weights);
+  v("obstacle_margin", x.obstacle_margin);
+  v("target_margin", x.target_margin);
+  v("replan_period", x.replan_period);
+  v("replan_tolerance", x.replan_tolerance);
+  v("threads", x.threads);
+}
+
+template <class V, Is<ObservationNoise> S>
+void fields(V& v, S& x) {
+  v("position_sigma", x.position_sigma);
+  v("velocity_sigma", x.velocity_sigma);
+  v("drop_probability", x.drop_probability);
+  v("latency", x.latency);
+}
+
+template <class V, Is<Scenario> S>
+void fields(V& v, S& x) {
+  v("name", x.name);
+  v("description", x.description);
+  v("limb", x.limb);
+  v("physics", x.physics);
+  v("initial", x.initial);
+  v("world", x.world);
+  v("objects", x.objects);
+  v("planner", x.planner);
+  v("noise", x.noise);
+}
+
+// ---- enums: every value with its name from scenario.hpp
+
+const char* name_of(Role e) { return role_name(e); }
+const char* name_of(ShapeType e) { return shape_name(e); }
+const char* name_of(MotionType e) { return motion_name(e); }
+const char* name_of(Space e) { return space_name(e); }
+const char* name_of(StencilKind e) { return stencil_name(e); }
+const char* name_of(TargetPolicy e) { return policy_name(e); }
+
+template <class E>
+constexpr auto values_of() {
+  if constexpr (std::is_same_v<E, Role>) return std::array{Role::target, Role::obstacle};
+  else if constexpr (std::is_same_v<E, ShapeType>)
+    return std::array{ShapeType::sphere, ShapeType::box, ShapeType::capsule, ShapeType::polygon};
+  else if constexpr (std::is_same_v<E, MotionType>)
+    return std::array{MotionType::dynamic, MotionType::fixed, MotionType::kinematic};
+  else if constexpr (std::is_same_v<E, Space>) return std::array{Space::H2, Space::H3};
+  else if constexpr (std::is_same_v<E, StencilKind>) return std::array{StencilKind::compact, StencilKind::isotropic};
+  else return std::array{TargetPolicy::earliest, TargetPolicy::kick_angle, TargetPolicy::least_effort};
+}
+
+// ---- type traits for the value kinds
+
+template <class T>
+constexpr bool kIsVec = false;
+template <int R, int O, int MR, int MC>
+constexpr bool kIsVec<Eigen::Matrix<double, R, 1, O, MR, MC>> = R > 0;
+
+template <class T>
+constexpr bool kIsVector = false;
+template <class T, class A>
+constexpr bool kIsVector<std::vector<T, A>> = true;
+
+// ---- writer
+
+json put_double(double x) {
+  if (std::isfinite(x)) return x;
+  return std::isnan(x) ? "nan" : (x > 0 ? "inf" : "-inf");
+}
+
+struct Writer {
+  json& out;
+
+  template <class T>
+  static json put(const T& x) {
+    if constexpr (std::is_same_v<T, double>) return put_double(x);
+    else if constexpr (std::is_same_v<T, int> || std::is_same_v<T, bool> || std::is_same_v<T, std::string>) return x;
+    else if constexpr (std::is_enum_v<T>) return name_of(x);
+    else if constexpr (kIsVec<T>) {
+      json a = json::array();
+      for (int i = 0; i < T::RowsAtCompileTime; ++i) a.push_back(put_double(x[i]));
+      return a;
+    } else if constexpr (kIsVector<T>) {
+      json a = json::array();
+      for (const auto& e : x) a.push_back(put(e));
+      return a;
+    } else {
+      json o = json::object();
+      Writer w{o};
+      fields(w, x);
+      return o;
+    }
+  }
+
+  template <class T>
+  void operator()(const char* key, const T& x) {
+    out[key] = put(x);
+  }
+};
+
+// ---- reader
+
+[[noreturn]] void fail(const std::string& path, const std::string& what) {
+  throw std::runtime_error("scenario JSON at " + (path.empty() ? std::string("/") : path) + ": " + what);
+}
+
+std::string got(const json& j) { return std::string("got ") + j.type_name(); }
+
+double get_double(const json& j, const std::string& path) {
+  if (j.is_number()) return j.get<double>();
+  if (j.is_string()) {
+    const std::string& s = j.get_ref<const std::string&>();
+    if (s == "inf") return std::numeric_limits<double>::infinity();
+    if (s == "-inf") return -std::numeric_limits<double>::infinity();
+    if (s == "nan") return std::numeric_limits<double>::quiet_NaN();
+  }
+  fail(path, "expected a number (or \"inf\", \"-inf\", \"nan\"), " + (j.is_string() ? "got \"" + j.get<std::string>() + "\"" : got(j)));
+}
+
+struct Reader {
+  const json& in;
+  std::string path;
+  std::set<std::string> known;
+
+  template <class T>
+  static void get(const json& j, T& x, const std::string& path) {
+    if constexpr (std::is_same_v<T, double>) {
+      x = get_double(j, path);
+    } else if constexpr (std::is_same_v<T, int>) {
+      if (!j.is_number_integer()) fail(path, "expected an integer, " + got(j));
+      const auto v = j.get<std::int64_t>();
+      if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max()) fail(path, "integer out of range");
+      x = static_cast<int>(v);
+    } else if constexpr (std::is_same_v<T, bool>) {
+      if (!j.is_boolean()) fail(path, "expected true or false, " + got(j));
+      x = j.get<bool>();
+    } else if constexpr (std::is_same_v<T, std::string>) {
+      if (!j.is_string()) fail(path, "expected a string, " + got(j));
+      x = j.get<std::string>();
+    } else if constexpr (std::is_enum_v<T>) {
+      std::string names;
+      for (T v : values_of<T>()) {
+        if (j.is_string() && j.get_ref<const std::string&>() == name_of(v)) {
+          x = v;
+          return;
+        }
+        names += std::string(names.empty() ? "" : ", ") + name_of(v);
+      }
+      fail(path, "expected one of " + names + ", " + (j.is_string() ? "got \"" + j.get<std::string>() + "\"" : got(j)));
+    } else if constexpr (kIsVec<T>) {
+      constexpr int n = T::RowsAtCompileTime;
+      if (!j.is_array() || j.size() != static_cast<size_t>(n))
+        fail(path, "expected an array of " + std::to_string(n) + " numbers, " + got(j) +
+                       (j.is_array() ? " of " + std::to_string(j.size()) : ""));
+      for (int i = 0; i < n; ++i) x[i] = get_double(j[i], path + "/" + std::to_string(i));
+    } else if constexpr (kIsVector<T>) {
+      if (!j.is_array()) fail(path, "expected an array, " + got(j));
+      T v(j.size());
+      for (size_t i = 0; i < j.size(); ++i) get(j[i], v[i], path + "/" + std::to_string(i));
+      x = std::move(v);
+    } else {
+      if (!j.is_object()) fail(path, "expected an object, " + got(j));
+      Reader r{j, path, {}};
+      fields(r, x);
+      for (const auto& [key, value] : j.items())
+        if (!r.known.count(key)) fail(path + "/" + key, "unknown key");
+    }
+  }
+
+  template <class T>
+  void operator()(const char* key, T& x) {
+    known.insert(key);
+    if (const auto it = in.find(key); it != in.end()) get(*it, x, path + "/" + key);
+  }
+};
+
+}  // namespace
+
+nlohmann::json to_json(const Scenario& s) { return Writer::put(s); }
+
+Scenario scenario_from_json(const nlohmann::json& j) {
+  Scenario s;
+  Reader::get(j, s, "");
+  return s;
+}
+
+std::string scenario_to_json_text(const Scenario& s) { return to_json(s).dump(); }
+
+Scenario scenario_from_json_text(const std::string& text) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw std::runtime_error(std::string("scenario JSON: ") + e.what());
+  }
+  return scenario_from_json(j);
+}
+
+}  // namespace limbwave

@@ -1,0 +1,29 @@
+# sim/: everything that moves. Adds Bullet, OpenCV, yaml-cpp and the limbwave command.
+add_library(limbwave_sim STATIC
+  src/scenario_io.cpp
+)
+add_library(limbwave::sim ALIAS limbwave_sim)
+set_target_properties(limbwave_sim PROPERTIES OUTPUT_NAME limbwave_sim POSITION_INDEPENDENT_CODE ON EXPORT_NAME sim)
+target_include_directories(limbwave_sim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                               $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(limbwave_sim
+  PUBLIC limbwave::core limbwave::scenario_json PkgConfig::BULLET opencv_core opencv_imgproc opencv_imgcodecs
+         opencv_videoio yaml-cpp Threads::Threads ${CMAKE_DL_LIBS}
+  PRIVATE $<BUILD_INTERFACE:limbwave_flags>)
+target_compile_definitions(limbwave_sim PRIVATE
+  LIMBWAVE_VERSION="${PROJECT_VERSION}"
+  LIMBWAVE_PLUGIN_BUILD_DIR="${LIMBWAVE_PLUGIN_BUILD_DIR}"
+  LIMBWAVE_PLUGIN_INSTALL_DIR="${CMAKE_INSTALL_PREFIX}/${LIMBWAVE_PLUGIN_INSTALL_DIR}")
+
+add_executable(limbwave
+  app/main.cpp
+  app/cmd_validate.cpp
+  app/cmd_stubs.cpp
+)
+target_link_libraries(limbwave PRIVATE limbwave::sim CLI11::CLI11 limbwave_flags)
+target_compile_definitions(limbwave PRIVATE LIMBWAVE_VERSION="${PROJECT_VERSION}")
+set_target_properties(limbwave PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+install(TARGETS limbwave_sim EXPORT limbwaveTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS limbwave RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/limbwave DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

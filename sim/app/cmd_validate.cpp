@@ -1,0 +1,143 @@
+// `limbwave validate FILE... [--set key.path=value]... [--quiet]`: check files, print every problem
+// as FILE:LINE:COL on stderr and a short summary of each valid file on stdout.
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "commands.hpp"
+#include "limbwave/motion.hpp"
+#include "limbwave/sim/scenario_io.hpp"
+
+namespace limbwave::app {
+namespace {
+
+struct Options {
+  std::vector<std::string> files;
+  std::vector<std::string> sets;
+  bool quiet = false;
+};
+
+std::string deg(double rad) {
+  std::ostringstream o;
+  o << rad2deg(rad);
+  return o.str();
+}
+std::string pt(const Vec2& v) {
+  std::ostringstream o;
+  o << "(" << v.x() << ", " << v.y() << ")";
+  return o.str();
+}
+std::string range(const JointLimits& j) { return "[" + deg(j.lo) + ", " + deg(j.hi) + "] deg"; }
+
+std::string shape_text(const Shape& s) {
+  std::ostringstream o;
+  o << shape_name(s.type);
+  switch (s.type) {
+    case ShapeType::sphere: o << " radius " << s.radius << " m"; break;
+    case ShapeType::box: o << " " << s.size.x() << " x " << s.size.y() << " m"; break;
+    case ShapeType::capsule: o << " radius " << s.radius << " m, length " << s.length << " m"; break;
+    case ShapeType::polygon: o << " of " << s.vertices.size() << " vertices"; break;
+  }
+  return o.str();
+}
+
+std::string motion_text(const Object& obj, double g) {
+  const Motion& m = obj.motion;
+  std::ostringstream o;
+  o << motion_name(m.type);
+  if (m.type == MotionType::kinematic && !m.waypoints.empty()) {
+    o << " through " << m.waypoints.size() << " waypoints from " << pt(m.waypoints.front().position) << " m, t = "
+      << m.waypoints.front().t << ".." << m.waypoints.back().t << " s";
+  } else {
+    o << " at " << pt(m.position) << " m";
+    if (m.angle != 0) o << ", angle " << deg(m.angle) << " deg";
+    if (m.type != MotionType::fixed) o << ", velocity " << pt(m.velocity) << " m/s";
+    if (m.type == MotionType::kinematic && m.angular_velocity != 0) o << ", spin " << deg(m.angular_velocity) << " deg/s";
+  }
+  if (obj.role == Role::target && m.type == MotionType::dynamic) {
+    const double t = lost_time(obj, g);
+    if (std::isfinite(t)) o << "; lost at t = " << t << " s (below z = " << obj.lost_below << " m)";
+    else o << "; lost only when it reaches the ground";
+  }
+  return o.str();
+}
+
+void print_summary(std::ostream& out, const std::string& file, const Scenario& s) {
+  const LimbModel& l = s.limb;
+  const World& w = s.world;
+  const PlannerSettings& p = s.planner;
+  out << file << ": valid scenario '" << s.name << "'\n";
+  if (!s.description.empty()) out << "  " << s.description << "\n";
+  out << "  limb:    upper arm " << l.upper_arm << " m, forearm " << l.forearm << " m, hand " << l.hand
+      << " m, radius " << l.radius << " m\n"
+      << "           shoulder " << range(l.shoulder) << (l.shoulder_continuous ? " (continuous)" : "") << ", elbow "
+      << range(l.elbow) << ", wrist " << range(l.wrist) << "\n"
+      << "           start (shoulder " << deg(s.initial[0]) << ", elbow " << deg(s.initial[1]) << ", wrist "
+      << deg(s.initial[2]) << ") deg; wrist speed " << l.c << " m/s\n";
+  out << "  world:   " << w.duration << " s, physics " << w.physics_rate << " Hz, control " << w.control_rate
+      << " Hz (" << s.steps_per_control() << " steps), gravity " << w.gravity << " m/s², ground z = " << w.ground_z
+      << " m\n";
+  for (const Object& o : s.objects)
+    out << "  object:  " << o.name << ": " << role_name(o.role) << ", " << shape_text(o.shape) << ", "
+        << motion_text(o, w.gravity) << "\n";
+  const int r = p.r ? p.r : default_r(p.space);
+  out << "  planner: " << space_name(p.space) << ", r = " << r << (p.r ? "" : " (default)");
+  if (p.space == Space::H3) out << ", K = " << p.K;
+  else out << ", rigid wrist at " << deg(p.alpha_star) << " deg";
+  out << ", cell " << (l.upper_arm + l.forearm) / r * 1000 << " mm, policy " << policy_name(p.policy) << "\n";
+}
+
+// Returns whether the scenario file is valid.
+bool validate_scenario_file(const std::string& path, const Options& opt) {
+  const sim::LoadResult r = sim::load_scenario_file(path, opt.sets);
+  std::cerr << r.report();
+  if (!r.ok()) return false;
+  if (!opt.quiet) print_summary(std::cout, path, *r.scenario);
+  return true;
+}
+
+// The kinds of file `validate` understands, tried in order. Extension point: suite files
+// (assets/suites: a scenario with randomised fields) get a row before the scenario row, with a
+// predicate that recognises them and their own loader and summary.
+struct FileKind {
+  const char* name;
+  bool (*accepts)(const std::string& path);
+  bool (*validate)(const std::string& path, const Options& opt);
+};
+const FileKind kKinds[] = {
+    {"scenario", [](const std::string&) { return true; }, validate_scenario_file},
+};
+
+int run(const Options& opt) {
+  int invalid = 0;
+  for (const std::string& f : opt.files)
+    for (const FileKind& k : kKinds)
+      if (k.accepts(f)) {
+        invalid += !k.validate(f, opt);
+        break;
+      }
+  if (invalid) std::cerr << "limbwave validate: " << invalid << " of " << opt.files.size() << " file(s) invalid\n";
+  return invalid ? 2 : 0;
+}
+
+}  // namespace
+
+void add_validate(CLI::App& app, int& exit_code) {
+  auto opt = std::make_shared<Options>();
+  CLI::App* sub = app.add_subcommand(
+      "validate", "check scenario files and say what is wrong, as FILE:LINE:COL: message");
+  sub->add_option("files", opt->files, "scenario YAML files (units m, s, kg, degrees)")->required();
+  sub->add_option("--set", opt->sets,
+                  "override a field before checking, as key.path=value with a YAML value, e.g. planner.r=100 or "
+                  "objects.ball.motion.position=[0.5,0.6] (objects by name or index); repeatable, applies to every FILE")
+      ->allow_extra_args(false)
+      ->type_name("KEY=VALUE");
+  sub->add_flag("-q,--quiet", opt->quiet, "print only the problems, not the summary of each valid file");
+  sub->footer(
+      "Every problem goes to stderr as FILE:LINE:COL: message (a --set problem as --set:N:COL, N counting the --set "
+      "options). Each valid file gets a summary on stdout.\nExit status: 0 if every file is valid, 2 otherwise.\n");
+  sub->callback([opt, &exit_code] { exit_code = run(*opt); });
+}
+
+}  // namespace limbwave::app

@@ -1,0 +1,24 @@
+// The limbwave command: run (one trial), bench (a campaign), map (GCM pictures), validate.
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"limbwave — a limb that hits or catches moving balls with generalized cognitive maps\n"
+               "(a wave in the limb's handspace), in a Bullet world."};
+  app.set_version_flag("--version", std::string("limbwave ") + LIMBWAVE_VERSION);
+  app.require_subcommand(1);
+  int exit_code = 0;
+  limbwave::app::add_validate(app, exit_code);
+  limbwave::app::add_run(app, exit_code);
+  limbwave::app::add_map(app, exit_code);
+  limbwave::app::add_bench(app, exit_code);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;  // usage errors are bad input
+  }
+  return exit_code;
+}

@@ -1,0 +1,543 @@
+// Scenario YAML loading: every asset loads, values and units of fig2, a table of broken inputs
+// (each must fail at the right line with the right words), --set overrides, and the
+// `limbwave validate` command's exit codes.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cctype>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "limbwave/sim/scenario_io.hpp"
+
+using namespace limbwave;
+using namespace limbwave::sim;
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kScenarios = LIMBWAVE_SOURCE_DIR "/assets/scenarios";
+const std::string kFig2 = kScenarios + "/fig2_falling_ball.yaml";
+
+// Whether some diagnostic is at `line` and contains `fragment`.
+bool has(const LoadResult& r, int line, const std::string& fragment, const std::string& file = "case.yaml") {
+  for (const Diagnostic& d : r.diagnostics)
+    if (d.file == file && d.line == line && d.message.find(fragment) != std::string::npos) return true;
+  return false;
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+TEST(ScenarioIo, EveryAssetScenarioLoadsWithoutDiagnostics) {
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(kScenarios)) {
+    if (e.path().extension() != ".yaml") continue;
+    ++n;
+    const LoadResult r = load_scenario_file(e.path().string());
+    EXPECT_TRUE(r.ok()) << e.path() << ":\n" << r.report();
+    EXPECT_TRUE(r.diagnostics.empty());
+  }
+  EXPECT_GE(n, 1);
+}
+
+TEST(ScenarioIo, Fig2ValuesIncludingTheIncludedLimb) {
+  const LoadResult r = load_scenario_file(kFig2);
+  ASSERT_TRUE(r.ok()) << r.report();
+  const Scenario& s = *r.scenario;
+  EXPECT_EQ(s.name, "fig2_falling_ball");
+  EXPECT_NE(s.description.find("3 cm ball"), std::string::npos);
+  // From ../limbs/default.yaml, degrees converted to radians.
+  EXPECT_DOUBLE_EQ(s.limb.upper_arm, 0.30);
+  EXPECT_DOUBLE_EQ(s.limb.forearm, 0.30);
+  EXPECT_DOUBLE_EQ(s.limb.hand, 0.12);
+  EXPECT_DOUBLE_EQ(s.limb.radius, 0.015);
+  EXPECT_DOUBLE_EQ(s.limb.shoulder.lo, -kPi);
+  EXPECT_DOUBLE_EQ(s.limb.shoulder.hi, kPi);
+  EXPECT_DOUBLE_EQ(s.limb.elbow.lo, 0.0);
+  EXPECT_DOUBLE_EQ(s.limb.elbow.hi, kPi);
+  EXPECT_DOUBLE_EQ(s.limb.wrist.lo, -kPi / 3);
+  EXPECT_DOUBLE_EQ(s.limb.wrist.hi, kPi / 3);
+  EXPECT_FALSE(s.limb.shoulder_continuous);
+  EXPECT_DOUBLE_EQ(s.initial[0], deg2rad(-60));
+  EXPECT_DOUBLE_EQ(s.initial[1], deg2rad(100));
+  EXPECT_DOUBLE_EQ(s.initial[2], 0.0);
+  EXPECT_DOUBLE_EQ(s.limb.c, 1.5);
+  EXPECT_DOUBLE_EQ(s.limb.gamma0, 0.05);
+  EXPECT_EQ(s.physics.mass, Vec3(1.2, 0.8, 0.25));
+  EXPECT_EQ(s.physics.torque_limit, Vec3(80, 50, 8));
+  EXPECT_DOUBLE_EQ(s.physics.kp, 0.3);
+  EXPECT_DOUBLE_EQ(s.physics.kd, 1.0);
+  // The scenario's own sections.
+  EXPECT_DOUBLE_EQ(s.world.gravity, 9.81);
+  EXPECT_DOUBLE_EQ(s.world.ground_z, -1.0);
+  EXPECT_DOUBLE_EQ(s.world.duration, 0.6);
+  EXPECT_DOUBLE_EQ(s.world.physics_rate, 1000);
+  EXPECT_DOUBLE_EQ(s.world.control_rate, 100);
+  EXPECT_EQ(s.steps_per_control(), 10);
+  ASSERT_EQ(s.objects.size(), 1u);
+  const Object& b = s.objects[0];
+  EXPECT_EQ(b.name, "ball");
+  EXPECT_EQ(b.role, Role::target);
+  EXPECT_EQ(b.shape.type, ShapeType::sphere);
+  EXPECT_DOUBLE_EQ(b.shape.radius, 0.03);
+  EXPECT_EQ(b.motion.type, MotionType::dynamic);
+  EXPECT_EQ(b.motion.position, Vec2(0.58, 0.60));
+  EXPECT_EQ(b.motion.velocity, Vec2(0, 0));
+  EXPECT_DOUBLE_EQ(b.mass, 0.05);
+  EXPECT_DOUBLE_EQ(b.restitution, 0.3);
+  EXPECT_DOUBLE_EQ(b.lost_below, -0.05);
+  EXPECT_EQ(s.planner.space, Space::H3);
+  EXPECT_EQ(s.planner.r, 0);  // omitted: the struct default (0 = default_r)
+  EXPECT_EQ(s.planner.K, PlannerSettings{}.K);
+  EXPECT_EQ(s.noise.position_sigma, 0.0);
+}
+
+TEST(ScenarioIo, AnglesEverywhereAreDegreesInTheFile) {
+  const LoadResult r = load_scenario_text(R"(limb: {initial: {shoulder: -45, elbow: 90, wrist: 30}}
+objects:
+  - name: ball
+    role: target
+    shape: {type: sphere, radius: 0.03}
+    motion: {type: dynamic, position: [0.58, 0.6], angle: 90}
+  - name: paddle
+    role: obstacle
+    shape: {type: box, size: [0.02, 0.2]}
+    motion: {type: kinematic, position: [1.5, 0.5], angle: 10, angular_velocity: 180}
+  - name: slider
+    role: obstacle
+    shape: {type: capsule, radius: 0.01, length: 0.1}
+    motion: {type: kinematic, waypoints: [{t: 0, position: [1.2, 0.2], angle: 45}, {t: 1, position: [1.2, 0.8]}]}
+planner: {space: H2, alpha_star: 30, policy: kick_angle, kick_angle: -90}
+)", "case.yaml");
+  ASSERT_TRUE(r.ok()) << r.report();
+  const Scenario& s = *r.scenario;
+  EXPECT_DOUBLE_EQ(s.initial[0], deg2rad(-45));
+  EXPECT_DOUBLE_EQ(s.initial[2], deg2rad(30));
+  EXPECT_DOUBLE_EQ(s.objects[0].motion.angle, kPi / 2);
+  EXPECT_DOUBLE_EQ(s.objects[1].motion.angular_velocity, kPi);
+  EXPECT_DOUBLE_EQ(s.objects[2].motion.waypoints[0].angle, kPi / 4);
+  EXPECT_DOUBLE_EQ(s.objects[2].motion.waypoints[1].angle, 0.0);
+  EXPECT_EQ(s.objects[2].motion.position, Vec2(1.2, 0.2));  // a waypoint path starts at its first waypoint
+  EXPECT_DOUBLE_EQ(s.objects[2].motion.angle, kPi / 4);
+  EXPECT_DOUBLE_EQ(s.planner.alpha_star, kPi / 6);
+  EXPECT_DOUBLE_EQ(s.planner.kick_angle, -kPi / 2);
+}
+
+// ---------------------------------------------------------------- broken inputs
+
+struct Broken {
+  const char* what;
+  const char* yaml;
+  int line;              // 1-based line of the expected diagnostic
+  const char* fragment;  // part of its message
+};
+
+// Every case but the one under test is valid: one target ball, clear of the default limb.
+const Broken kBroken[] = {
+    {"missing required field", R"(objects:
+  - name: ball
+    shape: {type: sphere, radius: 0.03}
+    motion: {type: dynamic, position: [0.58, 0.6]}
+)", 2, "missing required key 'role'"},
+    {"missing shape type", R"(objects:
+  - name: ball
+    role: target
+    shape: {radius: 0.03}
+    motion: {type: dynamic, position: [0.58, 0.6]}
+)", 4, "missing required key 'type' (one of sphere, box, capsule, polygon)"},
+    {"wrong type", R"(name: t
+limb:
+  radius: abc
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 3, "limb.radius: expected a number in metres, got 'abc'"},
+    {"quoted number is a string", R"(world: {duration: "0.5"}
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 1, "expected a number in seconds, got the string '0.5'"},
+    {"wrong list length", R"(objects:
+  - name: ball
+    role: target
+    shape: {type: sphere, radius: 0.03}
+    motion: {type: dynamic, position: [0.58, 0.6, 1]}
+)", 5, "expected a list [x, z] in metres, got [0.58, 0.6, 1]"},
+    {"negative radius", R"(objects:
+  - name: ball
+    role: target
+    shape: {type: sphere, radius: -0.03}
+    motion: {type: dynamic, position: [0.58, 0.6]}
+)", 4, "objects.ball.shape.radius must be > 0 m"},
+    {"unknown top-level key", R"(name: t
+colour: red
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 2, "unknown key 'colour' at the top level (expected one of name, description, limb, world, objects, planner, observation)"},
+    {"unknown nested key", R"(world:
+  gravity: 9.81
+  gravty: 9.81
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 3, "unknown key 'gravty' in world (expected one of gravity, ground_z,"},
+    {"unknown key deep in an object", R"(objects:
+  - name: ball
+    role: target
+    shape: {type: sphere, radius: 0.03}
+    motion: {type: dynamic, position: [0.58, 0.6], velocty: [0, 1]}
+)", 5, "unknown key 'velocty' in objects.ball.motion"},
+    {"field the shape type does not use", R"(objects:
+  - name: ball
+    role: target
+    shape: {type: box, radius: 0.03}
+    motion: {type: dynamic, position: [0.58, 0.6]}
+)", 4, "'radius' is not used by a box shape (only by sphere or capsule)"},
+    {"duplicate key", R"(planner:
+  r: 50
+  r: 60
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 3, "duplicate key 'r' in planner (first at line 2)"},
+    {"elbow limits outside [0, 180]", R"(limb:
+  elbow_limits: [0, 200]
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 2, "limb.elbow_limits must lie inside [0, 180] deg with lo < hi (got [0, 200])"},
+    {"wrist limits reversed", R"(limb:
+  wrist_limits: [30, -30]
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 2, "limb.wrist_limits must lie inside (-180, 180) deg with lo <= hi"},
+    {"continuous shoulder with limits", R"(limb:
+  shoulder_limits: [-90, 90]
+  shoulder_continuous: true
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 3, "limb.shoulder_continuous needs limb.shoulder_limits [-180, 180]"},
+    {"initial pose outside the limits", R"(limb:
+  elbow_limits: [0, 180]
+  initial: {shoulder: -60, elbow: 190, wrist: 0}
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 3, "limb.initial.elbow = 190 deg is outside limb.elbow_limits [0, 180]"},
+    {"object starting inside the limb", R"(objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+  - name: post
+    role: obstacle
+    shape: {type: sphere, radius: 0.03}
+    motion: {type: static, position: [0.49, -0.137]}
+)", 6, "objects.post starts inside the limb: at the initial pose it touches the hand"},
+    {"object starting below the ground", R"(world: {ground_z: -0.5}
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+  - {name: rock, role: obstacle, shape: {type: box, size: [0.2, 0.2]}, motion: {type: static, position: [1.0, -0.45]}}
+)", 4, "objects.rock starts below the ground"},
+    {"control rate not dividing physics rate", R"(world:
+  physics_rate: 1000
+  control_rate: 300
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 3, "world.control_rate = 300 Hz must divide world.physics_rate = 1000 Hz"},
+    {"bad enum", R"(planner:
+  space: H4
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 2, "planner.space: expected one of H2, H3, got 'H4'"},
+    {"bad motion type", R"(objects:
+  - name: ball
+    role: target
+    shape: {type: sphere, radius: 0.03}
+    motion: {type: flying, position: [0.58, 0.6]}
+)", 5, "expected one of dynamic, static, kinematic, got 'flying'"},
+    {"YAML syntax error", R"(name: t
+world:
+  gravity: [9.81
+objects: []
+)", 4, "YAML syntax error"},
+    {"non-convex polygon", R"(objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+  - name: dart
+    role: obstacle
+    shape:
+      type: polygon
+      vertices: [[0, 0], [0.1, 0], [0.02, 0.02], [0, 0.1]]
+    motion: {type: static, position: [1.5, 0.5]}
+)", 7, "the polygon must be convex and counter-clockwise, but turns clockwise at vertex 2"},
+    {"clockwise polygon", R"(objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+  - {name: tri, role: obstacle, shape: {type: polygon, vertices: [[0, 0], [0, 0.1], [0.1, 0]]}, motion: {type: static, position: [1.5, 0.5]}}
+)", 3, "convex and counter-clockwise"},
+    {"duplicate object name", R"(objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+  - name: ball
+    role: obstacle
+    shape: {type: sphere, radius: 0.03}
+    motion: {type: static, position: [1.5, 0.5]}
+)", 3, "duplicate object name 'ball' (also object 0, line 2)"},
+    {"no target", R"(name: t
+objects:
+  - {name: wall, role: obstacle, shape: {type: sphere, radius: 0.03}, motion: {type: static, position: [1.5, 0.5]}}
+)", 3, "no object has role target"},
+    {"waypoint times not increasing", R"(objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+  - name: slider
+    role: obstacle
+    shape: {type: sphere, radius: 0.03}
+    motion:
+      type: kinematic
+      waypoints:
+        - {t: 0, position: [1.5, 0.5]}
+        - {t: 0, position: [1.5, 0.7]}
+)", 10, "times must increase strictly"},
+    {"velocity on a static body", R"(objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+  - {name: wall, role: obstacle, shape: {type: sphere, radius: 0.03}, motion: {type: static, position: [1.5, 0.5], velocity: [1, 0]}}
+)", 3, "'velocity' is not used by a static motion (only by dynamic or kinematic)"},
+    {"lattice too coarse", R"(planner: {r: 3}
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 1, "the lattice is too coarse for the limb"},
+    {"H3 needs a wrist range", R"(limb: {wrist_limits: [0, 0], initial: {wrist: 0}}
+planner: {space: H3}
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 2, "the H3 space needs a wrist range of positive width"},
+    {"u_th outside (0, 1)", R"(planner: {u_th: 1.5}
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 1, "planner.u_th must lie in (0, 1)"},
+    {"negative noise", R"(observation:
+  position_sigma: -0.01
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 2, "observation.position_sigma must be >= 0 m"},
+    {"drop probability 1", R"(observation: {drop_probability: 1}
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 1, "observation.drop_probability must lie in [0, 1)"},
+    {"missing include", R"(limb: {include: no_such_limb.yaml}
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 1, "limb.include: cannot read limb file"},
+    {"integer expected", R"(planner: {r: 64.5}
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 1, "planner.r: expected an integer"},
+};
+
+void PrintTo(const Broken& b, std::ostream* os) { *os << b.what; }
+
+class BrokenInput : public ::testing::TestWithParam<Broken> {};
+
+TEST_P(BrokenInput, FailsAtTheRightLineWithTheRightWords) {
+  const Broken& b = GetParam();
+  const LoadResult r = load_scenario_text(b.yaml, "case.yaml");
+  EXPECT_FALSE(r.ok());
+  EXPECT_FALSE(r.scenario.has_value());
+  EXPECT_TRUE(has(r, b.line, b.fragment)) << b.what << ": expected line " << b.line << " with '" << b.fragment
+                                          << "', got:\n" << r.report();
+  for (const Diagnostic& d : r.diagnostics) {
+    EXPECT_GE(d.line, 1) << d.str();
+    EXPECT_GE(d.col, 1) << d.str();
+    EXPECT_EQ(d.str().rfind("case.yaml:" + std::to_string(d.line) + ":" + std::to_string(d.col) + ": ", 0), 0u);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Table, BrokenInput, ::testing::ValuesIn(kBroken),
+                         [](const ::testing::TestParamInfo<Broken>& i) {
+                           std::string n = i.param.what;
+                           for (char& c : n)
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return n;
+                         });
+
+TEST(ScenarioIo, ReportsEveryProblemWithItsColumn) {
+  const LoadResult r = load_scenario_text(R"(name: t
+limb: {radius: -1, hand: x}
+world: {duration: 0}
+objects:
+  - {name: ball, role: goal, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", "case.yaml");
+  EXPECT_FALSE(r.ok());
+  EXPECT_TRUE(has(r, 2, "limb.radius must be > 0")) << r.report();
+  EXPECT_TRUE(has(r, 2, "limb.hand: expected a number in metres, got 'x'")) << r.report();
+  EXPECT_TRUE(has(r, 3, "world.duration must be > 0")) << r.report();
+  EXPECT_TRUE(has(r, 5, "objects.ball.role: expected one of target, obstacle, got 'goal'")) << r.report();
+  // An undecodable role says so once; no echo about the missing target.
+  EXPECT_EQ(r.diagnostics.size(), 4u) << r.report();
+  for (const Diagnostic& d : r.diagnostics)
+    if (d.message.find("limb.hand") != std::string::npos) {
+      EXPECT_EQ(d.col, 26);  // the value 'x'
+    }
+}
+
+// ---------------------------------------------------------------- --set overrides
+
+TEST(ScenarioIo, OverridesChangeValues) {
+  const LoadResult r = load_scenario_file(
+      kFig2, {"planner.r=100", "planner.space=H2", "objects.ball.motion.position=[0.5, 0.65]", "objects.0.mass=0.1",
+              "limb.radius=0.02", "limb.initial.wrist=10", "world.workspace_radius=2"});
+  ASSERT_TRUE(r.ok()) << r.report();
+  const Scenario& s = *r.scenario;
+  EXPECT_EQ(s.planner.r, 100);
+  EXPECT_EQ(s.planner.space, Space::H2);
+  EXPECT_EQ(s.objects[0].motion.position, Vec2(0.5, 0.65));
+  EXPECT_DOUBLE_EQ(s.objects[0].mass, 0.1);
+  // Keys of the included limb file are overridden, and maps merge: the included shoulder and elbow stay.
+  EXPECT_DOUBLE_EQ(s.limb.radius, 0.02);
+  EXPECT_DOUBLE_EQ(s.initial[2], deg2rad(10));
+  EXPECT_DOUBLE_EQ(s.initial[0], deg2rad(-60));
+  EXPECT_DOUBLE_EQ(s.initial[1], deg2rad(100));
+  EXPECT_DOUBLE_EQ(s.limb.hand, 0.12);
+  EXPECT_DOUBLE_EQ(s.world.workspace_radius, 2.0);
+  EXPECT_DOUBLE_EQ(s.world.duration, 0.6);
+}
+
+TEST(ScenarioIo, OverrideCanAddASection) {
+  const LoadResult r = load_scenario_file(kFig2, {"observation.latency=0.02"});
+  ASSERT_TRUE(r.ok()) << r.report();
+  EXPECT_DOUBLE_EQ(r.scenario->noise.latency, 0.02);
+}
+
+struct BadSet {
+  std::vector<std::string> sets;
+  int line, col;
+  const char* fragment;
+};
+
+TEST(ScenarioIo, BadOverridesPointIntoTheOverride) {
+  const BadSet cases[] = {
+      {{"planner.rr=5"}, 1, 9, "unknown key 'rr' in planner (expected one of space, r, K"},
+      {{"planner.r=abc"}, 1, 11, "planner.r: expected an integer"},
+      {{"objects.bal.mass=1"}, 1, 9, "no element 'bal' in objects"},
+      {{"objects.7.mass=1"}, 1, 9, "no element '7' in objects"},
+      {{"planner.r"}, 1, 1, "expected key.path=value"},
+      {{"planner..r=1"}, 1, 9, "empty element in key path"},
+      {{"world.duration.x=1"}, 1, 16, "'world.duration' is a single value"},
+      {{"planner.r=100", "world.duration=-1"}, 2, 16, "world.duration must be > 0 s"},
+      {{"limb.radius=-0.01"}, 1, 13, "limb.radius must be > 0 m"},
+      {{"objects.ball.motion.position=[0.5, "}, 1, 30, "YAML syntax error"},
+      {{"planner.space=H5"}, 1, 15, "expected one of H2, H3, got 'H5'"},
+  };
+  for (const BadSet& c : cases) {
+    const LoadResult r = load_scenario_file(kFig2, c.sets);
+    EXPECT_FALSE(r.ok());
+    EXPECT_TRUE(has(r, c.line, c.fragment, "--set")) << c.sets.back() << ": expected --set:" << c.line << ":" << c.col
+                                                     << " '" << c.fragment << "', got:\n" << r.report();
+    bool at_col = false;
+    for (const Diagnostic& d : r.diagnostics) at_col |= d.file == "--set" && d.line == c.line && d.col == c.col;
+    EXPECT_TRUE(at_col) << c.sets.back() << ": expected column " << c.col << ", got:\n" << r.report();
+  }
+  const LoadResult r = load_scenario_file(kFig2, {"planner.rr=5"});
+  ASSERT_FALSE(r.diagnostics.empty());
+  EXPECT_EQ(r.diagnostics[0].str().rfind("--set:1:9: unknown key 'rr' in planner (expected one of ", 0), 0u)
+      << r.report();
+}
+
+TEST(ScenarioIo, IncludeErrorsNameTheIncludedFile) {
+  // The elbow limit written here makes the included initial elbow (line 11 of default.yaml) illegal.
+  const LoadResult r = load_scenario_file(kFig2, {"limb.elbow_limits=[10, 90]"});
+  ASSERT_FALSE(r.ok());
+  const std::string limb_file = (fs::path(kScenarios) / "../limbs/default.yaml").lexically_normal().string();
+  EXPECT_TRUE(has(r, 11, "limb.initial.elbow = 100 deg is outside limb.elbow_limits [10, 90]", limb_file))
+      << r.report();
+}
+
+TEST(ScenarioIo, UnreadableFile) {
+  const LoadResult r = load_scenario_file("/no/such/file.yaml");
+  ASSERT_EQ(r.diagnostics.size(), 1u);
+  EXPECT_EQ(r.diagnostics[0].str(), "/no/such/file.yaml: cannot read the file");
+}
+
+TEST(ScenarioIo, ValidateScenarioChecksCodeBuiltScenarios) {
+  Scenario s;
+  EXPECT_FALSE(validate_scenario(s).empty());  // no target
+  Object ball;
+  ball.name = "ball";
+  ball.role = Role::target;
+  ball.motion.position = Vec2(0.58, 0.6);
+  s.objects.push_back(ball);
+  EXPECT_TRUE(validate_scenario(s).empty());
+  s.world.control_rate = 300;
+  ASSERT_EQ(validate_scenario(s).size(), 1u);
+  EXPECT_NE(validate_scenario(s)[0].str().find("must divide"), std::string::npos);
+}
+
+// ---------------------------------------------------------------- the command
+
+namespace {
+
+struct CommandResult {
+  int status;
+  std::string out, err;
+};
+
+CommandResult run_limbwave(const std::string& args) {
+  const fs::path dir = fs::temp_directory_path() / ("limbwave_validate_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string out = (dir / "out.txt").string(), err = (dir / "err.txt").string();
+  const std::string cmd = std::string(LIMBWAVE_BINARY_DIR "/bin/limbwave ") + args + " >" + out + " 2>" + err;
+  const int raw = std::system(cmd.c_str());
+  CommandResult r{WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(out), slurp(err)};
+  fs::remove_all(dir);
+  return r;
+}
+
+}  // namespace
+
+TEST(ValidateCommand, ValidFileExitsZeroWithASummary) {
+  const CommandResult r = run_limbwave("validate " + kFig2);
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("fig2_falling_ball"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("ball: target"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("lost at t = 0.36"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("H3, r = 64 (default), K = 32"), std::string::npos) << r.out;
+  EXPECT_TRUE(r.err.empty()) << r.err;
+}
+
+TEST(ValidateCommand, BrokenFileExitsTwoWithFileLineCol) {
+  const fs::path tmp = fs::temp_directory_path() / ("limbwave_broken_" + std::to_string(::getpid()) + ".yaml");
+  std::string text = slurp(kFig2);
+  // Break the ball's radius on its own line, and point the include at the real limb file.
+  const size_t at = text.find("radius: 0.03}");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 13, "radius: -0.03}");
+  const size_t inc = text.find("../limbs/default.yaml");
+  ASSERT_NE(inc, std::string::npos);
+  text.replace(inc, 21, LIMBWAVE_SOURCE_DIR "/assets/limbs/default.yaml");
+  std::ofstream(tmp) << text;
+  int line = 1;
+  for (size_t i = 0; i < at; ++i) line += text[i] == '\n';
+
+  const CommandResult r = run_limbwave("validate " + tmp.string());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find(tmp.string() + ":" + std::to_string(line) + ":"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("objects.ball.shape.radius must be > 0 m"), std::string::npos) << r.err;
+
+  // --set repairs it, and a valid and an invalid file together still exit 2.
+  EXPECT_EQ(run_limbwave("validate -q " + tmp.string() + " --set objects.ball.shape.radius=0.03").status, 0);
+  const CommandResult both = run_limbwave("validate -q " + kFig2 + " " + tmp.string());
+  EXPECT_EQ(both.status, 2);
+  EXPECT_TRUE(both.out.empty()) << both.out;
+  fs::remove(tmp);
+}
+
+TEST(ValidateCommand, BadOverrideAndHelp) {
+  const CommandResult r = run_limbwave("validate " + kFig2 + " --set planner.rr=5");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--set:1:9: unknown key 'rr' in planner"), std::string::npos) << r.err;
+  const CommandResult h = run_limbwave("validate --help");
+  EXPECT_EQ(h.status, 0);
+  EXPECT_NE(h.out.find("--set"), std::string::npos);
+  EXPECT_NE(h.out.find("--quiet"), std::string::npos);
+  EXPECT_NE(h.out.find("Exit status"), std::string::npos);
+}
