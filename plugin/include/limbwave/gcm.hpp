@@ -1,0 +1,151 @@
+// The generalized cognitive map (paper §IV): the wave explores the handspace from the limb's
+// configuration, freezes effective objects where its front meets extended objects (eqs. 22–23),
+// and leaves the arrival-time field G = {b_I} (eq. 21) whose descent is a timed, collision-free
+// path to the target.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "limbwave/extended.hpp"
+#include "limbwave/lattice.hpp"
+#include "limbwave/wave.hpp"
+
+namespace limbwave {
+
+enum class StopReason { horizon, front_died, covered, step_limit };
+enum class PlanStatus { ok, no_target, start_invalid, start_in_collision };
+const char* stop_reason_name(StopReason s);
+const char* plan_status_name(PlanStatus s);
+
+/// Cell flags (GcmWorkspace::flag).
+enum : uint8_t { kCellOpen = 1, kCellFrozen = 2, kCellSource = 4 };
+
+/// Preallocated mutable state of one planner; every per-cell array is flat over the lattice box
+/// (nz × ny × nx, see Lattice). Allocated once, reused by every plan: the step loop allocates
+/// nothing.
+struct GcmWorkspace {
+  explicit GcmWorkspace(const Lattice& lat);
+  std::vector<float> u, un;            ///< membrane potential (ping-pong buffers); 0 on Ω
+  std::vector<float> b;                ///< τ at which u first reached u_th; +inf if never (G, eq. 21)
+  std::vector<float> cs;               ///< Σ_taps w_J over the conducting neighbours J (Neumann)
+  std::vector<float> q;                ///< q_I of eq. (19): 1 where the cell evolves (open, not L, not Ω)
+  std::vector<float> ufreeze;          ///< u of each frozen cell when it joined Ω (pictures)
+  std::vector<uint8_t> flag;           ///< kCellOpen | kCellFrozen | kCellSource
+  std::vector<uint8_t> cls;            ///< CellClass of frozen cells (free elsewhere)
+  std::vector<int16_t> obj;            ///< object that froze the cell (kGroundObject, or −1)
+  std::vector<int32_t> freeze_step;    ///< step n at which the cell joined Ω, −1 if never
+  std::vector<uint32_t> stamp;         ///< per cell: last step it was put on the front list
+  std::vector<uint32_t> plane_stamp;   ///< per plane cell (ny × nx): step of the cached arm query
+  std::vector<int16_t> plane_arm;      ///< cached arm (upper arm + forearm) touch: object or −1
+  // Tiles: 8 cells along x (one AVX2 register); each (j, k) row keeps `words` 64-bit masks of
+  // its tiles.
+  int ntx = 0, words = 1;
+  std::vector<uint64_t> row_active, row_changed;  ///< (nz × ny × words) tile masks
+  std::vector<uint32_t> row_stamp;
+  std::vector<uint32_t> rows, rows_next, rows_changed;  ///< row lists
+  std::vector<uint32_t> front, front_next;    ///< cells on the front (u ∈ [0.4, 0.7], not frozen)
+  std::vector<uint32_t> frozen_now;           ///< cells frozen in the current step
+  size_t bytes() const;
+};
+
+/// How build_gcm runs (results never depend on these).
+struct GcmOptions {
+  bool full_sweep = false;  ///< step every tile every step (the banded solver's own cross-check)
+};
+
+struct GcmInput {
+  Vec2 xh0{0, 0};      ///< start wrist position, m
+  double alpha0 = 0;   ///< start wrist angle, rad (ignored in H2: α* is used)
+  double horizon = 1;  ///< stop the wave at this real time (s, plan-relative)
+  int max_steps = 20000;
+};
+
+struct GcmInfo {
+  StopReason stop = StopReason::horizon;
+  int steps = 0;
+  double tau_end = 0;
+  double h = 0;                ///< mental-time step used
+  TimeMap map;                 ///< τ → plan-relative real time
+  double gamma_eff = 0;        ///< α coupling used
+  size_t start_cell = Lattice::npos;
+  size_t source_cells = 0, reached = 0, n_target = 0, n_obstacle = 0, queries = 0;
+  size_t cell_updates = 0;     ///< cell updates of eq. (19) actually computed
+  double build_ms = 0;
+};
+
+/// Runs the wave from (xh0, α0) with the extended objects of `ext` (plan-relative times) until the
+/// horizon, the front dies out or covers the lattice. Fills ws; never throws on a valid lattice.
+GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibration& cal,
+                  const GcmInput& in, ExtendedObjects& ext, GcmWorkspace& ws, const GcmOptions& opt = {});
+
+struct PathPoint {
+  double t = 0;        ///< plan-relative time, s
+  Vec2 xh{0, 0};       ///< wrist, m
+  double alpha = 0;    ///< rad
+  JointVec q = JointVec::Zero();
+};
+
+struct Trajectory {
+  std::vector<PathPoint> points;  ///< from the start (t = 0) to the contact, t increasing
+  size_t target_cell = Lattice::npos;
+  int target_object = -1;
+  double contact_time = 0;        ///< plan-relative, s
+  double hand_angle = 0;          ///< absolute hand direction at contact, rad
+  /// Joint angles and speeds at plan-relative time t (held at the end after the contact).
+  void sample(double t, JointVec& q, JointVec& qd) const;
+  double duration() const { return points.empty() ? 0.0 : points.back().t; }
+};
+
+struct Plan {
+  PlanStatus status = PlanStatus::no_target;
+  std::string reason;  ///< why there is no trajectory (empty when ok)
+  Trajectory trajectory;
+  GcmInfo info;
+  double margin_used = 0;  ///< obstacle margin of this plan (less than asked when the start is close), m
+  bool ok() const { return status == PlanStatus::ok; }
+};
+
+/// Σ of the stencil weights over the neighbours of cell i that conduct (conducts[j] != 0), in the
+/// solver's fixed order; gamma is the α weight. Exposed for the reference solver in the tests.
+float conduction_sum(const Lattice& lat, const std::vector<uint8_t>& conducts, size_t i, StencilKind st, float gamma);
+
+/// The effective-target cell the policy prefers, or Lattice::npos when Ω has no target.
+size_t choose_target(const Lattice& lat, const GcmWorkspace& ws, const PlannerSettings& ps, const JointVec& q0);
+
+/// Descends G from the target cell to the start with sub-cell (multi-linear) interpolation; the
+/// points carry their real arrival times. Empty points if the descent fails.
+Trajectory descend(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& info, size_t target_cell,
+                   const Vec2& xh0, double alpha0);
+
+/// The whole planner of one limb and one lattice: lattice, calibration and workspace are built
+/// once; plan() reuses them.
+class GcmPlanner {
+ public:
+  GcmPlanner(const LimbModel& model, const PlannerSettings& ps);
+  /// Plans from configuration q0 against objects anchored at this instant (see advance()).
+  Plan plan(const JointVec& q0, const std::vector<Object>& objects, double gravity, double horizon,
+            double ground_z = -std::numeric_limits<double>::infinity());
+  const Lattice& lattice() const { return lat_; }
+  const GcmWorkspace& workspace() const { return ws_; }
+  const FrontCalibration& calibration() const { return *cal_; }
+  const WaveConfig& config() const { return cfg_; }
+  const PlannerSettings& settings() const { return ps_; }
+  const LimbModel& model() const { return model_; }
+
+ private:
+  LimbModel model_;
+  PlannerSettings ps_;
+  Lattice lat_;
+  WaveConfig cfg_;
+  const FrontCalibration* cal_;
+  GcmWorkspace ws_;
+};
+
+/// WaveConfig of the planner settings for a lattice (γ from the corrected eq. 20).
+WaveConfig wave_config(const PlannerSettings& ps, const Lattice& lat);
+/// LatticeSpec of the planner settings (r = 0 → the space's default).
+LatticeSpec lattice_spec(const PlannerSettings& ps);
+
+}  // namespace limbwave

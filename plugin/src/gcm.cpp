@@ -1,0 +1,639 @@
+#include "limbwave/gcm.hpp"
+
+#include "wave_kernel.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+namespace limbwave {
+
+namespace {
+constexpr float kInf = std::numeric_limits<float>::infinity();
+}
+
+const char* stop_reason_name(StopReason s) {
+  switch (s) {
+    case StopReason::horizon: return "horizon";
+    case StopReason::front_died: return "front died out";
+    case StopReason::covered: return "lattice covered";
+    case StopReason::step_limit: return "step limit";
+  }
+  return "?";
+}
+
+const char* plan_status_name(PlanStatus s) {
+  switch (s) {
+    case PlanStatus::ok: return "ok";
+    case PlanStatus::no_target: return "no effective target";
+    case PlanStatus::start_invalid: return "start outside the handspace";
+    case PlanStatus::start_in_collision: return "start in collision";
+  }
+  return "?";
+}
+
+GcmWorkspace::GcmWorkspace(const Lattice& lat) {
+  const size_t n = lat.size();
+  u.assign(n, 0.f);
+  un.assign(n, 0.f);
+  b.assign(n, kInf);
+  cs.assign(n, 0.f);
+  q.assign(n, 0.f);
+  ufreeze.assign(n, 0.f);
+  flag.assign(n, 0);
+  cls.assign(n, 0);
+  obj.assign(n, -1);
+  freeze_step.assign(n, -1);
+  stamp.assign(n, 0);
+  plane_stamp.assign(lat.plane_size(), 0);
+  plane_arm.assign(lat.plane_size(), -1);
+  ntx = lat.nx() / kTile;  // rows are padded to a multiple of kTile
+  words = (ntx + 63) / 64;
+  if (words > 64) throw std::invalid_argument("lattice too wide for the wave solver (r > 16000)");
+  const size_t nrows = static_cast<size_t>(lat.ny()) * lat.nz();
+  row_active.assign(nrows * words, 0);
+  row_changed.assign(nrows * words, 0);
+  row_stamp.assign(nrows, 0);
+  rows.reserve(nrows);
+  rows_next.reserve(nrows);
+  rows_changed.reserve(nrows);
+  front.reserve(lat.count_open());
+  front_next.reserve(lat.count_open());
+  frozen_now.reserve(lat.count_open());
+}
+
+size_t GcmWorkspace::bytes() const {
+  return (u.capacity() + un.capacity() + b.capacity() + cs.capacity() + q.capacity() + ufreeze.capacity()) * 4 +
+         flag.capacity() + cls.capacity() + obj.capacity() * 2 + freeze_step.capacity() * 4 + stamp.capacity() * 4 +
+         plane_stamp.capacity() * 4 + plane_arm.capacity() * 2 + (row_active.capacity() + row_changed.capacity()) * 8 +
+         (row_stamp.capacity() + rows.capacity() + rows_next.capacity() + rows_changed.capacity()) * 4 +
+         (front.capacity() + front_next.capacity() + frozen_now.capacity()) * 4;
+}
+
+LatticeSpec lattice_spec(const PlannerSettings& ps) {
+  return {ps.space, ps.r > 0 ? ps.r : default_r(ps.space), ps.K, ps.alpha_star};
+}
+
+WaveConfig wave_config(const PlannerSettings& ps, const Lattice& lat) {
+  WaveConfig c;
+  c.stencil = ps.stencil;
+  c.d0 = ps.d0;
+  c.h = ps.h;
+  c.u_th = ps.u_th;
+  c.gamma = lat.gamma();
+  c.start_radius = ps.start_radius;
+  return c;
+}
+
+namespace {
+
+inline bool in_transition(float u) { return u > 0.02f && u < 0.98f; }
+
+}  // namespace
+
+float conduction_sum(const Lattice& lat, const std::vector<uint8_t>& conducts, size_t i, StencilKind st,
+                     float gamma) {
+  // Same grouping as step_body: axial, diagonal, α; each group summed in a fixed order.
+  const long sy = static_cast<long>(lat.stride_y()), sz = static_cast<long>(lat.stride_z());
+  const bool iso = st == StencilKind::isotropic;
+  const float wa = iso ? 2.f / 3.f : 1.f, wd = iso ? 1.f / 6.f : 0.f;
+  auto c = [&](long o) { return conducts[i + o] ? 1.f : 0.f; };
+  float s = wa * (c(1) + c(-1) + c(sy) + c(-sy));
+  if (iso) s += wd * (c(1 + sy) + c(1 - sy) + c(-1 + sy) + c(-1 - sy));
+  if (lat.h3()) s += gamma * (c(sz) + c(-sz));
+  return s;
+}
+
+GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibration& cal, const GcmInput& in,
+                  ExtendedObjects& ext, GcmWorkspace& ws, const GcmOptions& opt) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  GcmInfo info;
+  info.map = TimeMap{0.0, cal.tau_offset, cal.v_radial, lat.cell_m(), lat.model().c};
+  info.gamma_eff = lat.h3() ? cal.gamma_eff : 0.0;
+  info.h = cfg.h;
+  const auto& open = lat.open();
+  const size_t n = lat.size();
+  const int nx = lat.nx(), ny = lat.ny(), nz = lat.nz(), ntx = ws.ntx, W = ws.words;
+  const long sy = static_cast<long>(lat.stride_y()), sz = static_cast<long>(lat.stride_z());
+  const bool iso = cfg.stencil == StencilKind::isotropic;
+  const float wz = static_cast<float>(info.gamma_eff);
+  std::fill(ws.u.begin(), ws.u.end(), 0.f);
+  std::fill(ws.b.begin(), ws.b.end(), kInf);
+  std::fill(ws.cls.begin(), ws.cls.end(), 0);
+  std::fill(ws.obj.begin(), ws.obj.end(), -1);
+  std::fill(ws.freeze_step.begin(), ws.freeze_step.end(), -1);
+  std::fill(ws.stamp.begin(), ws.stamp.end(), 0);
+  std::fill(ws.plane_stamp.begin(), ws.plane_stamp.end(), 0);
+  std::fill(ws.row_active.begin(), ws.row_active.end(), 0);
+  std::fill(ws.row_changed.begin(), ws.row_changed.end(), 0);
+  std::fill(ws.row_stamp.begin(), ws.row_stamp.end(), 0);
+  for (size_t i = 0; i < n; ++i) {
+    ws.flag[i] = open[i] ? kCellOpen : 0;
+    ws.q[i] = open[i] ? 1.f : 0.f;
+  }
+  for (size_t i = 0; i < n; ++i) ws.cs[i] = open[i] ? conduction_sum(lat, open, i, cfg.stencil, wz) : 0.f;
+
+  // Tile bookkeeping: a tile is stepped when it or one of its 26 neighbour tiles changed in the
+  // previous step; otherwise its update would reproduce its values exactly (all inputs equal).
+  const int kp_lo = lat.h3() ? 1 : 0, kp_hi = lat.h3() ? nz - 2 : 0;
+  // Bits of the last mask word that are real tiles.
+  const uint64_t last_word = (ntx % 64) ? ((1ull << (ntx % 64)) - 1) : ~0ull;
+  auto row_of = [&](size_t idx) { return static_cast<uint32_t>(idx / nx); };
+  auto changed_at = [&](size_t idx) {
+    const uint32_t r = row_of(idx);
+    const size_t t = (idx % nx) / kTile;
+    uint64_t* rc = &ws.row_changed[static_cast<size_t>(r) * W];
+    bool any = false;
+    for (int w = 0; w < W; ++w) any |= rc[w] != 0;
+    if (!any) ws.rows_changed.push_back(r);
+    rc[t / 64] |= 1ull << (t % 64);
+  };
+  uint32_t gen = 1;  // row_stamp generation of rows_next
+  auto spread_changes = [&]() {
+    ws.rows_next.clear();
+    ++gen;
+    for (uint32_t r : ws.rows_changed) {
+      uint64_t* rc = &ws.row_changed[static_cast<size_t>(r) * W];
+      uint64_t sm[64] = {};  // spread masks (W ≤ 64 words: rows up to 32768 cells)
+      for (int w = 0; w < W; ++w) {
+        const uint64_t m = rc[w];
+        const uint64_t carry_in = w > 0 ? rc[w - 1] >> 63 : 0, carry_out = w + 1 < W ? rc[w + 1] << 63 : 0;
+        sm[w] = m | (m << 1) | (m >> 1) | carry_in | carry_out;
+      }
+      sm[W - 1] &= last_word;
+      for (int w = 0; w < W; ++w) rc[w] = 0;
+      const int jp = static_cast<int>(r % ny), kp = static_cast<int>(r / ny);
+      for (int dk = -1; dk <= 1; ++dk) {
+        const int k = kp + dk;
+        if (k < kp_lo || k > kp_hi) continue;
+        for (int dj = -1; dj <= 1; ++dj) {
+          const int j = jp + dj;
+          if (j < 1 || j > ny - 2) continue;
+          const uint32_t rr = static_cast<uint32_t>(k) * ny + j;
+          uint64_t* ra = &ws.row_active[static_cast<size_t>(rr) * W];
+          if (ws.row_stamp[rr] != gen) {
+            ws.row_stamp[rr] = gen;
+            for (int w = 0; w < W; ++w) ra[w] = 0;
+            ws.rows_next.push_back(rr);
+          }
+          for (int w = 0; w < W; ++w) ra[w] |= sm[w];
+        }
+      }
+    }
+    ws.rows_changed.clear();
+  };
+  auto sweep_all = [&]() {
+    ws.rows.clear();
+    for (int k = kp_lo; k <= kp_hi; ++k)
+      for (int j = 1; j <= ny - 2; ++j) {
+        const uint32_t rr = static_cast<uint32_t>(k) * ny + j;
+        ws.rows.push_back(rr);
+        for (int w = 0; w < W; ++w) ws.row_active[static_cast<size_t>(rr) * W + w] = w + 1 < W ? ~0ull : last_word;
+      }
+  };
+
+  // The start spheroid L: radius R0 cells in x, R0·√γ levels in α (the ellipsoid of eq. 17).
+  const double alpha0 = lat.h3() ? in.alpha0 : lat.spec().alpha_star;
+  const size_t s0 = lat.nearest(in.xh0, alpha0);
+  if (s0 == Lattice::npos || !open[s0]) return info;
+  info.start_cell = s0;
+  const Vec3 g0 = lat.to_grid(in.xh0, alpha0);
+  const double R0 = cfg.start_radius, Ra = lat.h3() ? std::max(R0 * std::sqrt(cal.gamma_model), 0.5) : 0.0;
+  const int rx = static_cast<int>(std::ceil(R0)) + 1, rz = lat.h3() ? static_cast<int>(std::ceil(Ra)) + 1 : 0;
+  const long i0 = std::lround(g0.x()), j0 = std::lround(g0.y()), k0 = std::lround(g0.z());
+  auto mark_source = [&](size_t idx) {
+    ws.u[idx] = 1.f;
+    ws.b[idx] = 0.f;
+    ws.q[idx] = 0.f;
+    ws.flag[idx] |= kCellSource;
+    changed_at(idx);
+  };
+  mark_source(s0);
+  for (long k = k0 - rz; k <= k0 + rz; ++k)
+    for (long j = j0 - rx; j <= j0 + rx; ++j)
+      for (long i = i0 - rx; i <= i0 + rx; ++i) {
+        if (i < 0 || j < 0 || k < 0 || i >= nx || j >= ny || k >= nz) continue;
+        const size_t idx = (static_cast<size_t>(k) * ny + j) * nx + i;
+        if (!open[idx] || (ws.flag[idx] & kCellSource)) continue;
+        const double dx = (i - g0.x()) / R0, dy = (j - g0.y()) / R0, dz = lat.h3() ? (k - g0.z()) / Ra : 0.0;
+        if (dx * dx + dy * dy + dz * dz <= 1.0) mark_source(idx);
+      }
+  size_t updatable = 0;
+  for (size_t idx = 0; idx < n; ++idx) {
+    if (ws.flag[idx] & kCellSource) ++info.source_cells;
+    else if (ws.flag[idx] & kCellOpen) ++updatable;
+  }
+  std::copy(ws.u.begin(), ws.u.end(), ws.un.begin());
+  spread_changes();
+  std::swap(ws.rows, ws.rows_next);
+  if (opt.full_sweep) sweep_all();
+
+  const StepFn step_fn = wave_step_fn(iso, lat.h3());
+  const float wa = iso ? 2.f / 3.f : 1.f, wd = iso ? 1.f / 6.f : 0.f;
+  const float h = static_cast<float>(cfg.h), d0 = static_cast<float>(cfg.d0), th = static_cast<float>(cfg.u_th);
+  const float flo = static_cast<float>(cfg.front_lo), fhi = static_cast<float>(cfg.front_hi);
+  const float snap = static_cast<float>(cfg.snap);
+  const KernelParams kp{h, d0, wa, wd, wz, snap, flo, fhi, th};
+  const size_t ps = lat.plane_size();
+  size_t unreached = updatable;
+  long transition = 0;
+  ws.front.clear();
+  float* cur = ws.u.data();
+  float* nxt = ws.un.data();
+  int step = 0;
+  for (step = 1; step <= in.max_steps; ++step) {
+    const uint32_t st = static_cast<uint32_t>(step);
+    const float tau_prev = h * static_cast<float>(step - 1);
+    ws.front_next.clear();
+    // Eq. (19) on every active tile, then, per tile while it is in cache: did it change, which
+    // cells crossed u_th (eq. 21) and which lie on the front.
+    for (uint32_t r : ws.rows) {
+      for (int w = 0; w < W; ++w) {
+        uint64_t& am = ws.row_active[static_cast<size_t>(r) * W + w];
+        const uint64_t m = am;
+        am = 0;
+        if (!m) continue;
+        const size_t base = static_cast<size_t>(r) * nx + static_cast<size_t>(w) * 64 * kTile;
+        const RowScan sc = step_fn(cur, nxt, ws.cs.data(), ws.q.data(), base, m, sy, sz, kp);
+        info.cell_updates += static_cast<size_t>(__builtin_popcountll(m)) * kTile;
+        transition += sc.transition;
+        if (sc.changed) {
+          uint64_t* rc = &ws.row_changed[static_cast<size_t>(r) * W];
+          bool any = false;
+          for (int x = 0; x < W; ++x) any |= rc[x] != 0;
+          if (!any) ws.rows_changed.push_back(r);
+          rc[w] |= sc.changed;
+        }
+        // Scalar work only where a cell crossed u_th or sits on the front.
+        for (uint64_t a = sc.attention; a; a &= a - 1) {
+          const size_t t0 = base + static_cast<size_t>(__builtin_ctzll(a)) * kTile;
+          for (size_t idx = t0; idx < t0 + kTile; ++idx) {
+            if (ws.q[idx] == 0.f) continue;
+            const float pa = cur[idx], c = nxt[idx];
+            if (ws.b[idx] == kInf && c >= th && pa < th) {
+              ws.b[idx] = tau_prev + h * (th - pa) / (c - pa);
+              --unreached;
+            }
+            if (c >= flo && c <= fhi && ws.stamp[idx] != st) {
+              ws.stamp[idx] = st;
+              ws.front_next.push_back(static_cast<uint32_t>(idx));
+            }
+          }
+        }
+      }
+    }
+    std::swap(cur, nxt);
+    // Front cells in tiles that did not change this step are still on the front.
+    for (uint32_t idx : ws.front) {
+      if (ws.stamp[idx] == st || ws.q[idx] == 0.f) continue;
+      const float c = cur[idx];
+      if (c >= flo && c <= fhi) {
+        ws.stamp[idx] = st;
+        ws.front_next.push_back(idx);
+      }
+    }
+    std::swap(ws.front, ws.front_next);
+    const bool any_transition = transition > 0, covered = unreached == 0;
+
+    // Effective objects (eq. 22): front cells occupied by an extended object at this step's real
+    // time join Ω and freeze; they stop evolving and stop conducting (zero flux).
+    const double tau = cfg.h * step, treal = info.map.t(tau);
+    ext.set_time(treal);
+    ws.frozen_now.clear();
+    for (uint32_t idx : ws.front) {
+      ++info.queries;
+      const size_t p = idx % ps;
+      if (ws.plane_stamp[p] != st) {  // the arm does not depend on α: one query per wrist position
+        ws.plane_stamp[p] = st;
+        const LimbPose lp = lat.pose(idx);
+        ws.plane_arm[p] = static_cast<int16_t>(ext.arm_touch(lp.elbow, lp.wrist));
+      }
+      Touch tc;
+      if (ws.plane_arm[p] != -1) {
+        tc = {CellClass::obstacle, ws.plane_arm[p]};
+      } else {
+        const LimbPose lp = lat.pose(idx);
+        tc = ext.hand_touch(lp.wrist, lp.tip);
+        if (tc.cls == CellClass::free) continue;
+      }
+      ws.flag[idx] |= kCellFrozen;
+      ws.ufreeze[idx] = cur[idx];
+      transition -= in_transition(cur[idx]);
+      cur[idx] = 0.f;
+      ws.q[idx] = 0.f;
+      ws.cls[idx] = static_cast<uint8_t>(tc.cls);
+      ws.obj[idx] = static_cast<int16_t>(tc.object);
+      ws.freeze_step[idx] = step;
+      if (ws.b[idx] == kInf) --unreached;
+      (tc.cls == CellClass::target ? info.n_target : info.n_obstacle)++;
+      ws.frozen_now.push_back(idx);
+    }
+    if (!ws.frozen_now.empty()) {
+      // The neighbours of new Ω cells lose a conducting neighbour: recompute their weight sums
+      // (from the flags, in a fixed order, so the result does not depend on freeze order).
+      for (uint32_t idx : ws.frozen_now) changed_at(idx);
+      auto conducts = [&](size_t j) { return (ws.flag[j] & kCellOpen) && !(ws.flag[j] & kCellFrozen); };
+      for (uint32_t idx : ws.frozen_now) {
+        for (int dk = lat.h3() ? -1 : 0; dk <= (lat.h3() ? 1 : 0); ++dk)
+          for (int dj = -1; dj <= 1; ++dj)
+            for (int di = -1; di <= 1; ++di) {
+              const size_t j = idx + dk * sz + dj * sy + di;
+              if (!(ws.flag[j] & kCellOpen) || (ws.flag[j] & kCellFrozen)) continue;
+              float c = wa * (float(conducts(j + 1)) + float(conducts(j - 1)) + float(conducts(j + sy)) +
+                              float(conducts(j - sy)));
+              if (iso)
+                c += wd * (float(conducts(j + 1 + sy)) + float(conducts(j + 1 - sy)) + float(conducts(j - 1 + sy)) +
+                           float(conducts(j - 1 - sy)));
+              if (lat.h3()) c += wz * (float(conducts(j + sz)) + float(conducts(j - sz)));
+              ws.cs[j] = c;
+            }
+      }
+    }
+    spread_changes();
+    std::swap(ws.rows, ws.rows_next);
+    if (opt.full_sweep) sweep_all();
+    info.steps = step;
+    info.tau_end = tau;
+    // No target left to meet (all lost) or past the horizon: the rest cannot change the plan.
+    if (treal >= in.horizon || !ext.target_ahead()) { info.stop = StopReason::horizon; break; }
+    if (!any_transition) { info.stop = StopReason::front_died; break; }
+    if (covered) { info.stop = StopReason::covered; break; }
+  }
+  if (step > in.max_steps) info.stop = StopReason::step_limit;
+  if (cur != ws.u.data()) std::copy(ws.un.begin(), ws.un.end(), ws.u.begin());
+  info.reached = updatable - unreached - info.n_target - info.n_obstacle + info.source_cells;
+  info.build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall0).count();
+  return info;
+}
+
+namespace {
+
+bool valid_cell(const GcmWorkspace& ws, size_t idx) {
+  return (ws.flag[idx] & kCellOpen) && !(ws.flag[idx] & kCellFrozen) && ws.b[idx] != kInf;
+}
+
+// Multi-linear interpolation of b over the valid corners of the cell box around g (weights
+// renormalised over the valid ones); +inf if none is valid.
+double field_at(const Lattice& lat, const GcmWorkspace& ws, const Vec3& g) {
+  const int dims = lat.h3() ? 3 : 2;
+  const int lim[3] = {lat.nx() - 2, lat.ny() - 2, std::max(lat.nz() - 2, 0)};
+  int base[3];
+  double fr[3];
+  for (int a = 0; a < dims; ++a) {
+    const double fl = std::floor(g[a]);
+    base[a] = std::clamp(static_cast<int>(fl), 0, lim[a]);
+    fr[a] = std::clamp(g[a] - base[a], 0.0, 1.0);
+  }
+  if (dims == 2) { base[2] = 0; fr[2] = 0; }
+  double sw = 0, sb = 0;
+  for (int c = 0; c < (1 << dims); ++c) {
+    const int di = c & 1, dj = (c >> 1) & 1, dk = (c >> 2) & 1;
+    const double w = (di ? fr[0] : 1 - fr[0]) * (dj ? fr[1] : 1 - fr[1]) * (dims == 3 ? (dk ? fr[2] : 1 - fr[2]) : 1.0);
+    if (w <= 0) continue;
+    const size_t idx = (static_cast<size_t>(base[2] + dk) * lat.ny() + base[1] + dj) * lat.nx() + base[0] + di;
+    if (!valid_cell(ws, idx)) continue;
+    sw += w;
+    sb += w * ws.b[idx];
+  }
+  return sw > 1e-9 ? sb / sw : std::numeric_limits<double>::infinity();
+}
+
+size_t grid_nearest(const Lattice& lat, const Vec3& g) {
+  const long i = std::lround(g.x()), j = std::lround(g.y()), k = lat.h3() ? std::lround(g.z()) : 0;
+  if (i < 0 || j < 0 || k < 0 || i >= lat.nx() || j >= lat.ny() || k >= lat.nz()) return Lattice::npos;
+  return (static_cast<size_t>(k) * lat.ny() + j) * lat.nx() + i;
+}
+
+Vec3 grid_of(const Lattice& lat, size_t idx) {
+  const size_t ps = lat.plane_size();
+  return Vec3(static_cast<double>(idx % lat.nx()), static_cast<double>((idx % ps) / lat.nx()),
+              static_cast<double>(idx / ps));
+}
+
+// The valid neighbour (26- or 8-neighbourhood) with the smallest b below `below`, or npos.
+size_t best_neighbour(const Lattice& lat, const GcmWorkspace& ws, size_t idx, double below) {
+  const long sx = 1, sy = static_cast<long>(lat.stride_y()), sz = static_cast<long>(lat.stride_z());
+  const int kr = lat.h3() ? 1 : 0;
+  size_t best = Lattice::npos;
+  double bb = below;
+  for (int dk = -kr; dk <= kr; ++dk)
+    for (int dj = -1; dj <= 1; ++dj)
+      for (int di = -1; di <= 1; ++di) {
+        if (!di && !dj && !dk) continue;
+        const long o = di * sx + dj * sy + dk * sz;
+        const long j = static_cast<long>(idx) + o;
+        if (j < 0 || static_cast<size_t>(j) >= lat.size()) continue;
+        if (!valid_cell(ws, j) || ws.b[j] >= bb) continue;
+        bb = ws.b[j];
+        best = static_cast<size_t>(j);
+      }
+  return best;
+}
+
+JointVec ik_clamped(const LimbModel& m, const Vec2& xh, double alpha) {
+  Vec2 x = xh;
+  const double d = x.norm(), lo = std::abs(m.upper_arm - m.forearm), hi = m.upper_arm + m.forearm;
+  if (d > hi) x *= hi / d;
+  if (d < lo && d > 0) x *= lo / d;
+  return inverse_kinematics(m, x, alpha, 1e-9).q;
+}
+
+}  // namespace
+
+size_t choose_target(const Lattice& lat, const GcmWorkspace& ws, const PlannerSettings& ps, const JointVec& q0) {
+  size_t best = Lattice::npos;
+  double k1 = 0, k2 = 0;
+  for (size_t idx = 0; idx < lat.size(); ++idx) {
+    if (!(ws.flag[idx] & kCellFrozen) || ws.cls[idx] != static_cast<uint8_t>(CellClass::target)) continue;
+    const size_t nb = best_neighbour(lat, ws, idx, std::numeric_limits<double>::infinity());
+    if (nb == Lattice::npos) continue;  // nothing to descend from
+    double a = ws.freeze_step[idx], b = ws.b[nb];
+    if (ps.policy == TargetPolicy::kick_angle) {
+      b = a;
+      a = std::abs(wrap_angle(lat.pose(idx).hand_angle - ps.kick_angle));
+    } else if (ps.policy == TargetPolicy::least_effort) {
+      const JointVec q = lat.joints(idx);
+      b = a;
+      a = ps.effort_weights[0] * std::abs(wrap_angle(q[0] - q0[0])) + ps.effort_weights[1] * std::abs(q[1] - q0[1]) +
+          ps.effort_weights[2] * std::abs(q[2] - q0[2]);
+    }
+    if (best == Lattice::npos || a < k1 || (a == k1 && b < k2)) {
+      best = idx;
+      k1 = a;
+      k2 = b;
+    }
+  }
+  return best;
+}
+
+Trajectory descend(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& info, size_t target, const Vec2& xh0,
+                   double alpha0) {
+  Trajectory tr;
+  if (target == Lattice::npos) return tr;
+  const LimbModel& m = lat.model();
+  const bool h3 = lat.h3();
+  const double ge = h3 ? info.gamma_eff : 1.0;
+  tr.target_cell = target;
+  tr.target_object = ws.obj[target];
+  const double tau_c = static_cast<double>(ws.freeze_step[target]) * info.h;
+  tr.contact_time = info.map.t(tau_c);
+  tr.hand_angle = lat.pose(target).hand_angle;
+
+  std::vector<Vec3> pts{grid_of(lat, target)};
+  std::vector<double> taus{tau_c};
+  // First move: to the best reached neighbour (the target cell itself is frozen, b undefined).
+  size_t cur = best_neighbour(lat, ws, target, std::numeric_limits<double>::infinity());
+  if (cur == Lattice::npos) return tr;
+  Vec3 g = grid_of(lat, cur);
+  double B = ws.b[cur];
+  pts.push_back(g);
+  taus.push_back(B);
+  const int max_iter = 20 * (lat.nx() + lat.nz());
+  const double delta = 0.5;
+  for (int it = 0; it < max_iter; ++it) {
+    const size_t near = grid_nearest(lat, g);
+    if (near != Lattice::npos && (ws.flag[near] & kCellSource)) break;
+    // Characteristic direction of the anisotropic eikonal: −D∇b with D = diag(1, 1, γ_eff).
+    Vec3 grad = Vec3::Zero();
+    for (int a = 0; a < (h3 ? 3 : 2); ++a) {
+      Vec3 e = Vec3::Zero();
+      e[a] = delta;
+      const double bp = field_at(lat, ws, g + e), bm = field_at(lat, ws, g - e);
+      if (std::isfinite(bp) && std::isfinite(bm)) grad[a] = (bp - bm) / (2 * delta);
+      else if (std::isfinite(bp)) grad[a] = (bp - B) / delta;
+      else if (std::isfinite(bm)) grad[a] = (B - bm) / delta;
+    }
+    Vec3 d(-grad.x(), -grad.y(), -ge * grad.z());
+    const double dn = std::sqrt(d.x() * d.x() + d.y() * d.y() + (h3 ? d.z() * d.z() / ge : 0.0));
+    bool moved = false;
+    if (dn > 1e-12) {
+      for (double s = 0.35; s > 0.04 && !moved; s *= 0.5) {
+        const Vec3 gn = g + (s / dn) * d;
+        const double Bn = field_at(lat, ws, gn);
+        const size_t nn = grid_nearest(lat, gn);
+        if (nn == Lattice::npos || !(ws.flag[nn] & kCellOpen) || (ws.flag[nn] & kCellFrozen)) continue;
+        if (std::isfinite(Bn) && Bn < B - 1e-7) {
+          g = gn;
+          B = Bn;
+          moved = true;
+        }
+      }
+    }
+    if (!moved) {
+      // Discrete steepest descent from the nearest cell when the interpolated field stalls
+      // (corners of effective objects, the rim).
+      const size_t from = near != Lattice::npos ? near : cur;
+      const size_t nb = best_neighbour(lat, ws, from, std::min(B, valid_cell(ws, from) ? double(ws.b[from]) : B));
+      if (nb == Lattice::npos) return Trajectory{};
+      g = grid_of(lat, nb);
+      B = ws.b[nb];
+      cur = nb;
+    }
+    pts.push_back(g);
+    taus.push_back(B);
+    if (it == max_iter - 1) return Trajectory{};
+  }
+  // Reverse into start → target order with real times; the exact start closes the path at t = 0.
+  tr.points.reserve(pts.size() + 1);
+  PathPoint p0;
+  p0.t = 0;
+  p0.xh = xh0;
+  p0.alpha = h3 ? alpha0 : lat.spec().alpha_star;
+  p0.q = ik_clamped(m, p0.xh, p0.alpha);
+  tr.points.push_back(p0);
+  for (size_t i = pts.size(); i-- > 0;) {
+    PathPoint p;
+    lat.from_grid(pts[i], p.xh, p.alpha);
+    p.t = std::max(info.map.t(taus[i]), tr.points.back().t + 1e-9);
+    p.q = ik_clamped(m, p.xh, p.alpha);
+    // Keep the shoulder continuous along the path (no wrap jumps when the shoulder is continuous).
+    p.q[0] = tr.points.back().q[0] + wrap_angle(p.q[0] - tr.points.back().q[0]);
+    tr.points.push_back(p);
+  }
+  // Inside the start spheroid b is 0 (it is held at u = 1), so the map gives the first points too
+  // early; near a frozen target the last step may be short in τ. A forward pass enforces eq. (17)
+  // exactly: no segment is faster than c in the metric ‖Δx‖² + γ0 Δα².
+  for (size_t i = 1; i < tr.points.size(); ++i) {
+    PathPoint& p = tr.points[i];
+    const PathPoint& a = tr.points[i - 1];
+    const double da = h3 ? p.alpha - a.alpha : 0.0;
+    const double ds = std::sqrt((p.xh - a.xh).squaredNorm() + m.gamma0 * da * da);
+    p.t = std::max(p.t, a.t + ds / m.c);
+  }
+  tr.contact_time = tr.points.back().t;
+  return tr;
+}
+
+void Trajectory::sample(double t, JointVec& q, JointVec& qd) const {
+  qd.setZero();
+  if (points.empty()) { q.setZero(); return; }
+  auto at = [this](double tt) -> JointVec {
+    if (tt <= points.front().t) return points.front().q;
+    if (tt >= points.back().t) return points.back().q;
+    const auto it = std::upper_bound(points.begin(), points.end(), tt, [](double v, const PathPoint& p) { return v < p.t; });
+    const PathPoint& b = *it;
+    const PathPoint& a = *(it - 1);
+    const double s = (tt - a.t) / (b.t - a.t);
+    return a.q + s * (b.q - a.q);
+  };
+  q = at(t);
+  if (t < points.front().t || t >= points.back().t) return;
+  // Velocity over a ±5 ms window: the path's points are a few ms apart and a finite difference
+  // between neighbours would pass their jitter to the motors.
+  const double w = 0.005, ta = std::max(points.front().t, t - w), tb = std::min(points.back().t, t + w);
+  if (tb > ta) qd = (at(tb) - at(ta)) / (tb - ta);
+}
+
+GcmPlanner::GcmPlanner(const LimbModel& model, const PlannerSettings& ps)
+    : model_(model), ps_(ps), lat_(model, lattice_spec(ps)), cfg_(wave_config(ps, lat_)),
+      cal_(&calibrate_front(cfg_, lat_.h3(), lat_.gamma())), ws_(lat_) {}
+
+Plan GcmPlanner::plan(const JointVec& q0, const std::vector<Object>& objects, double gravity, double horizon,
+                      double ground_z) {
+  Plan p;
+  const LimbPose pose0 = forward_kinematics(model_, q0);
+  const double alpha0 = lat_.h3() ? q0[2] : ps_.alpha_star;
+  ExtendedOptions eo;
+  eo.obstacle_margin = 0.0;
+  eo.target_margin = ps_.target_margin;
+  eo.ground_z = ground_z;
+  // A limb that starts closer to an obstacle than the planning margin would find every cell
+  // around the start frozen and could not move at all: keep half of the clearance it has instead.
+  ExtendedObjects probe(model_, objects, gravity, eo);
+  const double clear = probe.clearance(pose0);
+  eo.obstacle_margin = std::min(ps_.obstacle_margin, 0.5 * clear);
+  ExtendedObjects ext(model_, objects, gravity, eo);
+  p.margin_used = eo.obstacle_margin;
+  GcmInput in;
+  in.xh0 = pose0.wrist;
+  in.alpha0 = alpha0;
+  in.horizon = horizon;
+  p.info = build_gcm(lat_, cfg_, *cal_, in, ext, ws_);
+  if (p.info.start_cell == Lattice::npos) {
+    p.status = PlanStatus::start_invalid;
+    p.reason = "the start configuration is not an open lattice cell: " + lat_.why_closed(pose0.wrist, alpha0);
+    return p;
+  }
+  const size_t target = choose_target(lat_, ws_, ps_, q0);
+  std::ostringstream why;
+  if (target == Lattice::npos) {
+    why << "the wave met no target before it stopped (" << stop_reason_name(p.info.stop) << " at t = "
+        << p.info.map.t(p.info.tau_end) << " s; " << p.info.n_obstacle << " effective-obstacle cells)";
+    p.status = PlanStatus::no_target;
+    p.reason = why.str();
+    return p;
+  }
+  p.trajectory = descend(lat_, ws_, p.info, target, pose0.wrist, alpha0);
+  if (p.trajectory.points.empty()) {
+    p.status = PlanStatus::no_target;
+    p.reason = "the descent of G from the chosen target cell did not reach the start";
+    return p;
+  }
+  p.status = PlanStatus::ok;
+  return p;
+}
+
+}  // namespace limbwave
