@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace limbwave {
 
@@ -92,7 +93,8 @@ ExtendedObjects::ExtendedObjects(const LimbModel& model, std::vector<Object> obj
   lost_.resize(objects_.size());
   for (size_t i = 0; i < objects_.size(); ++i) {
     posed_[i].geom = make_geometry(objects_[i].shape);
-    lost_[i] = lost_time(objects_[i], g_);
+    // Only targets are lost (Object::lost_below); an obstacle stays an obstacle wherever it falls.
+    lost_[i] = objects_[i].role == Role::target ? lost_time(objects_[i], g_) : std::numeric_limits<double>::infinity();
   }
   fcl_limb_ = std::make_unique<FclLimb>();
   const double len[3] = {model_.upper_arm, model_.forearm, model_.hand};
@@ -120,7 +122,7 @@ void ExtendedObjects::set_time(double t) {
     p.present = t < lost_[i];
     if (!p.present) continue;
     const ObjectState st = predict(objects_[i], t, g_);
-    p.shape = place(objects_[i].shape, st);
+    place_into(objects_[i].shape, st, p.shape);
     p.cull = p.shape.box.inflated(pad);
     p.tf = pose3(st.position, st.angle);
   }

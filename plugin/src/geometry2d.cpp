@@ -49,13 +49,20 @@ static Vec2 rot(double ang, const Vec2& v) {
 
 PlacedShape place(const Shape& s, const ObjectState& st) {
   PlacedShape p;
+  place_into(s, st, p);
+  return p;
+}
+
+void place_into(const Shape& s, const ObjectState& st, PlacedShape& p) {
   p.type = s.type;
   p.center = st.position;
-  auto bound_points = [&p](const std::vector<Vec2>& pts, double pad) {
-    p.box.lo = p.box.hi = pts.front();
-    for (const Vec2& v : pts) {
-      p.box.lo = p.box.lo.cwiseMin(v);
-      p.box.hi = p.box.hi.cwiseMax(v);
+  p.radius = 0;
+  p.polygon.clear();
+  auto bound_points = [&p](const Vec2* pts, size_t n, double pad) {
+    p.box.lo = p.box.hi = pts[0];
+    for (size_t i = 0; i < n; ++i) {
+      p.box.lo = p.box.lo.cwiseMin(pts[i]);
+      p.box.hi = p.box.hi.cwiseMax(pts[i]);
     }
     p.box = p.box.inflated(pad);
   };
@@ -69,22 +76,22 @@ PlacedShape place(const Shape& s, const ObjectState& st) {
       const Vec2 axis = rot(st.angle, Vec2(0, 0.5 * s.length));
       p.cap_a = st.position - axis;
       p.cap_b = st.position + axis;
-      bound_points({p.cap_a, p.cap_b}, s.radius);
+      const Vec2 ends[2] = {p.cap_a, p.cap_b};
+      bound_points(ends, 2, s.radius);
       break;
     }
     case ShapeType::box: {
       const double hx = 0.5 * s.size.x(), hz = 0.5 * s.size.y();
-      for (const Vec2& c : {Vec2(-hx, -hz), Vec2(hx, -hz), Vec2(hx, hz), Vec2(-hx, hz)})
-        p.polygon.push_back(st.position + rot(st.angle, c));
-      bound_points(p.polygon, 0);
+      const Vec2 corners[4] = {Vec2(-hx, -hz), Vec2(hx, -hz), Vec2(hx, hz), Vec2(-hx, hz)};
+      for (const Vec2& c : corners) p.polygon.push_back(st.position + rot(st.angle, c));
+      bound_points(p.polygon.data(), p.polygon.size(), 0);
       break;
     }
     case ShapeType::polygon:
       for (const Vec2& v : s.vertices) p.polygon.push_back(st.position + rot(st.angle, v));
-      bound_points(p.polygon, 0);
+      bound_points(p.polygon.data(), p.polygon.size(), 0);
       break;
   }
-  return p;
 }
 
 double segment_shape_distance(const Vec2& a, const Vec2& b, const PlacedShape& s) {

@@ -103,17 +103,27 @@ ObjectState predict(const Object& o, double t, double g) {
 double lost_time(const Object& o, double g) {
   const Motion& m = o.motion;
   if (!std::isfinite(o.lost_below)) return std::numeric_limits<double>::infinity();
-  const double z0 = m.position.y() - o.lost_below;  // height above the loss line
+  // Height above the loss line now (for a waypoint path, where the path is at t = 0, not
+  // m.position, which the waypoints override).
+  const double z0 = predict(o, 0.0, g).position.y() - o.lost_below;
   if (z0 < 0) return 0.0;
   if (m.type != MotionType::dynamic) {
-    // Scripted bodies are lost when their predicted centre crosses the line: sample is not needed
-    // for constant velocity; waypoints are rarely targets, handle them by stepping.
+    // Scripted bodies are lost when their predicted centre crosses the line.
     if (m.waypoints.empty()) {
       if (m.velocity.y() >= 0) return std::numeric_limits<double>::infinity();
       return z0 / -m.velocity.y();
     }
-    for (double t = 0; t <= m.waypoints.back().t; t += 1e-3)
-      if (predict(o, t, g).position.y() < o.lost_below) return t;
+    // The path is linear between waypoints and rests at the last one: the first piece (from t = 0
+    // on) that ends below the line crosses it, at the root of its linear height. (Stepping at 1 ms
+    // answered late and missed crossings after the last step.)
+    double ta = 0, za = z0;
+    for (const Waypoint& w : m.waypoints) {
+      if (w.t <= ta) continue;
+      const double zb = w.position.y() - o.lost_below;
+      if (zb < 0) return ta + (w.t - ta) * za / (za - zb);
+      ta = w.t;
+      za = zb;
+    }
     return std::numeric_limits<double>::infinity();
   }
   // z(t) = z0 + vz t − g t²/2 = 0, the later root.

@@ -36,6 +36,8 @@ struct PlacedShape {
 };
 
 PlacedShape place(const Shape& s, const ObjectState& st);
+/// The same into `out`, reusing its storage (no allocation once the polygon capacity suffices).
+void place_into(const Shape& s, const ObjectState& st, PlacedShape& out);
 /// Distance between the segment [a, b] and the placed shape (0 when overlapping), m.
 double segment_shape_distance(const Vec2& a, const Vec2& b, const PlacedShape& s);
 /// Whether a world point lies inside (or on) the placed shape.

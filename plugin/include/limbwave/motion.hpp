@@ -16,7 +16,9 @@ struct ObjectState {
 /// State of `o` at time t (s) after the instant its Motion describes; gravity g (m/s², along −z).
 ObjectState predict(const Object& o, double t, double g);
 
-/// First time ≥ 0 at which a dynamic target falls below its `lost_below` height (s), or +inf.
+/// First time ≥ 0 at which the object's predicted centre falls below its `lost_below` height (s),
+/// or +inf: the exact root for every motion type (ballistic, constant velocity, waypoint path).
+/// Only targets are lost (ExtendedObjects ignores it for obstacles).
 double lost_time(const Object& o, double g);
 
 /// The same object with its Motion re-anchored at time t0 (so predict(shifted, t) = predict(o, t0 + t)).
