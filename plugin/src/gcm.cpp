@@ -357,6 +357,7 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
     if (opt.full_sweep) sweep_all();
     info.steps = step;
     info.tau_end = tau;
+    if (opt.on_step) opt.on_step(step, tau, treal, cur, ws, ext);
     // No target left to meet (all lost) or past the horizon: the rest cannot change the plan.
     if (treal >= in.horizon || !ext.target_ahead()) { info.stop = StopReason::horizon; break; }
     if (!any_transition) { info.stop = StopReason::front_died; break; }
@@ -476,6 +477,7 @@ Trajectory descend(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& in
   const LimbModel& m = lat.model();
   const bool h3 = lat.h3();
   const double ge = h3 ? info.gamma_eff : 1.0;
+  tr.model = m;
   tr.target_cell = target;
   tr.target_object = ws.obj[target];
   const double tau_c = static_cast<double>(ws.freeze_step[target]) * info.h;
@@ -569,7 +571,12 @@ Trajectory descend(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& in
 
 void Trajectory::sample(double t, JointVec& q, JointVec& qd) const {
   qd.setZero();
-  if (points.empty()) { q.setZero(); return; }
+  if (points.empty()) {
+    q.setZero();
+    return;
+  }
+  // Interpolate in handspace, where the path and its speed bound live, then solve the IK: linear
+  // interpolation of joint angles would bow the wrist off the path near the straight-arm singularity.
   auto at = [this](double tt) -> JointVec {
     if (tt <= points.front().t) return points.front().q;
     if (tt >= points.back().t) return points.back().q;
@@ -577,7 +584,9 @@ void Trajectory::sample(double t, JointVec& q, JointVec& qd) const {
     const PathPoint& b = *it;
     const PathPoint& a = *(it - 1);
     const double s = (tt - a.t) / (b.t - a.t);
-    return a.q + s * (b.q - a.q);
+    JointVec qq = ik_clamped(model, a.xh + s * (b.xh - a.xh), a.alpha + s * (b.alpha - a.alpha));
+    qq[0] = a.q[0] + wrap_angle(qq[0] - a.q[0]);  // same branch of the shoulder angle as the path
+    return qq;
   };
   q = at(t);
   if (t < points.front().t || t >= points.back().t) return;
@@ -592,7 +601,7 @@ GcmPlanner::GcmPlanner(const LimbModel& model, const PlannerSettings& ps)
       cal_(&calibrate_front(cfg_, lat_.h3(), lat_.gamma())), ws_(lat_) {}
 
 Plan GcmPlanner::plan(const JointVec& q0, const std::vector<Object>& objects, double gravity, double horizon,
-                      double ground_z) {
+                      double ground_z, const GcmOptions& opt) {
   Plan p;
   const LimbPose pose0 = forward_kinematics(model_, q0);
   const double alpha0 = lat_.h3() ? q0[2] : ps_.alpha_star;
@@ -611,7 +620,7 @@ Plan GcmPlanner::plan(const JointVec& q0, const std::vector<Object>& objects, do
   in.xh0 = pose0.wrist;
   in.alpha0 = alpha0;
   in.horizon = horizon;
-  p.info = build_gcm(lat_, cfg_, *cal_, in, ext, ws_);
+  p.info = build_gcm(lat_, cfg_, *cal_, in, ext, ws_, opt);
   if (p.info.start_cell == Lattice::npos) {
     p.status = PlanStatus::start_invalid;
     p.reason = "the start configuration is not an open lattice cell: " + lat_.why_closed(pose0.wrist, alpha0);

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -53,6 +54,11 @@ struct GcmWorkspace {
 /// How build_gcm runs (results never depend on these).
 struct GcmOptions {
   bool full_sweep = false;  ///< step every tile every step (the banded solver's own cross-check)
+  /// Called after every step with the step, its mental and real time, the current u (flat, like
+  /// every workspace array) and the extended objects posed at that time (pictures, analysis).
+  std::function<void(int step, double tau, double t, const float* u, const GcmWorkspace& ws,
+                     const ExtendedObjects& ext)>
+      on_step;
 };
 
 struct GcmInput {
@@ -93,6 +99,7 @@ struct Trajectory {
   int target_object = -1;
   double contact_time = 0;        ///< plan-relative, s
   double hand_angle = 0;          ///< absolute hand direction at contact, rad
+  LimbModel model;                ///< the limb the path was planned for (sample() solves its IK)
   /// Joint angles and speeds at plan-relative time t (held at the end after the contact).
   void sample(double t, JointVec& q, JointVec& qd) const;
   double duration() const { return points.empty() ? 0.0 : points.back().t; }
@@ -126,7 +133,7 @@ class GcmPlanner {
   GcmPlanner(const LimbModel& model, const PlannerSettings& ps);
   /// Plans from configuration q0 against objects anchored at this instant (see advance()).
   Plan plan(const JointVec& q0, const std::vector<Object>& objects, double gravity, double horizon,
-            double ground_z = -std::numeric_limits<double>::infinity());
+            double ground_z = -std::numeric_limits<double>::infinity(), const GcmOptions& opt = {});
   const Lattice& lattice() const { return lat_; }
   const GcmWorkspace& workspace() const { return ws_; }
   const FrontCalibration& calibration() const { return *cal_; }

@@ -1,0 +1,509 @@
+// The GCM: the banded solver against a straightforward reference, obstacles, causality, timed
+// trajectories checked kinematically, the paper's figure outcomes, determinism, no allocation.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <new>
+#include <queue>
+#include <random>
+
+#include "gcm_fixtures.hpp"
+#include "limbwave/gcm.hpp"
+
+using namespace limbwave;
+using namespace limbwave::fixtures;
+
+// ---- allocation counting (for the no-allocation-in-the-step-loop test) ----
+namespace {
+std::atomic<bool> g_count{false};
+std::atomic<long> g_allocs{0};
+}  // namespace
+// The replacements pair malloc with free, which GCC cannot see through: silence that one warning.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void* operator new(std::size_t n) {
+  if (g_count.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
+
+namespace {
+
+// ---- the straightforward reference solver: every cell, every step, nothing skipped ----
+struct Reference {
+  std::vector<float> b;
+  std::vector<uint8_t> frozen, cls;
+  std::vector<int32_t> freeze_step;
+  int steps = 0;
+};
+
+Reference reference_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibration& cal, const Vec2& xh0,
+                        double alpha0, ExtendedObjects& ext, double horizon, int max_steps = 20000) {
+  const size_t n = lat.size();
+  const auto& open = lat.open();
+  const bool h3 = lat.h3(), iso = cfg.stencil == StencilKind::isotropic;
+  const long sy = static_cast<long>(lat.stride_y()), sz = static_cast<long>(lat.stride_z());
+  const float ge = h3 ? static_cast<float>(cal.gamma_eff) : 0.f;
+  const float wa = iso ? 2.f / 3.f : 1.f, wd = iso ? 1.f / 6.f : 0.f;
+  const float h = static_cast<float>(cfg.h), d0 = static_cast<float>(cfg.d0), th = static_cast<float>(cfg.u_th);
+  const float snap = static_cast<float>(cfg.snap), flo = static_cast<float>(cfg.front_lo), fhi = static_cast<float>(cfg.front_hi);
+  Reference R;
+  R.b.assign(n, INFINITY);
+  R.frozen.assign(n, 0);
+  R.cls.assign(n, 0);
+  R.freeze_step.assign(n, -1);
+  std::vector<float> u(n, 0.f), un(n, 0.f), q(n, 0.f), cs(n, 0.f);
+  std::vector<uint8_t> src(n, 0);
+  auto conducts = [&](size_t j) { return open[j] && !R.frozen[j]; };
+  auto csum = [&](size_t j) {
+    float c = wa * (float(conducts(j + 1)) + float(conducts(j - 1)) + float(conducts(j + sy)) + float(conducts(j - sy)));
+    if (iso) c += wd * (float(conducts(j + 1 + sy)) + float(conducts(j + 1 - sy)) + float(conducts(j - 1 + sy)) + float(conducts(j - 1 - sy)));
+    if (h3) c += ge * (float(conducts(j + sz)) + float(conducts(j - sz)));
+    return c;
+  };
+  for (size_t i = 0; i < n; ++i) {
+    q[i] = open[i] ? 1.f : 0.f;
+    if (open[i]) cs[i] = csum(i);
+  }
+  // Start spheroid: cells of the open lattice within the ellipsoid, and the nearest cell.
+  const double a0 = h3 ? alpha0 : lat.spec().alpha_star;
+  const Vec3 g0 = lat.to_grid(xh0, a0);
+  const double R0 = cfg.start_radius, Ra = h3 ? std::max(R0 * std::sqrt(cal.gamma_model), 0.5) : 1.0;
+  for (size_t i = 0; i < n; ++i) {
+    if (!open[i]) continue;
+    const size_t ps = lat.plane_size();
+    const double gx = double(i % lat.nx()), gy = double((i % ps) / lat.nx()), gz = double(i / ps);
+    const double dx = (gx - g0.x()) / R0, dy = (gy - g0.y()) / R0, dz = h3 ? (gz - g0.z()) / Ra : 0.0;
+    if (dx * dx + dy * dy + dz * dz <= 1.0) src[i] = 1;
+  }
+  src[lat.nearest(xh0, a0)] = 1;
+  for (size_t i = 0; i < n; ++i)
+    if (src[i]) {
+      u[i] = 1.f;
+      q[i] = 0.f;
+      R.b[i] = 0.f;
+    }
+  const TimeMap map{0.0, cal.tau_offset, cal.v_radial, lat.cell_m(), lat.model().c};
+  for (int step = 1; step <= max_steps; ++step) {
+    for (size_t i = 0; i < n; ++i) {
+      if (!open[i]) {
+        un[i] = u[i];
+        continue;
+      }
+      const float ui = u[i];
+      float lap = wa * (u[i + 1] + u[i - 1] + u[i + sy] + u[i - sy]);
+      if (iso) lap += wd * (u[i + 1 + sy] + u[i + 1 - sy] + u[i - 1 + sy] + u[i - 1 - sy]);
+      if (h3) lap += ge * (u[i + sz] + u[i - sz]);
+      lap -= cs[i] * ui;
+      const float v = ui + q[i] * (h * (wave_f(ui) + d0 * lap));
+      un[i] = v < snap ? 0.f : (v > 1.f - snap ? 1.f : v);
+    }
+    const float tau_prev = h * float(step - 1);
+    for (size_t i = 0; i < n; ++i) {
+      if (q[i] == 0.f) continue;
+      if (R.b[i] == INFINITY && un[i] >= th && u[i] < th) R.b[i] = tau_prev + h * (th - u[i]) / (un[i] - u[i]);
+      u[i] = un[i];
+    }
+    bool transition = false, covered = true;
+    std::vector<size_t> front;
+    for (size_t i = 0; i < n; ++i) {
+      if (q[i] == 0.f) continue;
+      transition |= u[i] > 0.02f && u[i] < 0.98f;
+      covered &= R.b[i] != INFINITY;
+      if (u[i] >= flo && u[i] <= fhi) front.push_back(i);
+    }
+    const double tau = cfg.h * step, t = map.t(tau);
+    ext.set_time(t);
+    std::vector<size_t> now;
+    for (size_t i : front) {
+      const Touch tc = ext.classify(lat.pose(i));
+      if (tc.cls == CellClass::free) continue;
+      R.frozen[i] = 1;
+      R.cls[i] = static_cast<uint8_t>(tc.cls);
+      R.freeze_step[i] = step;
+      u[i] = 0.f;
+      q[i] = 0.f;
+      now.push_back(i);
+    }
+    for (size_t i : now)
+      for (long dk = h3 ? -1 : 0; dk <= (h3 ? 1 : 0); ++dk)
+        for (long dj = -1; dj <= 1; ++dj)
+          for (long di = -1; di <= 1; ++di) {
+            const size_t j = i + dk * sz + dj * sy + di;
+            if (open[j] && !R.frozen[j]) cs[j] = csum(j);
+          }
+    R.steps = step;
+    if (t >= horizon || !ext.target_ahead() || !transition || covered) break;
+  }
+  return R;
+}
+
+struct Case {
+  std::string name;
+  Space space;
+  int r, K;
+  std::vector<Object> objects;
+  JointVec q0;
+  double horizon;
+};
+
+void expect_same_as_reference(const Case& c) {
+  const LimbModel m;
+  PlannerSettings ps;
+  ps.space = c.space;
+  ps.r = c.r;
+  ps.K = c.K;
+  const Lattice lat(m, lattice_spec(ps));
+  const WaveConfig cfg = wave_config(ps, lat);
+  const FrontCalibration& cal = calibrate_front(cfg, lat.h3(), lat.gamma());
+  const LimbPose p0 = forward_kinematics(m, c.q0);
+  ExtendedOptions eo;
+  eo.obstacle_margin = 0.005;
+  ExtendedObjects e1(m, c.objects, 9.81, eo), e2(m, c.objects, 9.81, eo);
+  GcmWorkspace ws(lat);
+  GcmInput in;
+  in.xh0 = p0.wrist;
+  in.alpha0 = c.q0[2];
+  in.horizon = c.horizon;
+  const GcmInfo info = build_gcm(lat, cfg, cal, in, e1, ws);
+  const Reference ref = reference_gcm(lat, cfg, cal, p0.wrist, c.q0[2], e2, c.horizon);
+  ASSERT_EQ(info.steps, ref.steps) << c.name;
+  size_t bad_b = 0, bad_cls = 0;
+  for (size_t i = 0; i < lat.size(); ++i) {
+    if (!lat.open()[i]) continue;
+    if (std::memcmp(&ws.b[i], &ref.b[i], sizeof(float)) != 0) ++bad_b;
+    if (((ws.flag[i] & kCellFrozen) != 0) != (ref.frozen[i] != 0) || ws.cls[i] != ref.cls[i] ||
+        ws.freeze_step[i] != ref.freeze_step[i])
+      ++bad_cls;
+  }
+  EXPECT_EQ(bad_b, 0u) << c.name << ": cells whose b differs from the reference in any bit";
+  EXPECT_EQ(bad_cls, 0u) << c.name << ": cells whose effective-object state differs";
+  EXPECT_GT(info.n_target + info.n_obstacle, 0u) << c.name << " (a case that freezes nothing proves little)";
+}
+
+}  // namespace
+
+TEST(Gcm, BandedSolverIsBitIdenticalToTheStraightforwardReference) {
+  const Fig2 f2;
+  const Fig4 f4;
+  for (const Case& c : {Case{"fig2 H2", Space::H2, 100, 1, f2.objects, f2.q0, f2.horizon},
+                        Case{"fig4 H2", Space::H2, 60, 1, f4.objects, f4.q0, f4.horizon},
+                        Case{"fig2 H3", Space::H3, 32, 16, f2.objects, f2.q0, f2.horizon},
+                        Case{"fig4 H3", Space::H3, 32, 16, f4.objects, f4.q0, f4.horizon}})
+    expect_same_as_reference(c);
+  // Random scenes: a thrown ball and a moving bar.
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> U(-1, 1);
+  for (int n = 0; n < 3; ++n) {
+    Object ball = falling_ball(Vec2(0.3 + 0.3 * U(rng), 0.6 + 0.1 * U(rng)), -0.6);
+    ball.motion.velocity = Vec2(0.5 * U(rng), 0.5 * U(rng));
+    Object bar = box_obstacle(Vec2(0.25 * U(rng), 0.35 + 0.1 * U(rng)), Vec2(0.02, 0.3));
+    bar.motion.type = MotionType::kinematic;
+    bar.motion.velocity = Vec2(0.4 * U(rng), 0.0);
+    bar.motion.angular_velocity = U(rng);
+    expect_same_as_reference(Case{"random " + std::to_string(n), n % 2 ? Space::H3 : Space::H2, n % 2 ? 24 : 50,
+                                  10, {ball, bar}, JointVec(deg2rad(-40), deg2rad(110), 0.2 * U(rng)), 0.5});
+  }
+}
+
+TEST(Gcm, SameInputsGiveBitIdenticalG) {
+  const LimbModel m;
+  PlannerSettings ps;
+  const Fig4 f;
+  GcmPlanner a(m, ps), b(m, ps);
+  const Plan pa = a.plan(f.q0, f.objects, 9.81, f.horizon), pb = b.plan(f.q0, f.objects, 9.81, f.horizon);
+  ASSERT_EQ(a.workspace().b.size(), b.workspace().b.size());
+  EXPECT_EQ(std::memcmp(a.workspace().b.data(), b.workspace().b.data(), a.workspace().b.size() * 4), 0);
+  EXPECT_EQ(a.workspace().cls, b.workspace().cls);
+  const Plan pc = a.plan(f.q0, f.objects, 9.81, f.horizon);  // the reused workspace gives the same too
+  EXPECT_EQ(std::memcmp(a.workspace().b.data(), b.workspace().b.data(), a.workspace().b.size() * 4), 0);
+  EXPECT_EQ(pc.trajectory.points.size(), pa.trajectory.points.size());
+}
+
+TEST(Gcm, TheWaveSlipsAroundAStaticObstacle) {
+  // A wall the limb cannot cross: no cell behind it is reached before the shortest detour around
+  // the effective obstacle allows. The detour is a Dijkstra distance on the 8-neighbour lattice
+  // graph avoiding Ω, which is never shorter than the Euclidean detour by more than 8%.
+  const LimbModel m;
+  PlannerSettings ps;
+  ps.space = Space::H2;
+  ps.r = 80;
+  GcmPlanner pl(m, ps);
+  const std::vector<Object> objs{box_obstacle(Vec2(0.35, -0.05), Vec2(0.02, 0.30), "wall"), falling_ball({5, 5}, -1e9)};
+  const Plan p = pl.plan(JointVec(deg2rad(-70), deg2rad(120), 0), objs, 9.81, 1.0);
+  const Lattice& lat = pl.lattice();
+  const GcmWorkspace& ws = pl.workspace();
+  ASSERT_GT(p.info.n_obstacle, 50u);
+  std::vector<double> dist(lat.size(), INFINITY);
+  using QE = std::pair<double, size_t>;
+  std::priority_queue<QE, std::vector<QE>, std::greater<>> pq;
+  for (size_t i = 0; i < lat.size(); ++i)
+    if (ws.flag[i] & kCellSource) {
+      dist[i] = 0;
+      pq.push({0.0, i});
+    }
+  const long sy = static_cast<long>(lat.stride_y());
+  while (!pq.empty()) {
+    auto [d, i] = pq.top();
+    pq.pop();
+    if (d > dist[i]) continue;
+    for (long dj = -1; dj <= 1; ++dj)
+      for (long di = -1; di <= 1; ++di) {
+        const size_t j = i + dj * sy + di;
+        if (j == i || !lat.open()[j] || (ws.flag[j] & kCellFrozen)) continue;
+        const double nd = d + std::sqrt(double(di * di + dj * dj));
+        if (nd < dist[j]) {
+          dist[j] = nd;
+          pq.push({nd, j});
+        }
+      }
+  }
+  const double v = pl.calibration().v_radial;
+  size_t checked = 0, behind = 0, pockets = 0;
+  double straight_excess = 0;
+  const Vec2 x0 = forward_kinematics(m, JointVec(deg2rad(-70), deg2rad(120), 0)).wrist;
+  for (size_t i = 0; i < lat.size(); ++i) {
+    if (!std::isfinite(ws.b[i]) || (ws.flag[i] & (kCellFrozen | kCellSource))) continue;
+    if (!std::isfinite(dist[i])) {
+      // A cell can be reached just before the Ω cells around it freeze (they conduct while their
+      // u rises to 0.4): a one-cell pocket against Ω, never a region. Every such cell must touch Ω.
+      ++pockets;
+      bool touches = false;
+      for (long dj = -1; dj <= 1; ++dj)
+        for (long di = -1; di <= 1; ++di) touches |= (ws.flag[i + dj * sy + di] & kCellFrozen) != 0;
+      EXPECT_TRUE(touches) << "reached cell " << i << " is cut off from the start but not next to Ω";
+      continue;
+    }
+    ++checked;
+    // b ≥ (detour − start radius)/v, with 8% for the 8-neighbour metric and 1 cell of front width.
+    EXPECT_GE(ws.b[i] * v, (dist[i] / 1.08) - pl.settings().start_radius - 1.0) << i;
+    const double straight = (lat.xh(i) - x0).norm() / lat.cell_m();
+    if (dist[i] > straight * 1.2 + 3) {
+      ++behind;
+      straight_excess = std::max(straight_excess, ws.b[i] * v - straight);
+    }
+  }
+  EXPECT_LT(pockets, checked / 1000 + 1);
+  EXPECT_GT(checked, 1000u);
+  EXPECT_GT(behind, 50u) << "the wall must actually shadow some cells";
+  EXPECT_GT(straight_excess, 5.0) << "cells behind the wall are reached later than a straight line allows";
+}
+
+TEST(Gcm, EffectiveObjectsOnlyFormOnTheFront) {
+  const LimbModel m;
+  PlannerSettings ps;
+  ps.space = Space::H2;
+  ps.r = 60;
+  GcmPlanner pl(m, ps);
+  const JointVec q0(deg2rad(-90), deg2rad(120), 0);  // wrist at (0.26, −0.45), far from the top
+  // (a) A ball that sweeps through the top of the workspace before the front gets there and leaves.
+  Object early = falling_ball({-0.6, 0.55}, -1e9);
+  early.name = "early";
+  early.role = Role::obstacle;
+  early.motion.type = MotionType::kinematic;
+  early.motion.waypoints = {{0.0, Vec2(-0.6, 0.55), 0}, {0.08, Vec2(0.6, 0.55), 0}, {0.09, Vec2(5, 5), 0}};
+  // (b) A ball that arrives at the start region long after the front has passed, and stays.
+  Object late = falling_ball({3.0, -0.45}, -1e9);
+  late.name = "late";
+  late.role = Role::obstacle;
+  late.motion.type = MotionType::kinematic;
+  late.motion.waypoints = {{0.0, Vec2(3.0, -0.40), 0}, {0.5, Vec2(3.0, -0.40), 0}, {0.55, Vec2(0.30, -0.40), 0}};
+  const Object never = falling_ball({6, 6}, -1e9);  // keeps target_ahead() true so the wave runs on
+  for (const Object& o : {early, late}) {
+    const Plan p = pl.plan(q0, {o, never}, 0.0, 0.8);
+    EXPECT_EQ(p.info.n_obstacle, 0u) << o.name;
+    EXPECT_GT(p.info.steps, 100);
+  }
+  // Control: the same ball standing still at the top is met by the front and becomes effective.
+  Object still = early;
+  still.motion.waypoints = {{0.0, Vec2(0.0, 0.55), 0}, {1.0, Vec2(0.0, 0.55), 0}};
+  EXPECT_GT(pl.plan(q0, {still, never}, 0.0, 0.8).info.n_obstacle, 0u);
+}
+
+namespace {
+
+// Executes a trajectory in time against the predicted objects, at 0.25 ms, with the true limb
+// radius (no margins): returns the first hand–target time, forbidden-contact samples, and the
+// peak compound speed of eq. (17).
+struct Execution {
+  double first_target = -1;
+  int forbidden = 0;
+  double vmax = 0;
+};
+
+Execution execute(const LimbModel& m, const Trajectory& tr, const std::vector<Object>& objs, double until) {
+  Execution e;
+  ExtendedObjects ext(m, objs, 9.81, {});
+  JointVec qp;
+  JointVec qd;
+  tr.sample(0, qp, qd);
+  const double dt = 2.5e-4;
+  for (double t = 0; t <= until; t += dt) {
+    JointVec q;
+    tr.sample(t, q, qd);
+    ext.set_time(t);
+    const Touch tc = ext.classify(forward_kinematics(m, q));
+    if (tc.cls == CellClass::obstacle) ++e.forbidden;
+    if (tc.cls == CellClass::target && e.first_target < 0) e.first_target = t;
+    if (t > 0) {
+      const LimbPose a = forward_kinematics(m, qp), b = forward_kinematics(m, q);
+      const double da = q[2] - qp[2];
+      e.vmax = std::max(e.vmax, std::sqrt((b.wrist - a.wrist).squaredNorm() + m.gamma0 * da * da) / dt);
+    }
+    if (e.first_target >= 0) break;
+    qp = q;
+  }
+  return e;
+}
+
+}  // namespace
+
+TEST(Gcm, TrajectoriesPassKinematicValidation) {
+  const LimbModel m;
+  const Fig2 f2;
+  const Fig4 f4;
+  const std::vector<Object> f4_late = f4.at(0.02);
+  struct K {
+    std::string name;
+    Space space;
+    TargetPolicy pol;
+    double kick;
+    const std::vector<Object>* objs;
+    JointVec q0;
+  };
+  for (const K& k : {K{"fig2 H2", Space::H2, TargetPolicy::earliest, 0, &f2.objects, f2.q0},
+                     K{"fig2 H3", Space::H3, TargetPolicy::earliest, 0, &f2.objects, f2.q0},
+                     K{"fig2 H3 kick up-left", Space::H3, TargetPolicy::kick_angle, deg2rad(120), &f2.objects, f2.q0},
+                     K{"fig2 H3 kick right", Space::H3, TargetPolicy::kick_angle, deg2rad(10), &f2.objects, f2.q0},
+                     K{"fig2 H3 least effort", Space::H3, TargetPolicy::least_effort, 0, &f2.objects, f2.q0},
+                     K{"fig4 H3 (map of t = 0.02 s)", Space::H3, TargetPolicy::earliest, 0, &f4_late, f4.q0}}) {
+    PlannerSettings ps;
+    ps.space = k.space;
+    ps.policy = k.pol;
+    ps.kick_angle = k.kick;
+    GcmPlanner pl(m, ps);
+    const Plan p = pl.plan(k.q0, *k.objs, 9.81, 0.6);
+    ASSERT_TRUE(p.ok()) << k.name << ": " << p.reason;
+    const Trajectory& tr = p.trajectory;
+    const Execution e = execute(m, tr, *k.objs, tr.contact_time + 0.05);
+    // The hand touches the target at the trajectory's end time to within what the map resolves:
+    // an effective target is known to one cell (a cell crosses the [0.4, 0.7] band over ≈ one cell
+    // of front travel, cell/c in real time) plus one wave step. It may touch up to one cell more
+    // *earlier*: the last cells of the path were passed by the front just before the ball's image
+    // moved into them, so the ball can already be there when the limb passes (an earlier catch).
+    const double step_s = pl.config().h * p.info.map.seconds_per_tau();
+    const double cell_s = pl.lattice().cell_m() / m.c;
+    EXPECT_GE(e.first_target, 0) << k.name;
+    EXPECT_LE(e.first_target, tr.contact_time + cell_s + step_s) << k.name;
+    EXPECT_GE(e.first_target, tr.contact_time - 2 * cell_s - step_s) << k.name;
+    EXPECT_EQ(e.forbidden, 0) << k.name << ": forbidden contacts along the way (true radius, no margin)";
+    EXPECT_LE(e.vmax, 1.05 * m.c) << k.name << ": eq. (17) speed bound";
+    for (const PathPoint& pt : tr.points) {
+      const size_t c = pl.lattice().nearest(pt.xh, pt.alpha);
+      ASSERT_NE(c, Lattice::npos);
+      EXPECT_FALSE((pl.workspace().flag[c] & kCellFrozen) && pl.workspace().cls[c] == uint8_t(CellClass::obstacle) &&
+                   &pt != &tr.points.back())
+          << k.name << ": the path enters an effective obstacle";
+    }
+  }
+}
+
+TEST(Gcm, ReproducesThePaperFigures) {
+  const LimbModel m;
+  const Fig2 f2;
+  const Fig4 f4;
+  PlannerSettings p2, p3;
+  p2.space = Space::H2;
+  GcmPlanner g2(m, p2), g3(m, p3);
+  // Fig. 2/3: both find a trajectory; H3 offers hand angles at contact over a wider range (Fig. 3C).
+  auto hand_angle_range = [](const GcmPlanner& g) {
+    double lo = 1e9, hi = -1e9;
+    const auto& ws = g.workspace();
+    for (size_t i = 0; i < ws.cls.size(); ++i)
+      if ((ws.flag[i] & kCellFrozen) && ws.cls[i] == uint8_t(CellClass::target)) {
+        const double a = g.lattice().pose(i).hand_angle;
+        lo = std::min(lo, a);
+        hi = std::max(hi, a);
+      }
+    return hi - lo;
+  };
+  ASSERT_TRUE(g2.plan(f2.q0, f2.objects, 9.81, f2.horizon).ok());
+  const double r2 = hand_angle_range(g2);
+  ASSERT_TRUE(g3.plan(f2.q0, f2.objects, 9.81, f2.horizon).ok());
+  const double r3 = hand_angle_range(g3);
+  EXPECT_GT(r3, r2 + deg2rad(20)) << "H2 " << rad2deg(r2) << " deg, H3 " << rad2deg(r3) << " deg";
+  // Fig. 4: H2 finds no trajectory from any start time (the limb holding still until then) — the
+  // contrast is geometric; H3's map of t = 0.02 s has one along which α changes by more than 10°
+  // (its map of t = 0 has none: the front passes the hook region before the ball arrives).
+  for (double t0 = 0; t0 < 0.3; t0 += 0.02) {
+    const Plan a = g2.plan(f4.q0, f4.at(t0), 9.81, f4.horizon - t0);
+    EXPECT_EQ(a.status, PlanStatus::no_target) << "t0 = " << t0 << ": " << a.reason;
+    EXPECT_FALSE(a.reason.empty());
+  }
+  EXPECT_EQ(g3.plan(f4.q0, f4.objects, 9.81, f4.horizon).status, PlanStatus::no_target);
+  const Plan b = g3.plan(f4.q0, f4.at(0.02), 9.81, f4.horizon - 0.02);
+  ASSERT_TRUE(b.ok()) << b.reason;
+  double amin = 1e9, amax = -1e9;
+  for (const PathPoint& p : b.trajectory.points) {
+    amin = std::min(amin, p.alpha);
+    amax = std::max(amax, p.alpha);
+  }
+  EXPECT_GT(amax - amin, deg2rad(10));
+}
+
+TEST(Gcm, KickAnglePolicyChoosesTheHandAngle) {
+  const LimbModel m;
+  const Fig2 f;
+  std::vector<double> got;
+  for (double kick : {10.0, 60.0, 110.0}) {
+    PlannerSettings ps;
+    ps.policy = TargetPolicy::kick_angle;
+    ps.kick_angle = deg2rad(kick);
+    GcmPlanner g(m, ps);
+    const Plan p = g.plan(f.q0, f.objects, 9.81, f.horizon);
+    ASSERT_TRUE(p.ok());
+    got.push_back(p.trajectory.hand_angle);
+  }
+  EXPECT_LT(got[0], got[1]);
+  EXPECT_LT(got[1], got[2]);
+}
+
+TEST(Gcm, NoTargetIsAResultWithAReason) {
+  const LimbModel m;
+  PlannerSettings ps;
+  ps.space = Space::H2;
+  GcmPlanner g(m, ps);
+  const Plan p = g.plan(JointVec(deg2rad(-60), deg2rad(100), 0), {falling_ball({2.0, 0.5}, -0.5)}, 9.81, 0.5);
+  EXPECT_EQ(p.status, PlanStatus::no_target);
+  EXPECT_NE(p.reason.find("no target"), std::string::npos) << p.reason;
+}
+
+TEST(Gcm, StepLoopDoesNotAllocateAndWorkspaceFits64MB) {
+  const LimbModel m;
+  PlannerSettings ps;  // H3, r = 64, K = 32
+  GcmPlanner g(m, ps);
+  EXPECT_LE(g.workspace().bytes(), 64u << 20) << g.workspace().bytes() / (1 << 20) << " MB";
+  const Fig4 f;
+  long during = -1;
+  int calls = 0;
+  GcmOptions opt;
+  opt.on_step = [&](int, double, double, const float*, const GcmWorkspace&, const ExtendedObjects&) {
+    if (calls++ == 0) {
+      g_allocs = 0;
+      g_count = true;  // count from the end of step 1 to the end of the last step
+    } else {
+      during = g_allocs.load();
+    }
+  };
+  const Plan p = g.plan(f.q0, f.at(0.02), 9.81, f.horizon, -std::numeric_limits<double>::infinity(), opt);
+  g_count = false;
+  ASSERT_GT(calls, 100);
+  EXPECT_EQ(during, 0) << "allocations inside the wave's step loop";
+  EXPECT_TRUE(p.ok());
+}
