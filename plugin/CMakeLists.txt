@@ -33,3 +33,26 @@ install(DIRECTORY include/limbwave DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 # The wave kernel: -O3 to vectorise loops of unknown trip count, -fno-trapping-math so the snap
 # selects if-convert; neither changes a computed value (tests/test_gcm.cpp checks bit-identity).
 set_source_files_properties(src/wave_kernel.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-trapping-math")
+
+# ---- controller plugins: shared libraries named limbwave-<name>.so in <build>/plugins ----
+function(limbwave_controller name)
+  cmake_parse_arguments(C "TEST_ONLY" "" "SOURCES;DEFINES" ${ARGN})
+  add_library(ctrl_${name} MODULE ${C_SOURCES})
+  target_link_libraries(ctrl_${name} PRIVATE limbwave::core limbwave::scenario_json limbwave_flags)
+  target_compile_definitions(ctrl_${name} PRIVATE ${C_DEFINES})
+  set_target_properties(ctrl_${name} PROPERTIES PREFIX "" OUTPUT_NAME limbwave-${name}
+                                                LIBRARY_OUTPUT_DIRECTORY ${LIMBWAVE_PLUGIN_BUILD_DIR}
+                                                CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+  if(NOT C_TEST_ONLY)
+    install(TARGETS ctrl_${name} LIBRARY DESTINATION ${LIMBWAVE_PLUGIN_INSTALL_DIR})
+  endif()
+  set_property(GLOBAL APPEND PROPERTY LIMBWAVE_CONTROLLERS ctrl_${name})
+endfunction()
+
+limbwave_controller(gcm-h3 SOURCES controllers/gcm/gcm_controller.cpp DEFINES LIMBWAVE_GCM_SPACE=3)
+limbwave_controller(gcm-h2 SOURCES controllers/gcm/gcm_controller.cpp DEFINES LIMBWAVE_GCM_SPACE=2)
+
+# Test plugins (built into the plugin folder so tests load them by name; never installed).
+limbwave_controller(test-hold TEST_ONLY SOURCES controllers/testing/hold.cpp)
+limbwave_controller(test-wrong-abi TEST_ONLY SOURCES controllers/testing/wrong_abi.cpp)
+limbwave_controller(test-faulty TEST_ONLY SOURCES controllers/testing/faulty.cpp)

@@ -1,0 +1,133 @@
+// The GCM controller (paper §IV) behind the plugin ABI: plans with the wave from the observed
+// state and the predicted object motion, re-plans periodically and whenever the target leaves its
+// prediction, and tracks the timed joint path (position + velocity feed-forward). Built twice:
+// gcm-h3 (bending wrist, H3) and gcm-h2 (rigid wrist at α*, H2).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "limbwave/controller_sdk.hpp"
+#include "limbwave/gcm.hpp"
+
+#ifndef LIMBWAVE_GCM_SPACE
+#error "define LIMBWAVE_GCM_SPACE to 2 or 3"
+#endif
+
+namespace limbwave {
+namespace {
+
+constexpr bool kH3 = LIMBWAVE_GCM_SPACE == 3;
+const char* const kConfigKeys[] = {"replan_period", "retry_period", "replan_tolerance", "commit_time", nullptr};
+
+class GcmController : public sdk::Controller {
+ public:
+  GcmController(const Scenario& s, const char* config) : scene_(s) {
+    const nlohmann::json cfg = sdk::parse_config(config, kConfigKeys);
+    PlannerSettings ps = s.planner;
+    ps.space = kH3 ? Space::H3 : Space::H2;
+    replan_period_ = sdk::config_number(cfg, "replan_period", ps.replan_period);
+    replan_tol_ = sdk::config_number(cfg, "replan_tolerance", ps.replan_tolerance);
+    // Within this time of the planned contact the plan is kept: a new map from a limb already in
+    // motion cannot improve a contact a few cells away, and switching targets then costs catches.
+    commit_ = sdk::config_number(cfg, "commit_time", 0.05);
+    // Without a plan the limb holds still and looks again soon: the wave only meets targets that
+    // enter the region it has not reached yet (the causality principle), so a target that becomes
+    // reachable "behind" the front of one map is found by a later map started from rest.
+    retry_ = sdk::config_number(cfg, "retry_period", 0.02);
+    if (replan_period_ < 0 || replan_tol_ <= 0 || commit_ < 0 || retry_ <= 0)
+      throw sdk::BadInput("replan_period and commit_time must be >= 0, replan_tolerance and retry_period > 0");
+    target_ = s.first_target();
+    if (target_ < 0) throw sdk::BadInput("the scene has no target");
+    planner_ = std::make_unique<GcmPlanner>(s.limb, ps);
+    hold_ = s.initial;
+    if (!kH3) hold_[2] = ps.alpha_star;
+  }
+
+  void step(const lw_observation& obs, lw_command& cmd) override {
+    const double t = obs.t;
+    const JointVec q(obs.q[0], obs.q[1], obs.q[2]);
+    bool want = !has_plan_ ? t + 1e-9 >= next_try_ : false;
+    if (has_plan_ && t < plan_t0_ + plan_.trajectory.contact_time - commit_) {
+      want |= replan_period_ > 0 && t + 1e-9 >= next_try_;
+      want |= target_deviation(obs) > replan_tol_;
+    }
+    if (want) replan(obs, q, cmd);
+    if (has_plan_) {
+      JointVec qt, qdt;
+      plan_.trajectory.sample(t - plan_t0_, qt, qdt);
+      for (int i = 0; i < 3; ++i) {
+        cmd.q[i] = qt[i];
+        cmd.qd[i] = qdt[i];
+      }
+      hold_ = qt;
+      cmd.plan_contact_time = plan_t0_ + plan_.trajectory.contact_time;
+      cmd.n_path = static_cast<int32_t>(path_.size() / 2);
+      cmd.path = path_.data();
+    } else {
+      for (int i = 0; i < 3; ++i) cmd.q[i] = hold_[i];
+    }
+  }
+
+ private:
+  // Distance between the observed target and where the plan predicted it, m (0 without a plan or
+  // when the target is not visible).
+  double target_deviation(const lw_observation& obs) const {
+    for (int32_t k = 0; k < obs.n_objects; ++k) {
+      const lw_object_obs& o = obs.objects[k];
+      if (o.id != target_ || !o.visible) continue;
+      const ObjectState p = predict(plan_objects_[target_], obs.t - plan_t0_, scene_.world.gravity);
+      return (Vec2(o.position[0], o.position[1]) - p.position).norm();
+    }
+    return 0.0;
+  }
+
+  void replan(const lw_observation& obs, const JointVec& q, lw_command& cmd) {
+    std::vector<Object> objs = sdk::objects_from_observation(scene_, obs, has_plan_ ? &plan_objects_ : nullptr, plan_t0_);
+    const double horizon = std::max(0.0, (scene_.planner.horizon > 0 ? std::min(scene_.planner.horizon, scene_.world.duration - obs.t)
+                                                                    : scene_.world.duration - obs.t));
+    JointVec q0 = q;
+    if (!kH3) q0[2] = scene_.planner.alpha_star;
+    const auto w0 = std::chrono::steady_clock::now();
+    Plan p = planner_->plan(q0, objs, scene_.world.gravity, horizon, scene_.world.ground_z);
+    cmd.planned = 1;
+    cmd.plan_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - w0).count();
+    cmd.plan_ok = p.ok();
+    if (!p.ok()) {  // keep following the previous plan, if any; else look again soon
+      next_try_ = obs.t + (has_plan_ ? (replan_period_ > 0 ? replan_period_ : 1e9) : retry_);
+      return;
+    }
+    next_try_ = obs.t + (replan_period_ > 0 ? replan_period_ : 1e9);
+    plan_ = std::move(p);
+    plan_objects_ = std::move(objs);
+    plan_t0_ = obs.t;
+    has_plan_ = true;
+    path_.clear();
+    for (const PathPoint& pt : plan_.trajectory.points) {
+      const Vec2 tip = forward_kinematics(scene_.limb, pt.q).tip;
+      path_.push_back(tip.x());
+      path_.push_back(tip.y());
+    }
+  }
+
+  Scenario scene_;
+  int target_ = -1;
+  double replan_period_ = 0.1, replan_tol_ = 0.02, commit_ = 0.05, retry_ = 0.02;
+  std::unique_ptr<GcmPlanner> planner_;
+  bool has_plan_ = false;
+  Plan plan_;
+  std::vector<Object> plan_objects_;
+  double plan_t0_ = 0, next_try_ = 0;
+  JointVec hold_;
+  std::vector<double> path_;
+};
+
+}  // namespace
+}  // namespace limbwave
+
+#if LIMBWAVE_GCM_SPACE == 3
+LIMBWAVE_EXPORT_CONTROLLER(limbwave::GcmController, "gcm-h3",
+                           "Generalized cognitive map in H3 (bending wrist): wave of eq. 19, effective objects, timed descent", 3)
+#else
+LIMBWAVE_EXPORT_CONTROLLER(limbwave::GcmController, "gcm-h2",
+                           "Generalized cognitive map in H2 (rigid wrist at alpha*): wave of eq. 19, effective objects, timed descent", 2)
+#endif

@@ -1,0 +1,28 @@
+// test-hold: a scripted controller with no planner. It holds a joint pose (config "q": [deg ×3],
+// default the scenario's initial pose), so tests decide contacts by where they drop the balls.
+#include "limbwave/controller_sdk.hpp"
+
+namespace {
+
+const char* const kKeys[] = {"q", nullptr};
+
+class Hold : public limbwave::sdk::Controller {
+ public:
+  Hold(const limbwave::Scenario& s, const char* config) : q_(s.initial) {
+    const nlohmann::json cfg = limbwave::sdk::parse_config(config, kKeys);
+    if (cfg.contains("q")) {
+      if (!cfg["q"].is_array() || cfg["q"].size() != 3) throw limbwave::sdk::BadInput("config 'q' must be [shoulder, elbow, wrist] in degrees");
+      for (int i = 0; i < 3; ++i) q_[i] = limbwave::deg2rad(cfg["q"][i].get<double>());
+    }
+  }
+  void step(const lw_observation&, lw_command& cmd) override {
+    for (int i = 0; i < 3; ++i) cmd.q[i] = q_[i];
+  }
+
+ private:
+  limbwave::JointVec q_;
+};
+
+}  // namespace
+
+LIMBWAVE_EXPORT_CONTROLLER(Hold, "test-hold", "Test controller: holds a fixed joint pose (no planner)", 3)

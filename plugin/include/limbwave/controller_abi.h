@@ -1,0 +1,101 @@
+/* The controller plugin ABI of limbwave: a plain C interface, versioned, with status codes.
+ *
+ * A controller is a shared library exporting one function, LW_CONTROLLER_ENTRY, that returns a
+ * pointer to a static lw_controller_api. The host (sim/) checks abi_version, creates one instance
+ * per trial from the scene (the scenario as JSON text, SI units and radians, see
+ * limbwave/scenario_json.hpp) and a config string (a JSON object, "{}" by default), then calls
+ * step() at the control rate with an observation and receives a joint command. No C++ type or
+ * exception crosses this boundary; a failing call returns a negative status and last_error()
+ * says why.
+ *
+ * Conventions (DESIGN.md): angles counter-clockwise in the x–z plane, x right, z up; joints are
+ * (shoulder = angle of the upper arm from +x, elbow θ = interior angle in [0, π], wrist α relative
+ * to the forearm). The command's targets are applied by the joint motors every physics step until
+ * the next control tick (position target advanced by the velocity target in between).
+ */
+#ifndef LIMBWAVE_CONTROLLER_ABI_H
+#define LIMBWAVE_CONTROLLER_ABI_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define LW_CONTROLLER_ABI_VERSION 1u
+#define LW_CONTROLLER_ENTRY "limbwave_controller_api"
+
+/* Status codes of create/step. */
+#define LW_OK 0
+#define LW_ERROR (-1)     /* the controller failed; last_error() has the reason */
+#define LW_BAD_INPUT (-2) /* the scene or config is unusable; last_error() says which field */
+
+#define LW_ROLE_TARGET 0
+#define LW_ROLE_OBSTACLE 1
+#define LW_SHAPE_SPHERE 0
+#define LW_SHAPE_BOX 1
+#define LW_SHAPE_CAPSULE 2
+#define LW_SHAPE_POLYGON 3
+#define LW_MOTION_DYNAMIC 0
+#define LW_MOTION_STATIC 1
+#define LW_MOTION_KINEMATIC 2
+
+/* One object as observed (ground truth, or noisy where the scenario says so). */
+typedef struct lw_object_obs {
+  int32_t id;              /* index into the scene's objects */
+  int32_t role;            /* LW_ROLE_* */
+  int32_t shape;           /* LW_SHAPE_* (dimensions are in the scene) */
+  int32_t motion;          /* LW_MOTION_* */
+  int32_t visible;         /* 0: missing from this observation (dropped); the fields below are stale */
+  double position[2];      /* x, z of the body origin, m */
+  double angle;            /* rad */
+  double velocity[2];      /* m/s */
+  double angular_velocity; /* rad/s */
+} lw_object_obs;
+
+typedef struct lw_observation {
+  double t;         /* s since the trial started (the time this observation describes) */
+  double q[3];      /* joint angles, rad */
+  double qd[3];     /* joint speeds, rad/s */
+  int32_t n_objects;
+  const lw_object_obs* objects; /* (n_objects), valid during the call */
+} lw_observation;
+
+typedef struct lw_command {
+  double q[3];      /* joint position targets, rad */
+  double qd[3];     /* joint velocity targets, rad/s */
+  double tau[3];    /* feed-forward torques, N·m (applied only when use_tau != 0) */
+  int32_t use_tau;
+  /* Planning report, so the trial records every plan (zero when nothing was planned). */
+  int32_t planned;         /* 1 if a plan was computed during this call */
+  double plan_ms;          /* its wall time, ms */
+  int32_t plan_ok;         /* 1 if that plan found a way to a target */
+  double plan_contact_time;/* planned contact time of the plan being followed, s (NaN if none) */
+  /* The hand-tip path being followed, for pictures: (n_path × 2) x, z in m; owned by the plugin,
+   * valid until the next call. n_path = 0 if none. */
+  int32_t n_path;
+  const double* path;
+} lw_command;
+
+typedef struct lw_controller_api {
+  uint32_t abi_version;    /* LW_CONTROLLER_ABI_VERSION the plugin was built with */
+  const char* name;        /* e.g. "gcm-h3" */
+  const char* description; /* one line */
+  int32_t dof;             /* 3, or 2 for a rigid wrist: the host locks the wrist at planner.alpha_star */
+  /* Returns a new instance, or NULL with a message in err (err_len bytes, NUL-terminated). */
+  void* (*create)(const char* scene_json, const char* config_json, char* err, size_t err_len);
+  /* Fills cmd from obs; LW_OK or a negative status. */
+  int32_t (*step)(void* self, const lw_observation* obs, lw_command* cmd);
+  /* The reason of the last failure of this instance ("" if none); valid until the next call. */
+  const char* (*last_error)(void* self);
+  void (*destroy)(void* self);
+} lw_controller_api;
+
+typedef const lw_controller_api* (*lw_controller_entry_fn)(void);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* LIMBWAVE_CONTROLLER_ABI_H */

@@ -1,0 +1,144 @@
+// Helpers for writing a controller plugin in C++ behind the C ABI of controller_abi.h: derive from
+// Controller, and LIMBWAVE_EXPORT_CONTROLLER(Class, "name", "description", dof) exports it. Every
+// exception is caught at the boundary and becomes a status code plus last_error().
+#pragma once
+
+#include <cmath>
+#include <cstring>
+#include <exception>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "limbwave/controller_abi.h"
+#include "limbwave/motion.hpp"
+#include "limbwave/scenario.hpp"
+#include "limbwave/scenario_json.hpp"
+
+namespace limbwave::sdk {
+
+/// Bad scene or configuration: reported as LW_BAD_INPUT.
+struct BadInput : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+class Controller {
+ public:
+  virtual ~Controller() = default;
+  /// Fills the command (pre-zeroed, plan_contact_time NaN). Throw to fail the step.
+  virtual void step(const lw_observation& obs, lw_command& cmd) = 0;
+  std::string error;
+};
+
+/// Reads a number from the config object, or `def` if absent; BadInput names the key otherwise.
+inline double config_number(const nlohmann::json& cfg, const char* key, double def) {
+  if (!cfg.contains(key)) return def;
+  if (!cfg[key].is_number()) throw BadInput(std::string("config key '") + key + "' must be a number");
+  return cfg[key].get<double>();
+}
+
+/// Parses the config text (empty means {}); rejects keys not in `allowed` (nullptr-terminated).
+inline nlohmann::json parse_config(const char* text, const char* const* allowed) {
+  nlohmann::json cfg = nlohmann::json::object();
+  if (text && *text) {
+    try {
+      cfg = nlohmann::json::parse(text);
+    } catch (const std::exception& e) {
+      throw BadInput(std::string("config is not valid JSON: ") + e.what());
+    }
+    if (!cfg.is_object()) throw BadInput("config must be a JSON object, e.g. {\"gain\": 2}");
+  }
+  for (auto it = cfg.begin(); it != cfg.end(); ++it) {
+    bool ok = false;
+    std::string list;
+    for (const char* const* a = allowed; a && *a; ++a) {
+      ok |= it.key() == *a;
+      list += std::string(list.empty() ? "" : ", ") + *a;
+    }
+    if (!ok) throw BadInput("unknown config key '" + it.key() + "' (expected one of: " + (list.empty() ? "none" : list) + ")");
+  }
+  return cfg;
+}
+
+/// The scene's objects re-anchored at the observation's instant: dynamic bodies fly ballistically
+/// from their observed position and velocity, kinematic ones keep their observed velocity (a
+/// controller does not know their script), static ones stay. An object missing from the
+/// observation keeps `previous[i]` advanced to obs.t (from the scene's initial state if none).
+inline std::vector<Object> objects_from_observation(const Scenario& scene, const lw_observation& obs,
+                                                    const std::vector<Object>* previous, double previous_t) {
+  std::vector<Object> out;
+  out.reserve(scene.objects.size());
+  for (size_t i = 0; i < scene.objects.size(); ++i) {
+    const Object& base = scene.objects[i];
+    const lw_object_obs* o = nullptr;
+    for (int32_t k = 0; k < obs.n_objects; ++k)
+      if (obs.objects[k].id == static_cast<int32_t>(i)) o = &obs.objects[k];
+    if (!o || !o->visible) {
+      if (previous && i < previous->size()) out.push_back(advance((*previous)[i], obs.t - previous_t, scene.world.gravity));
+      else out.push_back(advance(base, obs.t, scene.world.gravity));
+      continue;
+    }
+    Object x = base;
+    x.motion.waypoints.clear();
+    x.motion.position = Vec2(o->position[0], o->position[1]);
+    x.motion.angle = o->angle;
+    x.motion.velocity = base.motion.type == MotionType::fixed ? Vec2::Zero() : Vec2(o->velocity[0], o->velocity[1]);
+    x.motion.angular_velocity = base.motion.type == MotionType::kinematic ? o->angular_velocity : 0.0;
+    out.push_back(x);
+  }
+  return out;
+}
+
+template <class C>
+struct Exporter {
+  static void* create(const char* scene, const char* config, char* err, size_t n) {
+    try {
+      const Scenario s = scenario_from_json_text(scene ? scene : "");
+      return new C(s, config ? config : "");
+    } catch (const std::exception& e) {
+      if (err && n) {
+        std::strncpy(err, e.what(), n - 1);
+        err[n - 1] = '\0';
+      }
+    } catch (...) {
+      if (err && n) std::strncpy(err, "unknown exception", n - 1);
+    }
+    return nullptr;
+  }
+  static int32_t step(void* self, const lw_observation* obs, lw_command* cmd) {
+    auto* c = static_cast<C*>(self);
+    try {
+      std::memset(cmd, 0, sizeof(*cmd));
+      cmd->plan_contact_time = std::nan("");
+      c->error.clear();
+      c->step(*obs, *cmd);
+      return LW_OK;
+    } catch (const BadInput& e) {
+      c->error = e.what();
+      return LW_BAD_INPUT;
+    } catch (const std::exception& e) {
+      c->error = e.what();
+      return LW_ERROR;
+    } catch (...) {
+      c->error = "unknown exception";
+      return LW_ERROR;
+    }
+  }
+  static const char* last_error(void* self) { return static_cast<C*>(self)->error.c_str(); }
+  static void destroy(void* self) { delete static_cast<C*>(self); }
+};
+
+}  // namespace limbwave::sdk
+
+#define LIMBWAVE_EXPORT_CONTROLLER(Class, NAME, DESCRIPTION, DOF)                                          \
+  extern "C" __attribute__((visibility("default"))) const lw_controller_api* limbwave_controller_api(void) { \
+    static const lw_controller_api api = {LW_CONTROLLER_ABI_VERSION,                                      \
+                                          NAME,                                                           \
+                                          DESCRIPTION,                                                    \
+                                          DOF,                                                            \
+                                          &::limbwave::sdk::Exporter<Class>::create,                      \
+                                          &::limbwave::sdk::Exporter<Class>::step,                        \
+                                          &::limbwave::sdk::Exporter<Class>::last_error,                  \
+                                          &::limbwave::sdk::Exporter<Class>::destroy};                    \
+    return &api;                                                                                          \
+  }
