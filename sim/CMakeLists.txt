@@ -1,6 +1,11 @@
 # sim/: everything that moves. Adds Bullet, OpenCV, yaml-cpp and the limbwave command.
 add_library(limbwave_sim STATIC
   src/scenario_io.cpp
+  src/world.cpp
+  src/npy.cpp
+  src/render.cpp
+  src/plugin_host.cpp
+  src/trial.cpp
 )
 add_library(limbwave::sim ALIAS limbwave_sim)
 set_target_properties(limbwave_sim PROPERTIES OUTPUT_NAME limbwave_sim POSITION_INDEPENDENT_CODE ON EXPORT_NAME sim)
@@ -18,9 +23,14 @@ target_compile_definitions(limbwave_sim PRIVATE
 add_executable(limbwave
   app/main.cpp
   app/cmd_validate.cpp
+  app/cmd_map.cpp
+  app/cmd_run.cpp
   app/cmd_stubs.cpp
 )
 target_link_libraries(limbwave PRIVATE limbwave::sim CLI11::CLI11 limbwave_flags)
+# The command finds its controllers next to it; build them with it.
+get_property(_ctrls GLOBAL PROPERTY LIMBWAVE_CONTROLLERS)
+add_dependencies(limbwave ${_ctrls})
 target_compile_definitions(limbwave PRIVATE LIMBWAVE_VERSION="${PROJECT_VERSION}")
 set_target_properties(limbwave PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 

@@ -21,9 +21,15 @@ limbwave_test(test_analytic SOURCES test_analytic.cpp LIBS limbwave::core)
 limbwave_test(test_scenario_io SOURCES test_scenario_io.cpp LIBS limbwave::sim)
 add_dependencies(test_scenario_io limbwave)  # the test runs the built `limbwave validate`
 limbwave_test(test_scenario_json SOURCES test_scenario_json.cpp LIBS limbwave::scenario_json limbwave::sim)
+limbwave_test(test_world SOURCES test_world.cpp LIBS limbwave::sim)
 
 # The installed package works for a project of its own (find_package(limbwave)).
 add_test(NAME consumer_build
          COMMAND ${CMAKE_COMMAND} -D BIN=${PROJECT_BINARY_DIR} -D SRC=${PROJECT_SOURCE_DIR}
                  -D WORK=${PROJECT_BINARY_DIR}/consumer-check -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.cmake)
 set_tests_properties(consumer_build PROPERTIES LABELS "unit;install" TIMEOUT 600 RUN_SERIAL TRUE)
+limbwave_test(test_wave SOURCES test_wave.cpp LIBS limbwave::core)
+limbwave_test(test_gcm SOURCES test_gcm.cpp LIBS limbwave::core)
+limbwave_test(test_extended SOURCES test_extended.cpp LIBS limbwave::core)
+limbwave_test(test_trial SOURCES test_trial.cpp LIBS limbwave::sim)
+add_dependencies(test_trial limbwave)  # runs `limbwave run` and loads the controller plugins

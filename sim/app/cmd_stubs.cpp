@@ -14,8 +14,6 @@ static void not_yet(CLI::App& app, const char* name, const char* what, int& exit
   });
 }
 
-void add_run(CLI::App& app, int& exit_code) { not_yet(app, "run", "one headless closed-loop trial", exit_code); }
-void add_map(CLI::App& app, int& exit_code) { not_yet(app, "map", "the GCM of a scenario as pictures", exit_code); }
 void add_bench(CLI::App& app, int& exit_code) { not_yet(app, "bench", "a catch-rate campaign", exit_code); }
 
 }  // namespace limbwave::app

@@ -1,0 +1,60 @@
+// One headless closed-loop trial: the Bullet world, a controller plugin at the control rate, the
+// outcome decided by Bullet's contacts (never by the planner), and the result record.
+#pragma once
+
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "limbwave/scenario.hpp"
+#include "limbwave/sim/plugin_host.hpp"
+
+namespace limbwave::sim {
+
+/// Outcomes of a trial (DESIGN.md): caught, collided, missed; and the faults that end a trial.
+enum class Outcome { caught, collided, missed, controller_error, physics_error, timeout };
+const char* outcome_name(Outcome o);
+
+struct TrialOptions {
+  uint64_t seed = 0;            ///< seeds the observation noise (and nothing else)
+  std::string config = "{}";    ///< controller config (JSON object text)
+  std::string video;            ///< write the workspace over time here (.mp4 or .avi); empty = none
+  double video_fps = 25;        ///< frames per second of the file
+  double video_slowdown = 4;    ///< simulated seconds play this many times slower
+  double wall_timeout = 0;      ///< end the trial as `timeout` after this many wall seconds (0 = never)
+};
+
+struct TrialResult {
+  Outcome outcome = Outcome::missed;
+  std::string reason;                 ///< one sentence: which contact, which loss, which fault
+  double contact_time = std::nan(""); ///< s, the deciding contact
+  double hand_angle = std::nan("");   ///< absolute hand direction at that contact, rad
+  int contact_link = -1;              ///< 0 upper arm, 1 forearm, 2 hand
+  int contact_object = -1;            ///< object index or kGroundObject
+  double min_clearance = std::numeric_limits<double>::infinity();  ///< limb surface to obstacles, m
+  int plans = 0, plans_ok = 0;
+  std::vector<double> plan_times;     ///< sim time of each plan, s
+  std::vector<double> plan_ms;        ///< wall time of each plan, ms (timing, not compared)
+  JointVec peak_speed = JointVec::Zero();   ///< max |q̇| per joint, rad/s
+  JointVec peak_torque = JointVec::Zero();  ///< max |τ| per joint, N·m
+  double max_tracking_error = 0;      ///< max distance of the wrist from its commanded position, m
+  double rms_tracking_error = 0;
+  int steps = 0;
+  double sim_time = 0;
+  uint64_t final_hash = 0;            ///< World::state_hash() at the end
+  double wall_ms = 0;                 ///< timing, not compared
+  int video_frames = 0;
+  std::string scenario, controller, controller_path, config;
+  uint64_t seed = 0;
+};
+
+/// Runs one trial. Never throws for faults inside the trial (they become outcomes); throws
+/// PluginError / std::invalid_argument when the controller or scenario cannot be set up at all.
+TrialResult run_trial(const Scenario& s, const std::string& controller, const TrialOptions& opt = {});
+
+/// The result record of DESIGN.md. Everything but the "timing" member is a pure function of
+/// (scenario, controller, config, seed): compare results without it.
+nlohmann::ordered_json result_json(const TrialResult& r, bool with_timing = true);
+
+}  // namespace limbwave::sim

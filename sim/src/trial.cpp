@@ -1,0 +1,327 @@
+#include "limbwave/sim/trial.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+#include <random>
+
+#include "limbwave/extended.hpp"
+#include "limbwave/geometry2d.hpp"
+#include "limbwave/sim/render.hpp"
+#include "limbwave/sim/world.hpp"
+
+namespace limbwave::sim {
+
+const char* outcome_name(Outcome o) {
+  switch (o) {
+    case Outcome::caught: return "caught";
+    case Outcome::collided: return "collided";
+    case Outcome::missed: return "missed";
+    case Outcome::controller_error: return "controller-error";
+    case Outcome::physics_error: return "physics-error";
+    case Outcome::timeout: return "timeout";
+  }
+  return "?";
+}
+
+namespace {
+
+int32_t abi_role(Role r) { return r == Role::target ? LW_ROLE_TARGET : LW_ROLE_OBSTACLE; }
+int32_t abi_shape(ShapeType s) {
+  switch (s) {
+    case ShapeType::sphere: return LW_SHAPE_SPHERE;
+    case ShapeType::box: return LW_SHAPE_BOX;
+    case ShapeType::capsule: return LW_SHAPE_CAPSULE;
+    case ShapeType::polygon: return LW_SHAPE_POLYGON;
+  }
+  return LW_SHAPE_SPHERE;
+}
+int32_t abi_motion(MotionType m) {
+  switch (m) {
+    case MotionType::dynamic: return LW_MOTION_DYNAMIC;
+    case MotionType::fixed: return LW_MOTION_STATIC;
+    case MotionType::kinematic: return LW_MOTION_KINEMATIC;
+  }
+  return LW_MOTION_DYNAMIC;
+}
+
+std::string object_name(const Scenario& s, int i) {
+  if (i == kGroundObject) return "the ground";
+  if (i >= 0 && i < static_cast<int>(s.objects.size())) return "'" + s.objects[i].name + "'";
+  return "?";
+}
+
+bool finite(const JointVec& v) { return v.allFinite(); }
+
+// Distance between the limb surface and every object it must not touch (obstacles with any segment,
+// targets with the upper arm and forearm), m, clamped at 0.
+double clearance(const Scenario& s, const LimbPose& p, const std::vector<ObjectState>& st) {
+  double best = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < s.objects.size(); ++i) {
+    const PlacedShape ps = place(s.objects[i].shape, st[i]);
+    for (int k = 0; k < kSegments; ++k) {
+      if (s.objects[i].role == Role::target && k == static_cast<int>(Segment::hand)) continue;
+      const auto seg = p.segment(Segment(k));
+      best = std::min(best, std::max(0.0, segment_shape_distance(seg[0], seg[1], ps) - s.limb.radius));
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+TrialResult run_trial(const Scenario& s, const std::string& controller, const TrialOptions& opt) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  TrialResult r;
+  r.scenario = s.name;
+  r.config = opt.config;
+  r.seed = opt.seed;
+  auto plugin = ControllerPlugin::load(controller);
+  r.controller = plugin->name();
+  r.controller_path = plugin->path();
+  const bool rigid = plugin->api().dof == 2;
+  World world(s, rigid, s.planner.alpha_star);
+  ControllerInstance ctrl(plugin, s, opt.config);
+
+  const int per_ctrl = s.steps_per_control();
+  const int total = static_cast<int>(std::llround(s.world.duration * s.world.physics_rate));
+  std::mt19937_64 rng(opt.seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::uniform_real_distribution<double> unif(0.0, 1.0);
+  const int latency_steps = static_cast<int>(std::llround(s.noise.latency * s.world.physics_rate));
+  std::deque<std::vector<ObjectState>> history;  // true object states, newest last (latency)
+
+  std::vector<lw_object_obs> obs_objects(s.objects.size());
+  lw_command cmd{};
+  JointVec cmd_q = world.q(), cmd_qd = JointVec::Zero();
+  double cmd_t = 0;
+  bool have_cmd = false;
+  double track_sq = 0;
+  int track_n = 0;
+
+  cv::VideoWriter video;
+  const WorkspaceView view;
+  std::vector<Vec2> planned_tip;
+  std::vector<Vec2> contact_marks;
+  const int frame_every = std::max(1, static_cast<int>(std::lround(opt.video_slowdown / opt.video_fps * s.world.physics_rate)));
+  if (!opt.video.empty()) {
+    const bool avi = opt.video.size() > 4 && opt.video.substr(opt.video.size() - 4) == ".avi";
+    const int fourcc = avi ? cv::VideoWriter::fourcc('M', 'J', 'P', 'G') : cv::VideoWriter::fourcc('m', 'p', '4', 'v');
+    const cv::Mat probe = render_workspace(s, {}, world.q(), {}, {}, view, "");
+    video.open(opt.video, fourcc, opt.video_fps, probe.size());
+    if (!video.isOpened()) throw std::invalid_argument("cannot open video file '" + opt.video + "' for writing (use .mp4 or .avi)");
+  }
+  auto object_states = [&]() {
+    std::vector<ObjectState> v(s.objects.size());
+    for (size_t i = 0; i < s.objects.size(); ++i) v[i] = world.object(static_cast<int>(i));
+    return v;
+  };
+  auto write_frame = [&](const std::string& extra) {
+    if (!video.isOpened()) return;
+    std::vector<ObjectState> st = object_states();
+    cv::Mat img = render_workspace(s, st, world.q(), {}, planned_tip, view,
+                                   s.name + "  " + r.controller + "  t = " + std::to_string(world.time()).substr(0, 5) + " s" + extra);
+    for (const Vec2& c : contact_marks) cv::circle(img, to_pixel(view, c), 9, colour::obstacle, 2, cv::LINE_AA);
+    video.write(img);
+    ++r.video_frames;
+  };
+
+  bool done = false;
+  auto finish = [&](Outcome o, std::string why) {
+    r.outcome = o;
+    r.reason = std::move(why);
+    done = true;
+  };
+  for (int step = 0; step <= total && !done; ++step) {
+    const double t = world.time();
+    std::vector<ObjectState> now = object_states();
+    history.push_back(now);
+    while (static_cast<int>(history.size()) > latency_steps + 1) history.pop_front();
+    if (step % per_ctrl == 0) {
+      if (opt.wall_timeout > 0 &&
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count() > opt.wall_timeout) {
+        finish(Outcome::timeout, "the trial exceeded its wall-clock limit of " + std::to_string(opt.wall_timeout) + " s");
+        break;
+      }
+      // The observation: joints exact; objects from `latency` ago with Gaussian noise, some dropped.
+      const std::vector<ObjectState>& seen = history.front();
+      for (size_t i = 0; i < s.objects.size(); ++i) {
+        lw_object_obs& o = obs_objects[i];
+        const ObjectState& st = seen[i];
+        o.id = static_cast<int32_t>(i);
+        o.role = abi_role(s.objects[i].role);
+        o.shape = abi_shape(s.objects[i].shape.type);
+        o.motion = abi_motion(s.objects[i].motion.type);
+        const bool drop = s.noise.drop_probability > 0 && unif(rng) < s.noise.drop_probability;
+        o.visible = !drop;
+        if (drop) continue;
+        const double pn = s.noise.position_sigma, vn = s.noise.velocity_sigma;
+        o.position[0] = st.position.x() + (pn > 0 ? pn * gauss(rng) : 0.0);
+        o.position[1] = st.position.y() + (pn > 0 ? pn * gauss(rng) : 0.0);
+        o.velocity[0] = st.velocity.x() + (vn > 0 ? vn * gauss(rng) : 0.0);
+        o.velocity[1] = st.velocity.y() + (vn > 0 ? vn * gauss(rng) : 0.0);
+        o.angle = st.angle;
+        o.angular_velocity = st.angular_velocity;
+      }
+      lw_observation obs{};
+      obs.t = t;
+      const JointVec q = world.q(), qd = world.qd();
+      for (int i = 0; i < 3; ++i) {
+        obs.q[i] = q[i];
+        obs.qd[i] = qd[i];
+      }
+      obs.n_objects = static_cast<int32_t>(obs_objects.size());
+      obs.objects = obs_objects.data();
+      // Tracking: the wrist against where the previous command put it for this instant.
+      if (have_cmd) {
+        const JointVec want = cmd_q + cmd_qd * (t - cmd_t);
+        const double e = (forward_kinematics(s.limb, q).wrist - forward_kinematics(s.limb, want).wrist).norm();
+        r.max_tracking_error = std::max(r.max_tracking_error, e);
+        track_sq += e * e;
+        ++track_n;
+      }
+      std::string err;
+      const int32_t rc = ctrl.step(obs, cmd, err);
+      if (rc != LW_OK) {
+        finish(Outcome::controller_error, "controller step failed (status " + std::to_string(rc) + "): " + err);
+        break;
+      }
+      if (cmd.planned) {
+        ++r.plans;
+        r.plans_ok += cmd.plan_ok != 0;
+        r.plan_times.push_back(t);
+        r.plan_ms.push_back(cmd.plan_ms);
+      }
+      cmd_q = JointVec(cmd.q[0], cmd.q[1], cmd.q[2]);
+      cmd_qd = JointVec(cmd.qd[0], cmd.qd[1], cmd.qd[2]);
+      if (!finite(cmd_q) || !finite(cmd_qd)) {
+        finish(Outcome::controller_error, "controller commanded a non-finite joint target");
+        break;
+      }
+      cmd_t = t;
+      have_cmd = true;
+      planned_tip.clear();
+      for (int32_t k = 0; k < cmd.n_path && cmd.path; ++k) planned_tip.emplace_back(cmd.path[2 * k], cmd.path[2 * k + 1]);
+      r.min_clearance = std::min(r.min_clearance, clearance(s, forward_kinematics(s.limb, q), now));
+    }
+    if (step % frame_every == 0) write_frame("");
+    if (step == total) {
+      finish(Outcome::missed, "time ran out at t = " + std::to_string(t) + " s without a catch");
+      break;
+    }
+    // The command holds until the next tick; the world advances its position target by the velocity
+    // target every physics step in between (World::set_joint_targets).
+    if (step % per_ctrl == 0) world.set_joint_targets(cmd_q, cmd_qd);
+    world.step();
+    const JointVec q = world.q(), qd = world.qd(), tau = world.applied_torque();
+    if (!finite(q) || !finite(qd)) {
+      finish(Outcome::physics_error, "the physics state became non-finite at t = " + std::to_string(world.time()) + " s");
+      break;
+    }
+    r.peak_speed = r.peak_speed.cwiseMax(qd.cwiseAbs());
+    r.peak_torque = r.peak_torque.cwiseMax(tau.cwiseAbs());
+    // Outcome from Bullet's contacts: a forbidden contact in the same step as a catch wins.
+    const ContactEvent* caught = nullptr;
+    const ContactEvent* forbidden = nullptr;
+    const ContactEvent* ground = nullptr;
+    for (const ContactEvent& c : world.contacts()) {
+      if (c.link < 0) {
+        if (!ground) ground = &c;
+        continue;
+      }
+      const bool tgt = c.object >= 0 && s.objects[c.object].role == Role::target;
+      if (tgt && c.link == static_cast<int>(Segment::hand)) {
+        if (!caught) caught = &c;
+      } else if (!forbidden) {
+        forbidden = &c;
+      }
+    }
+    const ContactEvent* decisive = forbidden ? forbidden : caught;
+    if (decisive) {
+      const LimbPose p = forward_kinematics(s.limb, q);
+      r.contact_time = world.time();
+      r.hand_angle = p.hand_angle;
+      r.contact_link = decisive->link;
+      r.contact_object = decisive->object;
+      contact_marks.push_back(decisive->point);
+      if (forbidden)
+        finish(Outcome::collided, std::string("the ") + segment_name(Segment(decisive->link)) + " touched " +
+                                      object_name(s, decisive->object) + " at t = " + std::to_string(world.time()) + " s");
+      else
+        finish(Outcome::caught, "the hand touched " + object_name(s, decisive->object) + " at t = " +
+                                    std::to_string(world.time()) + " s");
+      break;
+    }
+    // The target leaves play: ground, loss height, workspace.
+    bool any_target = false, all_lost = true;
+    std::string lost_why;
+    for (size_t i = 0; i < s.objects.size(); ++i) {
+      if (s.objects[i].role != Role::target) continue;
+      any_target = true;
+      const ObjectState st = world.object(static_cast<int>(i));
+      if (ground && ground->target == static_cast<int>(i)) {
+        lost_why = object_name(s, static_cast<int>(i)) + " hit the ground";
+      } else if (st.position.y() < s.objects[i].lost_below) {
+        lost_why = object_name(s, static_cast<int>(i)) + " fell below z = " + std::to_string(s.objects[i].lost_below) + " m";
+      } else if (st.position.norm() > s.world.workspace_radius) {
+        lost_why = object_name(s, static_cast<int>(i)) + " left the workspace";
+      } else {
+        all_lost = false;
+      }
+    }
+    if (any_target && all_lost) finish(Outcome::missed, lost_why + " at t = " + std::to_string(world.time()) + " s");
+  }
+  if (video.isOpened()) {
+    for (int k = 0; k < static_cast<int>(opt.video_fps); ++k) write_frame(std::string("  ") + outcome_name(r.outcome));
+    video.release();
+  }
+  r.steps = world.steps();
+  r.sim_time = world.time();
+  r.final_hash = world.state_hash();
+  r.rms_tracking_error = track_n ? std::sqrt(track_sq / track_n) : 0.0;
+  r.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall0).count();
+  return r;
+}
+
+nlohmann::ordered_json result_json(const TrialResult& r, bool with_timing) {
+  auto num = [](double v) -> nlohmann::ordered_json {
+    if (std::isfinite(v)) return v;
+    return nullptr;
+  };
+  nlohmann::ordered_json j;
+  j["version"] = LIMBWAVE_VERSION;
+  j["scenario"] = r.scenario;
+  j["controller"] = r.controller;
+  j["config"] = r.config;
+  j["seed"] = r.seed;
+  j["outcome"] = outcome_name(r.outcome);
+  j["reason"] = r.reason;
+  j["contact"] = {{"time", num(r.contact_time)},
+                  {"hand_angle", num(r.hand_angle)},
+                  {"link", r.contact_link >= 0 ? nlohmann::ordered_json(segment_name(Segment(r.contact_link))) : nullptr},
+                  {"object", r.contact_object}};
+  j["min_clearance"] = num(r.min_clearance);
+  j["plans"] = {{"count", r.plans}, {"ok", r.plans_ok}, {"times", r.plan_times}};
+  j["peak_joint_speed"] = {r.peak_speed[0], r.peak_speed[1], r.peak_speed[2]};
+  j["peak_torque"] = {r.peak_torque[0], r.peak_torque[1], r.peak_torque[2]};
+  j["tracking"] = {{"max_wrist_error", r.max_tracking_error}, {"rms_wrist_error", r.rms_tracking_error}};
+  j["steps"] = r.steps;
+  j["sim_time"] = r.sim_time;
+  char hash[20];
+  std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(r.final_hash));
+  j["final_state_hash"] = hash;
+  if (with_timing) {
+    std::vector<double> sorted = r.plan_ms;
+    std::sort(sorted.begin(), sorted.end());
+    j["timing"] = {{"wall_ms", r.wall_ms},
+                   {"plan_ms", r.plan_ms},
+                   {"plan_ms_median", sorted.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(sorted[sorted.size() / 2])},
+                   {"plan_ms_max", sorted.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(sorted.back())}};
+  }
+  return j;
+}
+
+}  // namespace limbwave::sim

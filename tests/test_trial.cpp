@@ -1,0 +1,179 @@
+// Closed-loop trials: outcomes decided by Bullet's contacts (a scripted controller through the ABI),
+// the plugin host's errors, determinism, the paper's figure outcomes, tracking, the result record.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/videoio.hpp>
+
+#include "limbwave/sim/scenario_io.hpp"
+#include "limbwave/sim/trial.hpp"
+
+using namespace limbwave;
+using namespace limbwave::sim;
+
+namespace {
+
+Scenario load(const std::string& name, const std::vector<std::string>& sets = {}) {
+  const LoadResult r = load_scenario_file(std::string(LIMBWAVE_SOURCE_DIR) + "/assets/scenarios/" + name, sets);
+  EXPECT_TRUE(r.ok()) << r.report();
+  return *r.scenario;
+}
+
+// fig2's limb holding its start pose (−60°, 100°, 0°): hand from (0.433, −0.157) to (0.545, −0.116),
+// forearm from (0.150, −0.260) to the wrist. A ball dropped above a point falls onto it.
+Scenario drop_at(double x) {
+  Scenario s = load("fig2_falling_ball.yaml", {"objects.ball.motion.position=[" + std::to_string(x) + ", 0.2]",
+                                               "objects.ball.lost_below=-2", "world.duration=0.6"});
+  return s;
+}
+
+}  // namespace
+
+TEST(Trial, ScriptedContactsDecideTheOutcome) {
+  // On the hand → caught; on the forearm → collided; past the limb → missed (hits the ground).
+  const TrialResult hand = run_trial(drop_at(0.49), "test-hold");
+  EXPECT_EQ(hand.outcome, Outcome::caught) << hand.reason;
+  EXPECT_EQ(hand.contact_link, 2);
+  // Free fall from z = 0.2 to the hand's top surface (≈ −0.14 + radii) takes ≈ 0.24 s.
+  EXPECT_NEAR(hand.contact_time, std::sqrt(2 * (0.2 - (-0.136 + 0.015 + 0.03)) / 9.81), 0.01);
+  const TrialResult fore = run_trial(drop_at(0.29), "test-hold");
+  EXPECT_EQ(fore.outcome, Outcome::collided) << fore.reason;
+  EXPECT_EQ(fore.contact_link, 1);
+  EXPECT_NE(fore.reason.find("forearm"), std::string::npos);
+  const TrialResult past = run_trial(drop_at(-0.5), "test-hold");
+  EXPECT_EQ(past.outcome, Outcome::missed) << past.reason;
+  EXPECT_NE(past.reason.find("ground"), std::string::npos) << past.reason;
+  // A bar swept into the still forearm → collided, with the bar named.
+  Scenario s = drop_at(-0.5);
+  Object bar;
+  bar.name = "sweeper";
+  bar.role = Role::obstacle;
+  bar.shape.type = ShapeType::box;
+  bar.shape.size = Vec2(0.02, 0.2);
+  bar.motion.type = MotionType::kinematic;
+  bar.motion.position = Vec2(0.29, 0.3);
+  bar.motion.velocity = Vec2(0.0, -1.5);
+  s.objects.push_back(bar);
+  const TrialResult swept = run_trial(s, "test-hold");
+  EXPECT_EQ(swept.outcome, Outcome::collided) << swept.reason;
+  EXPECT_NE(swept.reason.find("sweeper"), std::string::npos) << swept.reason;
+}
+
+TEST(Trial, PluginHostErrorsAreClear) {
+  try {
+    ControllerPlugin::load("test-wrong-abi");
+    FAIL() << "a plugin with a wrong ABI version was accepted";
+  } catch (const PluginError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("ABI version 42"), std::string::npos) << m;
+    EXPECT_NE(m.find("needs version 1"), std::string::npos) << m;
+  }
+  try {
+    ControllerPlugin::load("no-such-controller");
+    FAIL() << "a missing plugin was found";
+  } catch (const PluginError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("not found"), std::string::npos) << m;
+    EXPECT_NE(m.find("limbwave-no-such-controller.so"), std::string::npos) << m;  // lists where it looked
+    EXPECT_NE(m.find("gcm-h3"), std::string::npos) << m;                          // and what exists
+  }
+  try {
+    ControllerPlugin::load("/nonexistent/dir/limbwave-x.so");
+    FAIL();
+  } catch (const PluginError& e) {
+    EXPECT_NE(std::string(e.what()).find("does not exist"), std::string::npos);
+  }
+  // A bad config is refused with the plugin's own reason.
+  try {
+    TrialOptions o;
+    o.config = R"({"replan_periood": 1})";
+    run_trial(load("fig2_falling_ball.yaml"), "gcm-h3", o);
+    FAIL();
+  } catch (const PluginError& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown config key 'replan_periood'"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Trial, ControllerFailuresBecomeOutcomes) {
+  TrialOptions o;
+  o.config = R"({"mode": "error", "at": 0.05})";
+  const TrialResult a = run_trial(load("fig2_falling_ball.yaml"), "test-faulty", o);
+  EXPECT_EQ(a.outcome, Outcome::controller_error);
+  EXPECT_NE(a.reason.find("failing on purpose"), std::string::npos) << a.reason;
+  o.config = R"({"mode": "nan", "at": 0.05})";
+  const TrialResult b = run_trial(load("fig2_falling_ball.yaml"), "test-faulty", o);
+  EXPECT_EQ(b.outcome, Outcome::controller_error);
+  EXPECT_NE(b.reason.find("non-finite"), std::string::npos) << b.reason;
+}
+
+TEST(Trial, DeterministicResultAndGoldenStateHash) {
+  // Same scenario, controller, config and seed → the same bytes (timing aside).
+  const Scenario s = load("fig2_falling_ball.yaml");
+  const TrialResult a = run_trial(s, "gcm-h3"), b = run_trial(s, "gcm-h3");
+  EXPECT_EQ(result_json(a, false).dump(), result_json(b, false).dump());
+  EXPECT_EQ(a.final_hash, b.final_hash);
+  // A golden hash of the final world state of a scripted trial: Bullet (Debian's 3.24 double
+  // build) and this host's stepping must keep producing exactly these bytes. If a deliberate
+  // change to the world alters it, update the constant and say why in the commit.
+  const TrialResult h = run_trial(drop_at(0.49), "test-hold");
+  EXPECT_EQ(h.final_hash, 0x92c6fa9e832b3580ull) << std::hex << "golden final_state_hash is 0x" << h.final_hash;
+}
+
+TEST(Trial, ClosedLoopReproducesThePaper) {
+  const Scenario f2 = load("fig2_falling_ball.yaml"), f4 = load("fig4_hidden_ball.yaml");
+  for (const char* c : {"gcm-h3", "gcm-h2"}) {
+    const TrialResult r = run_trial(f2, c);
+    EXPECT_EQ(r.outcome, Outcome::caught) << c << ": " << r.reason;
+    EXPECT_GE(r.plans, 1);
+    // Tracking: the wrist stays within 1 cm of where the command put it (one cell is 6–9 mm; the
+    // motors lag the speed-c path by a few mm at most with the default gains and torque limits).
+    EXPECT_LT(r.max_tracking_error, 0.01) << c;
+  }
+  const TrialResult h3 = run_trial(f4, "gcm-h3");
+  EXPECT_EQ(h3.outcome, Outcome::caught) << h3.reason;
+  EXPECT_LT(h3.max_tracking_error, 0.01);
+  const TrialResult h2 = run_trial(f4, "gcm-h2");
+  EXPECT_NE(h2.outcome, Outcome::caught) << h2.reason;
+  EXPECT_EQ(h2.outcome, Outcome::missed) << h2.reason;
+}
+
+TEST(Trial, ResultRecordHasTheDesignFields) {
+  TrialOptions o;
+  o.seed = 7;
+  const TrialResult r = run_trial(load("fig2_falling_ball.yaml"), "gcm-h2", o);
+  const auto j = result_json(r);
+  for (const char* k : {"outcome", "contact", "min_clearance", "plans", "peak_joint_speed", "peak_torque", "scenario",
+                        "controller", "seed", "version", "timing", "final_state_hash"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  EXPECT_EQ(j["seed"], 7);
+  EXPECT_TRUE(j["contact"]["hand_angle"].is_number());
+  EXPECT_TRUE(j["timing"]["plan_ms"].is_array());
+  EXPECT_FALSE(result_json(r, false).contains("timing"));
+}
+
+TEST(Trial, VideoIsWrittenAndReadable) {
+  const std::string path = (std::filesystem::temp_directory_path() / "limbwave_test_trial.avi").string();
+  TrialOptions o;
+  o.video = path;
+  const TrialResult r = run_trial(drop_at(0.49), "test-hold", o);
+  EXPECT_GT(r.video_frames, 10);
+  cv::VideoCapture cap(path);
+  ASSERT_TRUE(cap.isOpened());
+  EXPECT_EQ(static_cast<int>(cap.get(cv::CAP_PROP_FRAME_COUNT)), r.video_frames);
+  std::filesystem::remove(path);
+}
+
+TEST(Trial, RunCommandExitCodes) {
+  const std::string bin = std::string(LIMBWAVE_BINARY_DIR) + "/bin/limbwave";
+  const std::string sc = std::string(LIMBWAVE_SOURCE_DIR) + "/assets/scenarios/fig2_falling_ball.yaml";
+  auto rc = [](const std::string& cmd) {
+    const int s = std::system((cmd + " > /dev/null 2>&1").c_str());
+    return WIFEXITED(s) ? WEXITSTATUS(s) : -1;
+  };
+  EXPECT_EQ(rc(bin + " run --scenario " + sc + " --controller test-hold"), 0);
+  EXPECT_EQ(rc(bin + " run --scenario " + sc + " --controller test-hold --expect caught"), 1);
+  EXPECT_EQ(rc(bin + " run --scenario " + sc + " --controller nope"), 2);
+  EXPECT_EQ(rc(bin + " run --scenario " + sc + " --controller gcm-h2 --set planner.r=1"), 2);
+}
