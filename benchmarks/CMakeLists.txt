@@ -4,3 +4,8 @@ find_package(benchmark REQUIRED)
 # Extended-object queries: classify / arm_touch / hand_touch per configuration, rasterise per lattice.
 add_executable(bench_extended bench_extended.cpp)
 target_link_libraries(bench_extended PRIVATE limbwave::core benchmark::benchmark limbwave_flags)
+
+add_executable(bench_gcm bench_gcm.cpp)
+target_link_libraries(bench_gcm PRIVATE limbwave::sim benchmark::benchmark limbwave_flags)
+target_compile_definitions(bench_gcm PRIVATE LIMBWAVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(bench_gcm limbwave)  # whole trials load the controller plugins

@@ -30,8 +30,8 @@ target_link_libraries(limbwave_scenario_json PUBLIC limbwave::core nlohmann_json
 install(TARGETS limbwave_scenario_json EXPORT limbwaveTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/limbwave DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
-# The wave kernel: -O3 to vectorise loops of unknown trip count, -fno-trapping-math so the snap
-# selects if-convert; neither changes a computed value (tests/test_gcm.cpp checks bit-identity).
+# The wave kernel: -O3 and -fno-trapping-math let the portable loop vectorise its selects; neither
+# changes a computed value (tests/test_gcm.cpp checks bit-identity of both kernels).
 set_source_files_properties(src/wave_kernel.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-trapping-math")
 
 # ---- controller plugins: shared libraries named limbwave-<name>.so in <build>/plugins ----
@@ -56,3 +56,9 @@ limbwave_controller(gcm-h2 SOURCES controllers/gcm/gcm_controller.cpp DEFINES LI
 limbwave_controller(test-hold TEST_ONLY SOURCES controllers/testing/hold.cpp)
 limbwave_controller(test-wrong-abi TEST_ONLY SOURCES controllers/testing/wrong_abi.cpp)
 limbwave_controller(test-faulty TEST_ONLY SOURCES controllers/testing/faulty.cpp)
+
+# Potential-field baselines (one source, three fields; see controllers/pf/pf_field.hpp).
+limbwave_controller(pf-khatib SOURCES controllers/pf/pf_controller.cpp DEFINES LIMBWAVE_PF_KIND=0)
+limbwave_controller(pf-intercept SOURCES controllers/pf/pf_controller.cpp DEFINES LIMBWAVE_PF_KIND=1)
+limbwave_controller(pf-dynamic SOURCES controllers/pf/pf_controller.cpp DEFINES LIMBWAVE_PF_KIND=2)
+limbwave_controller(oracle SOURCES controllers/oracle/oracle_controller.cpp controllers/oracle/oracle_search.cpp)

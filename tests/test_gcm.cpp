@@ -105,16 +105,17 @@ Reference reference_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCa
       un[i] = v < snap ? 0.f : (v > 1.f - snap ? 1.f : v);
     }
     const float tau_prev = h * float(step - 1);
+    bool changed = false;  // the front has died out when no cell changes any more
     for (size_t i = 0; i < n; ++i) {
       if (q[i] == 0.f) continue;
       if (R.b[i] == INFINITY && un[i] >= th && u[i] < th) R.b[i] = tau_prev + h * (th - u[i]) / (un[i] - u[i]);
+      changed |= un[i] != u[i];
       u[i] = un[i];
     }
-    bool transition = false, covered = true;
+    bool covered = true;
     std::vector<size_t> front;
     for (size_t i = 0; i < n; ++i) {
       if (q[i] == 0.f) continue;
-      transition |= u[i] > 0.02f && u[i] < 0.98f;
       covered &= R.b[i] != INFINITY;
       if (u[i] >= flo && u[i] <= fhi) front.push_back(i);
     }
@@ -139,7 +140,7 @@ Reference reference_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCa
             if (open[j] && !R.frozen[j]) cs[j] = csum(j);
           }
     R.steps = step;
-    if (t >= horizon || !ext.target_ahead() || !transition || covered) break;
+    if (t >= horizon || !ext.target_ahead() || !changed || covered) break;
   }
   return R;
 }
@@ -173,6 +174,14 @@ void expect_same_as_reference(const Case& c) {
   in.horizon = c.horizon;
   const GcmInfo info = build_gcm(lat, cfg, cal, in, e1, ws);
   const Reference ref = reference_gcm(lat, cfg, cal, p0.wrist, c.q0[2], e2, c.horizon);
+  // The portable kernel (no AVX2) must agree bit for bit too.
+  GcmOptions portable;
+  portable.simd = false;
+  GcmWorkspace ws2(lat);
+  ExtendedObjects e3(m, c.objects, 9.81, eo);
+  const GcmInfo info2 = build_gcm(lat, cfg, cal, in, e3, ws2, portable);
+  EXPECT_EQ(info2.steps, info.steps) << c.name;
+  EXPECT_EQ(std::memcmp(ws.b.data(), ws2.b.data(), ws.b.size() * sizeof(float)), 0) << c.name << ": AVX2 vs portable";
   ASSERT_EQ(info.steps, ref.steps) << c.name;
   size_t bad_b = 0, bad_cls = 0;
   for (size_t i = 0; i < lat.size(); ++i) {
@@ -506,4 +515,25 @@ TEST(Gcm, StepLoopDoesNotAllocateAndWorkspaceFits64MB) {
   ASSERT_GT(calls, 100);
   EXPECT_EQ(during, 0) << "allocations inside the wave's step loop";
   EXPECT_TRUE(p.ok());
+}
+
+TEST(Gcm, OneAndTwoThreadsGiveBitIdenticalMaps) {
+  const LimbModel m;
+  const Fig2 f2;
+  const Fig4 f4;
+  for (Space sp : {Space::H2, Space::H3}) {
+    PlannerSettings p1, p2;
+    p1.space = p2.space = sp;
+    p2.threads = 2;
+    GcmPlanner a(m, p1), b(m, p2);
+    for (const auto& [objs, q0] : {std::pair{f2.objects, f2.q0}, std::pair{f4.at(0.02), f4.q0}}) {
+      const Plan pa = a.plan(q0, objs, 9.81, 0.5), pb = b.plan(q0, objs, 9.81, 0.5);
+      EXPECT_EQ(pa.info.steps, pb.info.steps);
+      EXPECT_EQ(std::memcmp(a.workspace().b.data(), b.workspace().b.data(), a.workspace().b.size() * 4), 0)
+          << space_name(sp) << ": G differs between 1 and 2 threads";
+      EXPECT_EQ(a.workspace().cls, b.workspace().cls);
+      EXPECT_EQ(a.workspace().freeze_step, b.workspace().freeze_step);
+      EXPECT_EQ(pa.trajectory.points.size(), pb.trajectory.points.size());
+    }
+  }
 }

@@ -179,6 +179,19 @@ int ExtendedObjects::arm_touch(const Vec2& elbow, const Vec2& wrist) const {
   return -1;
 }
 
+bool ExtendedObjects::hand_may_touch(const Vec2& wrist) const {
+  const double pad = model_.hand + model_.radius + std::max(opt_.obstacle_margin, opt_.target_margin);
+  if (opt_.ground_z > -std::numeric_limits<double>::infinity() && wrist.y() - pad <= opt_.ground_z) return true;
+  for (size_t i = 0; i < posed_.size(); ++i) {
+    const Posed& p = posed_[i];
+    if (!p.present) continue;
+    // Distance from the wrist to the shape's bounding box, against the hand's reach.
+    const Vec2 d = (p.shape.box.lo - wrist).cwiseMax(wrist - p.shape.box.hi).cwiseMax(Vec2::Zero());
+    if (d.squaredNorm() <= pad * pad) return true;
+  }
+  return false;
+}
+
 Touch ExtendedObjects::hand_touch(const Vec2& wrist, const Vec2& tip) const {
   Touch out;
   if (opt_.ground_z > -std::numeric_limits<double>::infinity() &&

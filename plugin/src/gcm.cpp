@@ -8,11 +8,91 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <atomic>
+#include <thread>
 
 namespace limbwave {
 
+void ThreadPart::clear_step() {
+  front.clear();
+  rows_changed.clear();
+  frozen.clear();
+  any_change = false;
+  cell_updates = reached = n_target = n_obstacle = 0;
+}
+
+namespace {
+
+// A barrier for two or a few threads that spins briefly, then yields (planners run next to
+// physics and campaigns, so a sleeping spin must not hog a core).
+class SpinBarrier {
+ public:
+  explicit SpinBarrier(int n) : n_(n) {}
+  void wait() {
+    const int g = gen_.load(std::memory_order_acquire);
+    if (count_.fetch_add(1, std::memory_order_acq_rel) == n_ - 1) {
+      count_.store(0, std::memory_order_relaxed);
+      gen_.fetch_add(1, std::memory_order_acq_rel);
+      return;
+    }
+    for (int spins = 0; gen_.load(std::memory_order_acquire) == g; ++spins)
+      if (spins > 4000) std::this_thread::yield();
+  }
+
+ private:
+  const int n_;
+  std::atomic<int> count_{0}, gen_{0};
+};
+
+// Runs a phase function on T threads: part t of the work on thread t, this thread doing part 0.
+class Team {
+ public:
+  Team(int T, std::vector<ThreadPart>& parts) : T_(T), parts_(parts), bar_(T) {
+    for (int t = 1; t < T_; ++t)
+      workers_.emplace_back([this, t] {
+        for (;;) {
+          bar_.wait();
+          if (stop_) return;
+          (*fn_)(t, parts_[t]);
+          bar_.wait();
+        }
+      });
+  }
+  ~Team() { finish(); }
+  template <class F>
+  void run(F& f) {
+    if (T_ == 1) {
+      f(0, parts_[0]);
+      return;
+    }
+    std::function<void(int, ThreadPart&)> g = std::ref(f);
+    fn_ = &g;
+    bar_.wait();
+    f(0, parts_[0]);
+    bar_.wait();
+  }
+  void finish() {
+    if (workers_.empty()) return;
+    stop_ = true;
+    bar_.wait();
+    for (std::thread& w : workers_) w.join();
+    workers_.clear();
+  }
+
+ private:
+  const int T_;
+  std::vector<ThreadPart>& parts_;
+  SpinBarrier bar_;
+  std::vector<std::thread> workers_;
+  std::function<void(int, ThreadPart&)>* fn_ = nullptr;
+  bool stop_ = false;
+};
+
+}  // namespace
+
 namespace {
 constexpr float kInf = std::numeric_limits<float>::infinity();
+constexpr int16_t kHandClear = -3;  // plane_arm: arm free and no object within the hand's reach
 }
 
 const char* stop_reason_name(StopReason s) {
@@ -35,21 +115,28 @@ const char* plan_status_name(PlanStatus s) {
   return "?";
 }
 
-GcmWorkspace::GcmWorkspace(const Lattice& lat) {
+GcmWorkspace::GcmWorkspace(const Lattice& lat, int threads) {
   const size_t n = lat.size();
   u.assign(n, 0.f);
   un.assign(n, 0.f);
   b.assign(n, kInf);
   cs.assign(n, 0.f);
-  q.assign(n, 0.f);
+  cs_open.assign(n, -1.f);
   ufreeze.assign(n, 0.f);
   flag.assign(n, 0);
   cls.assign(n, 0);
   obj.assign(n, -1);
   freeze_step.assign(n, -1);
   stamp.assign(n, 0);
-  plane_stamp.assign(lat.plane_size(), 0);
-  plane_arm.assign(lat.plane_size(), -1);
+  threads = std::max(1, threads);
+  plane_stamp.assign(lat.plane_size() * threads, 0);
+  plane_arm.assign(lat.plane_size() * threads, -1);
+  parts.resize(threads);
+  for (ThreadPart& tp : parts) {
+    tp.front.reserve(lat.count_open() / threads + 64);
+    tp.frozen.reserve(lat.count_open() / threads + 64);
+    tp.rows_changed.reserve(static_cast<size_t>(lat.ny()) * lat.nz());
+  }
   ntx = lat.nx() / kTile;  // rows are padded to a multiple of kTile
   words = (ntx + 63) / 64;
   if (words > 64) throw std::invalid_argument("lattice too wide for the wave solver (r > 16000)");
@@ -57,6 +144,7 @@ GcmWorkspace::GcmWorkspace(const Lattice& lat) {
   row_active.assign(nrows * words, 0);
   row_changed.assign(nrows * words, 0);
   row_stamp.assign(nrows, 0);
+  row_tmp.assign(nrows * words, 0);
   rows.reserve(nrows);
   rows_next.reserve(nrows);
   rows_changed.reserve(nrows);
@@ -66,11 +154,17 @@ GcmWorkspace::GcmWorkspace(const Lattice& lat) {
 }
 
 size_t GcmWorkspace::bytes() const {
-  return (u.capacity() + un.capacity() + b.capacity() + cs.capacity() + q.capacity() + ufreeze.capacity()) * 4 +
+  return (u.capacity() + un.capacity() + b.capacity() + cs.capacity() + cs_open.capacity() + ufreeze.capacity()) * 4 +
          flag.capacity() + cls.capacity() + obj.capacity() * 2 + freeze_step.capacity() * 4 + stamp.capacity() * 4 +
-         plane_stamp.capacity() * 4 + plane_arm.capacity() * 2 + (row_active.capacity() + row_changed.capacity()) * 8 +
+         plane_stamp.capacity() * 4 + plane_arm.capacity() * 2 + (row_active.capacity() + row_changed.capacity() + row_tmp.capacity()) * 8 +
          (row_stamp.capacity() + rows.capacity() + rows_next.capacity() + rows_changed.capacity()) * 4 +
-         (front.capacity() + front_next.capacity() + frozen_now.capacity()) * 4;
+         (front.capacity() + front_next.capacity() + frozen_now.capacity()) * 4 + parts_bytes();
+}
+
+size_t GcmWorkspace::parts_bytes() const {
+  size_t b = 0;
+  for (const ThreadPart& tp : parts) b += (tp.front.capacity() + tp.frozen.capacity() + tp.rows_changed.capacity()) * 4;
+  return b;
 }
 
 LatticeSpec lattice_spec(const PlannerSettings& ps) {
@@ -90,8 +184,6 @@ WaveConfig wave_config(const PlannerSettings& ps, const Lattice& lat) {
 
 namespace {
 
-inline bool in_transition(float u) { return u > 0.02f && u < 0.98f; }
-
 }  // namespace
 
 float conduction_sum(const Lattice& lat, const std::vector<uint8_t>& conducts, size_t i, StencilKind st,
@@ -107,9 +199,20 @@ float conduction_sum(const Lattice& lat, const std::vector<uint8_t>& conducts, s
   return s;
 }
 
+#ifdef LIMBWAVE_PROFILE
+double g_prof[8];
+uint64_t g_kernel_cycles = 0;
+#define PROF(k) g_prof[k] += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - _pt).count(), _pt = std::chrono::steady_clock::now()
+#else
+#define PROF(k)
+#endif
+
 GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibration& cal, const GcmInput& in,
                   ExtendedObjects& ext, GcmWorkspace& ws, const GcmOptions& opt) {
   const auto wall0 = std::chrono::steady_clock::now();
+#ifdef LIMBWAVE_PROFILE
+  auto _pt = wall0;
+#endif
   GcmInfo info;
   info.map = TimeMap{0.0, cal.tau_offset, cal.v_radial, lat.cell_m(), lat.model().c};
   info.gamma_eff = lat.h3() ? cal.gamma_eff : 0.0;
@@ -120,6 +223,11 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
   const long sy = static_cast<long>(lat.stride_y()), sz = static_cast<long>(lat.stride_z());
   const bool iso = cfg.stencil == StencilKind::isotropic;
   const float wz = static_cast<float>(info.gamma_eff);
+  if (ws.cs_key != wz + static_cast<float>(cfg.stencil) * 1000.f) {
+    // The weight sums of the open lattice depend only on the lattice, the stencil and γ: once.
+    ws.cs_key = wz + static_cast<float>(cfg.stencil) * 1000.f;
+    for (size_t i = 0; i < n; ++i) ws.cs_open[i] = open[i] ? conduction_sum(lat, open, i, cfg.stencil, wz) : -1.f;
+  }
   std::fill(ws.u.begin(), ws.u.end(), 0.f);
   std::fill(ws.b.begin(), ws.b.end(), kInf);
   std::fill(ws.cls.begin(), ws.cls.end(), 0);
@@ -127,14 +235,11 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
   std::fill(ws.freeze_step.begin(), ws.freeze_step.end(), -1);
   std::fill(ws.stamp.begin(), ws.stamp.end(), 0);
   std::fill(ws.plane_stamp.begin(), ws.plane_stamp.end(), 0);
+  for (ThreadPart& tp : ws.parts) tp.clear_step();
   std::fill(ws.row_active.begin(), ws.row_active.end(), 0);
   std::fill(ws.row_changed.begin(), ws.row_changed.end(), 0);
-  std::fill(ws.row_stamp.begin(), ws.row_stamp.end(), 0);
-  for (size_t i = 0; i < n; ++i) {
-    ws.flag[i] = open[i] ? kCellOpen : 0;
-    ws.q[i] = open[i] ? 1.f : 0.f;
-  }
-  for (size_t i = 0; i < n; ++i) ws.cs[i] = open[i] ? conduction_sum(lat, open, i, cfg.stencil, wz) : 0.f;
+  std::fill(ws.row_tmp.begin(), ws.row_tmp.end(), 0);
+  for (size_t i = 0; i < n; ++i) ws.flag[i] = open[i] ? kCellOpen : 0;
 
   // Tile bookkeeping: a tile is stepped when it or one of its 26 neighbour tiles changed in the
   // previous step; otherwise its update would reproduce its values exactly (all inputs equal).
@@ -142,47 +247,73 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
   // Bits of the last mask word that are real tiles.
   const uint64_t last_word = (ntx % 64) ? ((1ull << (ntx % 64)) - 1) : ~0ull;
   auto row_of = [&](size_t idx) { return static_cast<uint32_t>(idx / nx); };
-  auto changed_at = [&](size_t idx) {
-    const uint32_t r = row_of(idx);
-    const size_t t = (idx % nx) / kTile;
+  // A changed cell makes its tile, and the tile beside it when it is the tile's first/last cell,
+  // steppable next time, in its row and the 8 rows around (row_changed holds that x-spread mask).
+  auto mark_row = [&](uint32_t r, int w, uint64_t spread, std::vector<uint32_t>& list) {
     uint64_t* rc = &ws.row_changed[static_cast<size_t>(r) * W];
     bool any = false;
-    for (int w = 0; w < W; ++w) any |= rc[w] != 0;
-    if (!any) ws.rows_changed.push_back(r);
-    rc[t / 64] |= 1ull << (t % 64);
+    for (int x = 0; x < W; ++x) any |= rc[x] != 0;
+    if (!any) list.push_back(r);
+    rc[w] |= spread;
   };
-  uint32_t gen = 1;  // row_stamp generation of rows_next
+  auto changed_at = [&](size_t idx) {
+    const size_t t = (idx % nx) / kTile, lane = (idx % nx) % kTile;
+    const int w = static_cast<int>(t / 64);
+    const uint64_t bit = 1ull << (t % 64);
+    uint64_t spread = bit;
+    if (lane == 0 && t % 64 != 0) spread |= bit >> 1;
+    if (lane == kTile - 1 && t % 64 != 63) spread |= bit << 1;
+    mark_row(row_of(idx), w, spread, ws.rows_changed);
+    if (lane == 0 && t % 64 == 0 && w > 0) mark_row(row_of(idx), w - 1, 1ull << 63, ws.rows_changed);
+    if (lane == kTile - 1 && t % 64 == 63 && w + 1 < W) mark_row(row_of(idx), w + 1, 1ull, ws.rows_changed);
+  };
+  // Rows to step next: the changed tile masks dilated by one row in j and one plane in k (the
+  // x-spread is already in the masks). Dense and separable over the bounding box of the changed
+  // rows, which is far cheaper than visiting 9 neighbours per changed row.
   auto spread_changes = [&]() {
     ws.rows_next.clear();
-    ++gen;
+    if (ws.rows_changed.empty()) return;
+    int jlo = ny, jhi = -1, klo = nz, khi = -1;
     for (uint32_t r : ws.rows_changed) {
-      uint64_t* rc = &ws.row_changed[static_cast<size_t>(r) * W];
-      uint64_t sm[64] = {};  // spread masks (W ≤ 64 words: rows up to 32768 cells)
-      for (int w = 0; w < W; ++w) {
-        const uint64_t m = rc[w];
-        const uint64_t carry_in = w > 0 ? rc[w - 1] >> 63 : 0, carry_out = w + 1 < W ? rc[w + 1] << 63 : 0;
-        sm[w] = m | (m << 1) | (m >> 1) | carry_in | carry_out;
-      }
-      sm[W - 1] &= last_word;
-      for (int w = 0; w < W; ++w) rc[w] = 0;
       const int jp = static_cast<int>(r % ny), kp = static_cast<int>(r / ny);
-      for (int dk = -1; dk <= 1; ++dk) {
-        const int k = kp + dk;
-        if (k < kp_lo || k > kp_hi) continue;
-        for (int dj = -1; dj <= 1; ++dj) {
-          const int j = jp + dj;
-          if (j < 1 || j > ny - 2) continue;
-          const uint32_t rr = static_cast<uint32_t>(k) * ny + j;
-          uint64_t* ra = &ws.row_active[static_cast<size_t>(rr) * W];
-          if (ws.row_stamp[rr] != gen) {
-            ws.row_stamp[rr] = gen;
-            for (int w = 0; w < W; ++w) ra[w] = 0;
-            ws.rows_next.push_back(rr);
-          }
-          for (int w = 0; w < W; ++w) ra[w] |= sm[w];
-        }
-      }
+      jlo = std::min(jlo, jp);
+      jhi = std::max(jhi, jp);
+      klo = std::min(klo, kp);
+      khi = std::max(khi, kp);
+      ws.row_changed[static_cast<size_t>(r) * W + W - 1] &= last_word;
     }
+    jlo = std::max(1, jlo - 1);
+    jhi = std::min(ny - 2, jhi + 1);
+    klo = std::max(kp_lo, klo - 1);
+    khi = std::min(kp_hi, khi + 1);
+    const int k0 = std::max(0, klo - 1), k1 = std::min(nz - 1, khi + 1);
+    // tmp (row_tmp) = OR over j−1, j, j+1 for the planes k0..k1; then active = OR over k−1, k, k+1.
+    for (int k = k0; k <= k1; ++k)
+      for (int j = jlo; j <= jhi; ++j) {
+        const size_t r = static_cast<size_t>(k) * ny + j;
+        for (int w = 0; w < W; ++w)
+          ws.row_tmp[r * W + w] = ws.row_changed[(r - 1) * W + w] | ws.row_changed[r * W + w] | ws.row_changed[(r + 1) * W + w];
+      }
+    for (int k = klo; k <= khi; ++k)
+      for (int j = jlo; j <= jhi; ++j) {
+        const size_t r = static_cast<size_t>(k) * ny + j;
+        bool any = false;
+        for (int w = 0; w < W; ++w) {
+          uint64_t m = ws.row_tmp[r * W + w];
+          if (k > k0) m |= ws.row_tmp[(r - ny) * W + w];
+          if (k < k1) m |= ws.row_tmp[(r + ny) * W + w];
+          ws.row_active[r * W + w] = m;
+          any |= m != 0;
+        }
+        if (any) ws.rows_next.push_back(static_cast<uint32_t>(r));
+      }
+    for (int k = k0; k <= k1; ++k)
+      for (int j = jlo; j <= jhi; ++j) {
+        const size_t r = static_cast<size_t>(k) * ny + j;
+        for (int w = 0; w < W; ++w) ws.row_tmp[r * W + w] = 0;
+      }
+    for (uint32_t r : ws.rows_changed)
+      for (int w = 0; w < W; ++w) ws.row_changed[static_cast<size_t>(r) * W + w] = 0;
     ws.rows_changed.clear();
   };
   auto sweep_all = [&]() {
@@ -207,7 +338,6 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
   auto mark_source = [&](size_t idx) {
     ws.u[idx] = 1.f;
     ws.b[idx] = 0.f;
-    ws.q[idx] = 0.f;
     ws.flag[idx] |= kCellSource;
     changed_at(idx);
   };
@@ -221,25 +351,34 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
         const double dx = (i - g0.x()) / R0, dy = (j - g0.y()) / R0, dz = lat.h3() ? (k - g0.z()) / Ra : 0.0;
         if (dx * dx + dy * dy + dz * dz <= 1.0) mark_source(idx);
       }
+  // cs: the weight sum of the conducting neighbours for cells that evolve; −1 marks q_I = 0
+  // (closed cells, L, and later Ω), which the kernel leaves unchanged.
   size_t updatable = 0;
   for (size_t idx = 0; idx < n; ++idx) {
     if (ws.flag[idx] & kCellSource) ++info.source_cells;
     else if (ws.flag[idx] & kCellOpen) ++updatable;
+    ws.cs[idx] = (ws.flag[idx] == kCellOpen) ? ws.cs_open[idx] : -1.f;
   }
   std::copy(ws.u.begin(), ws.u.end(), ws.un.begin());
+  PROF(0);
   spread_changes();
   std::swap(ws.rows, ws.rows_next);
   if (opt.full_sweep) sweep_all();
 
-  const StepFn step_fn = wave_step_fn(iso, lat.h3());
+  const StepFn step_fn = wave_step_fn(iso, lat.h3(), opt.simd);
   const float wa = iso ? 2.f / 3.f : 1.f, wd = iso ? 1.f / 6.f : 0.f;
   const float h = static_cast<float>(cfg.h), d0 = static_cast<float>(cfg.d0), th = static_cast<float>(cfg.u_th);
   const float flo = static_cast<float>(cfg.front_lo), fhi = static_cast<float>(cfg.front_hi);
   const float snap = static_cast<float>(cfg.snap);
   const KernelParams kp{h, d0, wa, wd, wz, snap, flo, fhi, th};
+  // The thread team: T threads (this one and T − 1 workers) split the rows of each step and then
+  // the front's queries; every per-cell result is independent of the split, so G is bit-identical
+  // for any T.
+  const int T = std::max(1, std::min(opt.threads, static_cast<int>(ws.parts.size())));
+  std::vector<ThreadPart>& parts = ws.parts;
+  Team team(T, parts);
   const size_t ps = lat.plane_size();
   size_t unreached = updatable;
-  long transition = 0;
   ws.front.clear();
   float* cur = ws.u.data();
   float* nxt = ws.un.data();
@@ -247,48 +386,66 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
   for (step = 1; step <= in.max_steps; ++step) {
     const uint32_t st = static_cast<uint32_t>(step);
     const float tau_prev = h * static_cast<float>(step - 1);
+    bool any_change = false;
     ws.front_next.clear();
     // Eq. (19) on every active tile, then, per tile while it is in cache: did it change, which
     // cells crossed u_th (eq. 21) and which lie on the front.
-    for (uint32_t r : ws.rows) {
-      for (int w = 0; w < W; ++w) {
-        uint64_t& am = ws.row_active[static_cast<size_t>(r) * W + w];
-        const uint64_t m = am;
-        am = 0;
-        if (!m) continue;
-        const size_t base = static_cast<size_t>(r) * nx + static_cast<size_t>(w) * 64 * kTile;
-        const RowScan sc = step_fn(cur, nxt, ws.cs.data(), ws.q.data(), base, m, sy, sz, kp);
-        info.cell_updates += static_cast<size_t>(__builtin_popcountll(m)) * kTile;
-        transition += sc.transition;
-        if (sc.changed) {
-          uint64_t* rc = &ws.row_changed[static_cast<size_t>(r) * W];
-          bool any = false;
-          for (int x = 0; x < W; ++x) any |= rc[x] != 0;
-          if (!any) ws.rows_changed.push_back(r);
-          rc[w] |= sc.changed;
-        }
-        // Scalar work only where a cell crossed u_th or sits on the front.
-        for (uint64_t a = sc.attention; a; a &= a - 1) {
-          const size_t t0 = base + static_cast<size_t>(__builtin_ctzll(a)) * kTile;
-          for (size_t idx = t0; idx < t0 + kTile; ++idx) {
-            if (ws.q[idx] == 0.f) continue;
-            const float pa = cur[idx], c = nxt[idx];
-            if (ws.b[idx] == kInf && c >= th && pa < th) {
-              ws.b[idx] = tau_prev + h * (th - pa) / (c - pa);
-              --unreached;
-            }
-            if (c >= flo && c <= fhi && ws.stamp[idx] != st) {
-              ws.stamp[idx] = st;
-              ws.front_next.push_back(static_cast<uint32_t>(idx));
+    const size_t nrows_step = ws.rows.size();
+    auto kernel_part = [&](int t, ThreadPart& tp) {
+      const size_t r0 = nrows_step * t / T, r1 = nrows_step * (t + 1) / T;
+          uint8_t lanes[64];  // attention bits per tile of one mask word
+      for (size_t ri = r0; ri < r1; ++ri) {
+        const uint32_t r = ws.rows[ri];
+        for (int w = 0; w < W; ++w) {
+          uint64_t& am = ws.row_active[static_cast<size_t>(r) * W + w];
+          const uint64_t m = am;
+          am = 0;
+          if (!m) continue;
+          const size_t base = static_cast<size_t>(r) * nx + static_cast<size_t>(w) * 64 * kTile;
+          const RowScan sc = step_fn(cur, nxt, ws.cs.data(), base, m, sy, sz, kp, lanes);
+          tp.cell_updates += static_cast<size_t>(__builtin_popcountll(m)) * kTile;
+          if (sc.changed) {
+            tp.any_change = true;
+            mark_row(r, w, sc.changed | (sc.edge_lo >> 1) | (sc.edge_hi << 1), tp.rows_changed);
+            if ((sc.edge_lo & 1) && w > 0) mark_row(r, w - 1, 1ull << 63, tp.rows_changed);
+            if ((sc.edge_hi >> 63) && w + 1 < W) mark_row(r, w + 1, 1ull, tp.rows_changed);
+          }
+          // Scalar work only for the cells that crossed u_th or sit on the front (cells that do
+          // not evolve hold 0 or 1 and never qualify).
+          for (uint64_t a = sc.attention; a; a &= a - 1) {
+            const int tt = __builtin_ctzll(a);
+            const size_t t0 = base + static_cast<size_t>(tt) * kTile;
+            for (unsigned l = lanes[tt]; l; l &= l - 1) {
+              const size_t idx = t0 + static_cast<size_t>(__builtin_ctz(l));
+              const float pa = cur[idx], c = nxt[idx];
+              if (ws.b[idx] == kInf && c >= th && pa < th) {  // eq. (21), interpolated within the step
+                ws.b[idx] = tau_prev + h * (th - pa) / (c - pa);
+                ++tp.reached;
+              }
+              if (c >= flo && c <= fhi && ws.stamp[idx] != st) {
+                ws.stamp[idx] = st;
+                tp.front.push_back(static_cast<uint32_t>(idx));
+              }
             }
           }
         }
       }
+    };
+    team.run(kernel_part);
+    ws.front_next.clear();
+    for (ThreadPart& tp : parts) {
+      any_change |= tp.any_change;
+      info.cell_updates += tp.cell_updates;
+      unreached -= tp.reached;
+      ws.front_next.insert(ws.front_next.end(), tp.front.begin(), tp.front.end());
+      ws.rows_changed.insert(ws.rows_changed.end(), tp.rows_changed.begin(), tp.rows_changed.end());
+      tp.clear_step();
     }
+    PROF(1);
     std::swap(cur, nxt);
-    // Front cells in tiles that did not change this step are still on the front.
+    // Front cells in tiles that were not stepped this step are still on the front.
     for (uint32_t idx : ws.front) {
-      if (ws.stamp[idx] == st || ws.q[idx] == 0.f) continue;
+      if (ws.stamp[idx] == st || ws.cs[idx] < 0.f) continue;
       const float c = cur[idx];
       if (c >= flo && c <= fhi) {
         ws.stamp[idx] = st;
@@ -296,41 +453,64 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
       }
     }
     std::swap(ws.front, ws.front_next);
-    const bool any_transition = transition > 0, covered = unreached == 0;
+    // The front has died out when no cell changed at all (with the snap rule a settled wave is
+    // exactly stationary); the lattice is covered when every evolving cell has its b.
+    const bool alive = any_change, covered = unreached == 0;
 
     // Effective objects (eq. 22): front cells occupied by an extended object at this step's real
     // time join Ω and freeze; they stop evolving and stop conducting (zero flux).
+    PROF(2);
     const double tau = cfg.h * step, treal = info.map.t(tau);
     ext.set_time(treal);
     ws.frozen_now.clear();
-    for (uint32_t idx : ws.front) {
-      ++info.queries;
-      const size_t p = idx % ps;
-      if (ws.plane_stamp[p] != st) {  // the arm does not depend on α: one query per wrist position
-        ws.plane_stamp[p] = st;
-        const LimbPose lp = lat.pose(idx);
-        ws.plane_arm[p] = static_cast<int16_t>(ext.arm_touch(lp.elbow, lp.wrist));
+    const size_t nfront = ws.front.size();
+    auto query_part = [&](int t, ThreadPart& tp) {
+      const size_t f0 = nfront * t / T, f1 = nfront * (t + 1) / T;
+      uint32_t* pstamp = ws.plane_stamp.data() + static_cast<size_t>(t) * ps;
+      int16_t* parm = ws.plane_arm.data() + static_cast<size_t>(t) * ps;
+      for (size_t fi = f0; fi < f1; ++fi) {
+        const uint32_t idx = ws.front[fi];
+        const size_t p = idx % ps;
+        if (pstamp[p] != st) {  // the arm does not depend on α: one query per wrist position
+          pstamp[p] = st;
+          const LimbPose lp = lat.pose(idx);
+          const int arm = ext.arm_touch(lp.elbow, lp.wrist);
+          // −1: free arm, hand may touch; kHandClear: free arm and nothing within a hand's reach.
+          parm[p] = static_cast<int16_t>(arm != -1 ? arm : (ext.hand_may_touch(lp.wrist) ? -1 : kHandClear));
+        }
+        const int16_t pa = parm[p];
+        if (pa == kHandClear) continue;
+        Touch tc;
+        if (pa != -1) {
+          tc = {CellClass::obstacle, pa};
+        } else {
+          const LimbPose lp = lat.pose(idx);
+          tc = ext.hand_touch(lp.wrist, lp.tip);
+          if (tc.cls == CellClass::free) continue;
+        }
+        ws.flag[idx] |= kCellFrozen;
+        ws.ufreeze[idx] = cur[idx];
+        cur[idx] = 0.f;
+        ws.cs[idx] = -1.f;
+        ws.cls[idx] = static_cast<uint8_t>(tc.cls);
+        ws.obj[idx] = static_cast<int16_t>(tc.object);
+        ws.freeze_step[idx] = step;
+        if (ws.b[idx] == kInf) ++tp.reached;  // leaves the set of evolving cells without a b
+        (tc.cls == CellClass::target ? tp.n_target : tp.n_obstacle)++;
+        tp.frozen.push_back(idx);
       }
-      Touch tc;
-      if (ws.plane_arm[p] != -1) {
-        tc = {CellClass::obstacle, ws.plane_arm[p]};
-      } else {
-        const LimbPose lp = lat.pose(idx);
-        tc = ext.hand_touch(lp.wrist, lp.tip);
-        if (tc.cls == CellClass::free) continue;
-      }
-      ws.flag[idx] |= kCellFrozen;
-      ws.ufreeze[idx] = cur[idx];
-      transition -= in_transition(cur[idx]);
-      cur[idx] = 0.f;
-      ws.q[idx] = 0.f;
-      ws.cls[idx] = static_cast<uint8_t>(tc.cls);
-      ws.obj[idx] = static_cast<int16_t>(tc.object);
-      ws.freeze_step[idx] = step;
-      if (ws.b[idx] == kInf) --unreached;
-      (tc.cls == CellClass::target ? info.n_target : info.n_obstacle)++;
-      ws.frozen_now.push_back(idx);
+    };
+    info.queries += nfront;
+    team.run(query_part);
+    ws.frozen_now.clear();
+    for (ThreadPart& tp : parts) {
+      unreached -= tp.reached;
+      info.n_target += tp.n_target;
+      info.n_obstacle += tp.n_obstacle;
+      ws.frozen_now.insert(ws.frozen_now.end(), tp.frozen.begin(), tp.frozen.end());
+      tp.clear_step();
     }
+    PROF(3);
     if (!ws.frozen_now.empty()) {
       // The neighbours of new Ω cells lose a conducting neighbour: recompute their weight sums
       // (from the flags, in a fixed order, so the result does not depend on freeze order).
@@ -341,7 +521,7 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
           for (int dj = -1; dj <= 1; ++dj)
             for (int di = -1; di <= 1; ++di) {
               const size_t j = idx + dk * sz + dj * sy + di;
-              if (!(ws.flag[j] & kCellOpen) || (ws.flag[j] & kCellFrozen)) continue;
+              if (ws.flag[j] != kCellOpen) continue;  // only cells that still evolve carry a sum
               float c = wa * (float(conducts(j + 1)) + float(conducts(j - 1)) + float(conducts(j + sy)) +
                               float(conducts(j - sy)));
               if (iso)
@@ -352,17 +532,20 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
             }
       }
     }
+    PROF(4);
     spread_changes();
     std::swap(ws.rows, ws.rows_next);
     if (opt.full_sweep) sweep_all();
+    PROF(5);
     info.steps = step;
     info.tau_end = tau;
     if (opt.on_step) opt.on_step(step, tau, treal, cur, ws, ext);
     // No target left to meet (all lost) or past the horizon: the rest cannot change the plan.
     if (treal >= in.horizon || !ext.target_ahead()) { info.stop = StopReason::horizon; break; }
-    if (!any_transition) { info.stop = StopReason::front_died; break; }
+    if (!alive) { info.stop = StopReason::front_died; break; }
     if (covered) { info.stop = StopReason::covered; break; }
   }
+  team.finish();
   if (step > in.max_steps) info.stop = StopReason::step_limit;
   if (cur != ws.u.data()) std::copy(ws.un.begin(), ws.un.end(), ws.u.begin());
   info.reached = updatable - unreached - info.n_target - info.n_obstacle + info.source_cells;
@@ -598,7 +781,7 @@ void Trajectory::sample(double t, JointVec& q, JointVec& qd) const {
 
 GcmPlanner::GcmPlanner(const LimbModel& model, const PlannerSettings& ps)
     : model_(model), ps_(ps), lat_(model, lattice_spec(ps)), cfg_(wave_config(ps, lat_)),
-      cal_(&calibrate_front(cfg_, lat_.h3(), lat_.gamma())), ws_(lat_) {}
+      cal_(&calibrate_front(cfg_, lat_.h3(), lat_.gamma())), ws_(lat_, ps.threads) {}
 
 Plan GcmPlanner::plan(const JointVec& q0, const std::vector<Object>& objects, double gravity, double horizon,
                       double ground_z, const GcmOptions& opt) {
@@ -620,7 +803,9 @@ Plan GcmPlanner::plan(const JointVec& q0, const std::vector<Object>& objects, do
   in.xh0 = pose0.wrist;
   in.alpha0 = alpha0;
   in.horizon = horizon;
-  p.info = build_gcm(lat_, cfg_, *cal_, in, ext, ws_, opt);
+  GcmOptions o = opt;
+  o.threads = std::max(o.threads, ps_.threads);
+  p.info = build_gcm(lat_, cfg_, *cal_, in, ext, ws_, o);
   if (p.info.start_cell == Lattice::npos) {
     p.status = PlanStatus::start_invalid;
     p.reason = "the start configuration is not an open lattice cell: " + lat_.why_closed(pose0.wrist, alpha0);

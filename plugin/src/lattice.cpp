@@ -137,7 +137,8 @@ LimbPose Lattice::pose(size_t idx) const {
   lp.wrist = wrist_[p];
   lp.upper_angle = q0_[p];
   lp.forearm_angle = q0_[p] + kPi - q1_[p];
-  lp.hand_angle = lp.forearm_angle + alpha(idx);
+  lp.hand_angle = lp.forearm_angle + (h3() ? model_.wrist.lo + (static_cast<double>(kp) - kpad() + 0.5) * dalpha_
+                                             : spec_.alpha_star);
   const Vec2& f = fdir_[p];
   const Vec2 hd(cos_a_[kp] * f.x() - sin_a_[kp] * f.y(), sin_a_[kp] * f.x() + cos_a_[kp] * f.y());
   lp.tip = lp.wrist + model_.hand * hd;

@@ -1,61 +1,102 @@
 #include "wave_kernel.hpp"
 
+#include <immintrin.h>
+
 #include "limbwave/wave.hpp"
 
 namespace limbwave {
 namespace {
 
+// ---- portable: one cell at a time -------------------------------------------------------------
 template <bool kIso, bool kH3>
-inline __attribute__((always_inline)) RowScan step_body(const float* __restrict u, float* __restrict un,
-                                                        const float* __restrict cs, const float* __restrict q,
-                                                        size_t base, uint64_t mask, long sy, long sz,
-                                                        const KernelParams& p) {
+RowScan step_portable(const float* __restrict u, float* __restrict un, const float* __restrict cs, size_t base,
+                      uint64_t mask, long sy, long sz, const KernelParams& p, uint8_t* lanes) {
   const float h = p.h, d0 = p.d0, wa = p.wa, wd = p.wd, wz = p.wz, snap = p.snap, flo = p.front_lo,
-              fhi = p.front_hi, th = p.u_th;
+              fhi = p.front_hi;
   RowScan out;
   while (mask) {
     const int t = __builtin_ctzll(mask);
     mask &= mask - 1;
     const size_t b0 = base + static_cast<size_t>(t) * kTile;
-    int changed = 0, attention = 0, tr = 0;
-    for (int n = 0; n < kTile; ++n) {  // a fixed trip count: one 8-lane vector
+    int changed = 0, attention = 0;
+    for (int n = 0; n < kTile; ++n) {
       const size_t i = b0 + n;
       const float ui = u[i];
       float lap = wa * (u[i + 1] + u[i - 1] + u[i + sy] + u[i - sy]);
       if constexpr (kIso) lap += wd * (u[i + 1 + sy] + u[i + 1 - sy] + u[i - 1 + sy] + u[i - 1 - sy]);
       if constexpr (kH3) lap += wz * (u[i + sz] + u[i - sz]);
       lap -= cs[i] * ui;
-      const float v = ui + q[i] * (h * (wave_f(ui) + d0 * lap));
+      const float v = cs[i] < 0.f ? ui : ui + h * (wave_f(ui) + d0 * lap);
       const float c = v < snap ? 0.f : (v > 1.f - snap ? 1.f : v);
       un[i] = c;
-      changed |= c != ui;
-      attention |= ((c >= flo) & (c <= fhi)) | ((ui < th) & (c >= th));
-      tr += static_cast<int>((c > 0.02f) & (c < 0.98f)) - static_cast<int>((ui > 0.02f) & (ui < 0.98f));
+      changed |= static_cast<int>(c != ui) << n;
+      attention |= static_cast<int>((c >= flo) & ((c < ui ? c : ui) <= fhi)) << n;
     }
+    lanes[t] = static_cast<uint8_t>(attention);
     out.changed |= static_cast<uint64_t>(changed != 0) << t;
+    out.edge_lo |= static_cast<uint64_t>(changed & 1) << t;
+    out.edge_hi |= static_cast<uint64_t>((changed >> (kTile - 1)) & 1) << t;
     out.attention |= static_cast<uint64_t>(attention != 0) << t;
-    out.transition += tr;
   }
   return out;
 }
 
-#define LIMBWAVE_STEP_FN(name, iso, h3)                                                                        \
-  __attribute__((target_clones("avx2", "default"))) RowScan name(const float* u, float* un, const float* cs, \
-                                                                  const float* q, size_t base, uint64_t mask, \
-                                                                  long sy, long sz, const KernelParams& p) {  \
-    return step_body<iso, h3>(u, un, cs, q, base, mask, sy, sz, p);                                          \
+// ---- AVX2: one tile (8 cells) per iteration, the same operations lane by lane -----------------
+template <bool kIso, bool kH3>
+__attribute__((target("avx2"))) RowScan step_avx2(const float* u, float* un, const float* cs, size_t base,
+                                                  uint64_t mask, long sy, long sz, const KernelParams& p, uint8_t* lanes) {
+  const __m256 h = _mm256_set1_ps(p.h), d0 = _mm256_set1_ps(p.d0), wa = _mm256_set1_ps(p.wa),
+               wd = _mm256_set1_ps(p.wd), wz = _mm256_set1_ps(p.wz), snap = _mm256_set1_ps(p.snap),
+               snap_hi = _mm256_set1_ps(1.f - p.snap), flo = _mm256_set1_ps(p.front_lo),
+               fhi = _mm256_set1_ps(p.front_hi), tenth = _mm256_set1_ps(0.1f), one = _mm256_set1_ps(1.f),
+               zero = _mm256_setzero_ps();
+  RowScan out;
+  while (mask) {
+    const int t = __builtin_ctzll(mask);
+    mask &= mask - 1;
+    const float* c0 = u + base + static_cast<size_t>(t) * kTile;
+    const __m256 ui = _mm256_loadu_ps(c0);
+    // Left to right, exactly as the portable expression associates.
+    __m256 s = _mm256_add_ps(_mm256_add_ps(_mm256_add_ps(_mm256_loadu_ps(c0 + 1), _mm256_loadu_ps(c0 - 1)),
+                                           _mm256_loadu_ps(c0 + sy)),
+                             _mm256_loadu_ps(c0 - sy));
+    __m256 lap = _mm256_mul_ps(wa, s);
+    if constexpr (kIso) {
+      s = _mm256_add_ps(_mm256_add_ps(_mm256_add_ps(_mm256_loadu_ps(c0 + 1 + sy), _mm256_loadu_ps(c0 + 1 - sy)),
+                                      _mm256_loadu_ps(c0 - 1 + sy)),
+                        _mm256_loadu_ps(c0 - 1 - sy));
+      lap = _mm256_add_ps(lap, _mm256_mul_ps(wd, s));
+    }
+    if constexpr (kH3) lap = _mm256_add_ps(lap, _mm256_mul_ps(wz, _mm256_add_ps(_mm256_loadu_ps(c0 + sz), _mm256_loadu_ps(c0 - sz))));
+    const __m256 w = _mm256_loadu_ps(cs + (c0 - u));
+    lap = _mm256_sub_ps(lap, _mm256_mul_ps(w, ui));
+    const __m256 f = _mm256_mul_ps(_mm256_mul_ps(ui, _mm256_sub_ps(ui, tenth)), _mm256_sub_ps(one, ui));
+    const __m256 upd = _mm256_add_ps(ui, _mm256_mul_ps(h, _mm256_add_ps(f, _mm256_mul_ps(d0, lap))));
+    const __m256 v = _mm256_blendv_ps(upd, ui, _mm256_cmp_ps(w, zero, _CMP_LT_OQ));
+    __m256 c = _mm256_blendv_ps(v, one, _mm256_cmp_ps(v, snap_hi, _CMP_GT_OQ));
+    c = _mm256_blendv_ps(c, zero, _mm256_cmp_ps(v, snap, _CMP_LT_OQ));
+    _mm256_storeu_ps(un + (c0 - u), c);
+    const int chg = _mm256_movemask_ps(_mm256_cmp_ps(c, ui, _CMP_NEQ_OQ));
+    const int att = _mm256_movemask_ps(
+        _mm256_and_ps(_mm256_cmp_ps(c, flo, _CMP_GE_OQ), _mm256_cmp_ps(_mm256_min_ps(c, ui), fhi, _CMP_LE_OQ)));
+    out.changed |= static_cast<uint64_t>(chg != 0) << t;
+    out.edge_lo |= static_cast<uint64_t>(chg & 1) << t;
+    out.edge_hi |= static_cast<uint64_t>((chg >> (kTile - 1)) & 1) << t;
+    out.attention |= static_cast<uint64_t>(att != 0) << t;
+    lanes[t] = static_cast<uint8_t>(att);
   }
-LIMBWAVE_STEP_FN(step_iso_h3, true, true)
-LIMBWAVE_STEP_FN(step_iso_h2, true, false)
-LIMBWAVE_STEP_FN(step_cmp_h3, false, true)
-LIMBWAVE_STEP_FN(step_cmp_h2, false, false)
-#undef LIMBWAVE_STEP_FN
+  return out;
+}
 
 }  // namespace
 
-StepFn wave_step_fn(bool isotropic, bool h3) {
-  if (isotropic) return h3 ? step_iso_h3 : step_iso_h2;
-  return h3 ? step_cmp_h3 : step_cmp_h2;
+StepFn wave_step_fn(bool isotropic, bool h3, bool allow_simd) {
+  if (allow_simd && __builtin_cpu_supports("avx2")) {
+    if (isotropic) return h3 ? step_avx2<true, true> : step_avx2<true, false>;
+    return h3 ? step_avx2<false, true> : step_avx2<false, false>;
+  }
+  if (isotropic) return h3 ? step_portable<true, true> : step_portable<true, false>;
+  return h3 ? step_portable<false, true> : step_portable<false, false>;
 }
 
 }  // namespace limbwave

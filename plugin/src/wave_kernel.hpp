@@ -1,6 +1,6 @@
-// The inner loop of eq. (19), in its own translation unit: it is compiled with -O3
-// -fno-trapping-math (vectorisable selects; no value-changing flags) and cloned for AVX2 and the
-// baseline ISA, which compute bit-identical results (no FMA contraction in ISO C++ mode).
+// The inner loop of eq. (19), in its own translation unit: an AVX2 version written with
+// intrinsics and a portable version, chosen at run time; both compute bit-identical results (the
+// same IEEE operations in the same order, no FMA contraction in ISO C++ mode).
 #pragma once
 
 #include <cstddef>
@@ -14,23 +14,26 @@ struct KernelParams {
   float h, d0, wa, wd, wz, snap, front_lo, front_hi, u_th;
 };
 
-/// What stepping the tiles of one 64-tile mask word did, one bit per tile: a value changed; a
-/// cell needs attention (landed on the front band, or crossed u_th upwards); and the change in
-/// the number of cells in transition (0.02 < u < 0.98).
+/// What stepping the tiles of one 64-tile mask word did, one bit per tile: a value changed; its
+/// first / last cell changed (so the tile to the left / right must be stepped next); a cell needs
+/// attention: c ≥ front_lo and min(c, u) ≤ front_hi, which holds for every cell on the front band
+/// after the step and every cell that crossed u_th upwards (u_th lies inside the band).
 struct RowScan {
-  uint64_t changed = 0, attention = 0;
-  long transition = 0;
+  uint64_t changed = 0, edge_lo = 0, edge_hi = 0, attention = 0;
 };
 
 /// Steps every tile whose bit is set in `mask`; tile t covers cells [base + 8t, base + 8t + 8)
 /// (base = first cell of the row + 512·word). Each cell goes from u into un:
 ///   lap = wa·Σ_axial u_J + wd·Σ_diagonal u_J + wz·Σ_α u_J − cs_I·u_I
-///   un  = snap(u + q·h·(f(u) + d0·lap))
+///   un  = snap(u + h·(f(u) + d0·lap))         where cs_I ≥ 0 (the cell evolves, q_I = 1)
+///   un  = u                                   where cs_I < 0 (q_I = 0: closed, L, or Ω)
 /// Frozen and closed cells hold u = 0 and cs_I sums the weights of the conducting neighbours, so
 /// Ω, the lattice edge, the hole and the cuts are zero-flux (Neumann) boundaries.
-using StepFn = RowScan (*)(const float* u, float* un, const float* cs, const float* q, size_t base, uint64_t mask,
-                           long sy, long sz, const KernelParams& p);
+/// `lanes[t]` receives the attention bits of tile t's 8 cells (only for tiles with attention).
+using StepFn = RowScan (*)(const float* u, float* un, const float* cs, size_t base, uint64_t mask, long sy, long sz,
+                           const KernelParams& p, uint8_t* lanes);
 
-StepFn wave_step_fn(bool isotropic, bool h3);
+/// The kernel for the stencil and space; `allow_simd` false forces the portable one (tests).
+StepFn wave_step_fn(bool isotropic, bool h3, bool allow_simd = true);
 
 }  // namespace limbwave

@@ -70,6 +70,9 @@ class ExtendedObjects {
   int arm_touch(const Vec2& elbow, const Vec2& wrist) const;
   /// The hand (wrist–tip) part: obstacle touch (object id) wins over target touch.
   Touch hand_touch(const Vec2& wrist, const Vec2& tip) const;
+  /// False when no present object (nor the ground) can touch a hand of any angle at this wrist:
+  /// every object is farther than hand length + its bounding radius + the inflated limb radius.
+  bool hand_may_touch(const Vec2& wrist) const;
   /// Every (object, segment) pair in contact, in object then segment order (tests, pictures).
   std::vector<SegmentTouch> touches(const LimbPose& p) const;
   /// Smallest distance between the limb surface and any present obstacle (and, for the upper arm

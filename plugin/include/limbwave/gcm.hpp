@@ -23,37 +23,54 @@ const char* plan_status_name(PlanStatus s);
 /// Cell flags (GcmWorkspace::flag).
 enum : uint8_t { kCellOpen = 1, kCellFrozen = 2, kCellSource = 4 };
 
+/// What one thread of the solver collects during a step (merged by the calling thread).
+struct ThreadPart {
+  std::vector<uint32_t> front, rows_changed, frozen;
+  bool any_change = false;
+  size_t cell_updates = 0, reached = 0, n_target = 0, n_obstacle = 0;
+  void clear_step();
+};
+
 /// Preallocated mutable state of one planner; every per-cell array is flat over the lattice box
 /// (nz × ny × nx, see Lattice). Allocated once, reused by every plan: the step loop allocates
 /// nothing.
 struct GcmWorkspace {
-  explicit GcmWorkspace(const Lattice& lat);
+  /// `threads`: the most threads a build will use (per-thread scratch is allocated for them).
+  explicit GcmWorkspace(const Lattice& lat, int threads = 1);
   std::vector<float> u, un;            ///< membrane potential (ping-pong buffers); 0 on Ω
   std::vector<float> b;                ///< τ at which u first reached u_th; +inf if never (G, eq. 21)
-  std::vector<float> cs;               ///< Σ_taps w_J over the conducting neighbours J (Neumann)
-  std::vector<float> q;                ///< q_I of eq. (19): 1 where the cell evolves (open, not L, not Ω)
+  std::vector<float> cs;               ///< Σ_taps w_J over the conducting neighbours J (Neumann) where the
+                                       ///< cell evolves; −1 where q_I = 0 of eq. (19) (closed, L, Ω)
+  std::vector<float> cs_open;          ///< cs of the open lattice before any plan (cached)
+  float cs_key = -1;                   ///< which (stencil, γ) cs_open belongs to
   std::vector<float> ufreeze;          ///< u of each frozen cell when it joined Ω (pictures)
   std::vector<uint8_t> flag;           ///< kCellOpen | kCellFrozen | kCellSource
   std::vector<uint8_t> cls;            ///< CellClass of frozen cells (free elsewhere)
   std::vector<int16_t> obj;            ///< object that froze the cell (kGroundObject, or −1)
   std::vector<int32_t> freeze_step;    ///< step n at which the cell joined Ω, −1 if never
   std::vector<uint32_t> stamp;         ///< per cell: last step it was put on the front list
-  std::vector<uint32_t> plane_stamp;   ///< per plane cell (ny × nx): step of the cached arm query
-  std::vector<int16_t> plane_arm;      ///< cached arm (upper arm + forearm) touch: object or −1
+  int threads = 1;
+  std::vector<uint32_t> plane_stamp;   ///< per thread × plane cell (ny × nx): step of the cached arm query
+  std::vector<int16_t> plane_arm;      ///< cached arm touch: object, −1 (hand may touch) or −3 (nothing near)
+  std::vector<ThreadPart> parts;       ///< per thread
   // Tiles: 8 cells along x (one AVX2 register); each (j, k) row keeps `words` 64-bit masks of
   // its tiles.
   int ntx = 0, words = 1;
   std::vector<uint64_t> row_active, row_changed;  ///< (nz × ny × words) tile masks
   std::vector<uint32_t> row_stamp;
+  std::vector<uint64_t> row_tmp;  ///< scratch of the row dilation (nz × ny × words), kept zero
   std::vector<uint32_t> rows, rows_next, rows_changed;  ///< row lists
   std::vector<uint32_t> front, front_next;    ///< cells on the front (u ∈ [0.4, 0.7], not frozen)
   std::vector<uint32_t> frozen_now;           ///< cells frozen in the current step
   size_t bytes() const;
+  size_t parts_bytes() const;
 };
 
 /// How build_gcm runs (results never depend on these).
 struct GcmOptions {
   bool full_sweep = false;  ///< step every tile every step (the banded solver's own cross-check)
+  bool simd = true;         ///< use the AVX2 kernel when the CPU has it (false: the portable one)
+  int threads = 1;          ///< threads of the build (at most the workspace's); G is the same for any
   /// Called after every step with the step, its mental and real time, the current u (flat, like
   /// every workspace array) and the extended objects posed at that time (pictures, analysis).
   std::function<void(int step, double tau, double t, const float* u, const GcmWorkspace& ws,

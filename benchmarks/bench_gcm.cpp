@@ -1,0 +1,128 @@
+// GCM build time (wave + effective objects + trajectory) on fig2_falling_ball, the wave kernel
+// against a plain streaming update of the same arrays, one Bullet step, and whole trials.
+// Run: build/benchmarks/bench_gcm --benchmark_min_time=0.5   (see benchmarks/README.md)
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <vector>
+
+#include "../tests/gcm_fixtures.hpp"
+#include "limbwave/gcm.hpp"
+#include "limbwave/sim/scenario_io.hpp"
+#include "limbwave/sim/trial.hpp"
+#include "limbwave/sim/world.hpp"
+
+using namespace limbwave;
+
+namespace {
+
+void BM_GcmBuild(benchmark::State& st) {
+  const bool h3 = st.range(0) == 3;
+  const int threads = static_cast<int>(st.range(1));
+  const LimbModel m;
+  PlannerSettings ps;
+  ps.space = h3 ? Space::H3 : Space::H2;
+  ps.threads = threads;
+  GcmPlanner g(m, ps);
+  const fixtures::Fig2 f;
+  size_t steps = 0, updates = 0;
+  double ms = 0;
+  bool ok = true;
+  for (auto _ : st) {
+    const Plan p = g.plan(f.q0, f.objects, 9.81, f.horizon);
+    steps = p.info.steps;
+    updates = p.info.cell_updates;
+    ms = p.info.build_ms;
+    ok &= p.ok();
+    benchmark::DoNotOptimize(p.trajectory.contact_time);
+  }
+  st.counters["steps"] = static_cast<double>(steps);
+  st.counters["cell_updates"] = static_cast<double>(updates);
+  st.counters["updates_per_s"] = benchmark::Counter(static_cast<double>(updates) * st.iterations(), benchmark::Counter::kIsRate);
+  st.counters["wave_ms"] = ms;
+  if (!ok) st.SkipWithError("the plan failed");
+}
+BENCHMARK(BM_GcmBuild)->ArgNames({"H", "threads"})->Args({2, 1})->Args({3, 1})->Args({3, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The kernel alone: every tile of the H3 lattice stepped (full sweep), cell updates per second.
+void BM_WaveKernelFullSweep(benchmark::State& st) {
+  const LimbModel m;
+  PlannerSettings ps;
+  const Lattice lat(m, lattice_spec(ps));
+  WaveConfig cfg = wave_config(ps, lat);
+  const FrontCalibration& cal = calibrate_front(cfg, true, lat.gamma());
+  GcmWorkspace ws(lat);
+  ExtendedObjects none(m, {fixtures::falling_ball({9, 9}, -1e9)}, 0.0, {});
+  GcmInput in;
+  in.xh0 = Vec2(0.3, 0.2);
+  in.horizon = 1e9;
+  in.max_steps = 50;
+  GcmOptions opt;
+  opt.full_sweep = true;
+  size_t updates = 0;
+  for (auto _ : st) updates += build_gcm(lat, cfg, cal, in, none, ws, opt).cell_updates;
+  st.counters["updates_per_s"] = benchmark::Counter(static_cast<double>(updates), benchmark::Counter::kIsRate);
+  st.counters["ns_per_update"] = benchmark::Counter(static_cast<double>(updates), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_WaveKernelFullSweep)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The bandwidth bound: a plain streaming update touching the same arrays per cell as the kernel
+// (u read, cs and q read, un written), over the same number of cells, 50 times.
+void BM_StreamingUpdate(benchmark::State& st) {
+  const LimbModel m;
+  PlannerSettings ps;
+  const Lattice lat(m, lattice_spec(ps));
+  const size_t n = lat.size();
+  std::vector<float> u(n, 0.5f), un(n), cs(n, 1.f), q(n, 1.f);
+  size_t updates = 0;
+  for (auto _ : st) {
+    for (int s = 0; s < 50; ++s) {
+      float* __restrict a = u.data();
+      float* __restrict b = un.data();
+      const float* __restrict c = cs.data();
+      const float* __restrict d = q.data();
+      for (size_t i = 0; i < n; ++i) b[i] = a[i] + d[i] * (0.1f * (c[i] - a[i]));
+      std::swap(u, un);
+      updates += n;
+    }
+    benchmark::DoNotOptimize(u.data());
+  }
+  st.counters["updates_per_s"] = benchmark::Counter(static_cast<double>(updates), benchmark::Counter::kIsRate);
+  st.counters["ns_per_update"] = benchmark::Counter(static_cast<double>(updates), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_StreamingUpdate)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+sim::LoadResult fig(const char* name) {
+  return sim::load_scenario_file(std::string(LIMBWAVE_SOURCE_DIR) + "/assets/scenarios/" + name);
+}
+
+void BM_BulletStep(benchmark::State& st) {
+  const sim::LoadResult r = fig("fig2_falling_ball.yaml");
+  sim::World w(*r.scenario);
+  int n = 0;
+  for (auto _ : st) {
+    w.step();
+    if (++n == 500) {  // stay in the flight phase: rebuild before the ball reaches the ground
+      st.PauseTiming();
+      w = sim::World(*r.scenario);
+      n = 0;
+      st.ResumeTiming();
+    }
+  }
+  st.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_BulletStep)->Unit(benchmark::kMicrosecond);
+
+void BM_Trial(benchmark::State& st, const char* scenario, const char* controller) {
+  const sim::LoadResult r = fig(scenario);
+  std::string outcome;
+  for (auto _ : st) outcome = sim::outcome_name(sim::run_trial(*r.scenario, controller).outcome);
+  st.SetLabel(outcome);
+}
+BENCHMARK_CAPTURE(BM_Trial, fig2_gcm_h2, "fig2_falling_ball.yaml", "gcm-h2")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Trial, fig2_gcm_h3, "fig2_falling_ball.yaml", "gcm-h3")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Trial, fig4_gcm_h3, "fig4_hidden_ball.yaml", "gcm-h3")->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,91 @@
+// The oracle: the earliest collision-free hand–target contact the limb can achieve under the GCM's
+// kinematic bounds (eq. 17, the same LimbModel, the same handspace lattice rules), with full
+// knowledge of every object's future motion (limbwave::predict of the script, not observations).
+// It is the ceiling catch rates are measured against and the answer to "was this trial feasible".
+//
+// Algorithm: safe-interval path planning (SIPP) on the time-expanded H3 lattice.
+// - Time is discretised in ticks of `dt`; every pose the plan can occupy at a tick is classified
+//   exactly (ExtendedObjects::classify, the fast 2-D narrowphase, margins of OracleParams) at that
+//   tick's time.
+// - For every open lattice cell the ticks at which its configuration is free (or a target
+//   contact) are run-length encoded into safe intervals. Within a safe interval the limb can wait,
+//   so the earliest arrival in each interval dominates every later one: labelling each
+//   (cell, interval) with its earliest arrival tick is exact for the time-expanded graph "wait one
+//   tick, or move" (SIPP, Phillips & Likhachev 2011). Intervals are expanded in order of arrival
+//   (a bucket queue over ticks), each exactly once.
+// - A move goes from a cell (or the start configuration, which need not be a cell centre) to any
+//   cell of a stencil: every offset (di, dj, dk) with gcd 1 whose eq.-17 length
+//   d = √(‖Δx_h‖² + γ0 Δα²) is at most `move_radius`. It is a straight line in handspace at
+//   constant speed lasting m = ⌈d / (c·dt)⌉ ticks, so it never exceeds c. Its intermediate poses
+//   (one per tick, i.e. at the checks' resolution) are solved by the same IK as Trajectory::sample
+//   and must be within the joint limits, on open cells (never on a cut), with the shoulder angle
+//   continuous, and not touching any obstacle at their tick. The stencil's many directions keep
+//   the lattice's metric within a few per cent of the Euclidean one (8 neighbours alone would
+//   overestimate travel at 22.5° by 8%).
+// - The search stops at the first tick at which a move (or a wait) ends with the hand touching a
+//   target and nothing else touching anything; backtracking the parent pointers gives a timed
+//   handspace path with waits, returned as a limbwave::Trajectory.
+// Resolution: the contact time is exact for this discrete model; against the continuous optimum
+// it is late by at most about one tick plus the cost of reaching cell centres (≈ one cell of
+// travel), and by the stencil's direction error (≲ 3% of the travel time).
+#pragma once
+
+#include <cstddef>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "limbwave/extended.hpp"
+#include "limbwave/gcm.hpp"
+#include "limbwave/lattice.hpp"
+#include "limbwave/limb.hpp"
+#include "limbwave/motion.hpp"
+
+namespace limbwave {
+
+struct OracleParams {
+  /// Cells across the wrist radius ρ+1 (15 mm at the default limb): coarser than the GCM's 64 so a
+  /// plan stays well under a second; the stencil, not the cell size, bounds the path's optimality.
+  int r = 40;
+  /// Levels across the wrist range J (6° at the default limb, ≈ 23 mm in the eq.-17 metric).
+  int K = 20;
+  /// Tick of the search and of every collision check, s. 2.5 ms: the limb moves ≤ 3.75 mm in the
+  /// eq.-17 metric per tick and a falling ball ≈ 10 mm, so the check between two samples misses at
+  /// most ≈ 0.5 mm of overlap (sagitta of the round capsules), which the default margin covers.
+  double dt = 0.0025;
+  /// Longest single straight move, m in the eq.-17 metric (≈ 3.3 cells, 2.1 wrist levels).
+  double move_radius = 0.05;
+  /// Plan-relative time limit, s (also capped by the loss of the last target).
+  double horizon = 1.0;
+  /// Limb inflation against obstacles (and against targets for the upper arm and forearm), m.
+  /// Reduced to half of the start's clearance when the start is closer (as the GCM does).
+  double obstacle_margin = 0.002;
+  /// Hand inflation against targets, m (0: a contact is a true touch).
+  double target_margin = 0.0;
+  /// Height of the ground plane, m (a limb below it is in collision).
+  double ground_z = -std::numeric_limits<double>::infinity();
+};
+
+struct OracleResult {
+  bool feasible = false;
+  std::string reason;             ///< why not feasible (empty when feasible)
+  double contact_time = std::numeric_limits<double>::quiet_NaN();  ///< plan-relative, s
+  int target_object = -1;         ///< index into the objects passed in
+  Trajectory trajectory;          ///< start (t = 0, q0) to the contact, with waits; empty if infeasible
+  double margin_used = 0;         ///< obstacle margin actually used, m
+  int ticks = 0;                  ///< ticks of the time axis (0..ticks)
+  size_t open_cells = 0;          ///< lattice cells the limb may occupy
+  size_t intervals = 0;           ///< safe intervals over all cells
+  size_t cells_expanded = 0;      ///< (cell, safe interval) states expanded
+  size_t moves_checked = 0;       ///< moves whose intermediate poses were checked
+  size_t poses_checked = 0;       ///< intermediate poses classified
+  double ms = 0;                  ///< total wall time, ms
+  double classify_ms = 0;         ///< of which classifying the lattice over time, ms
+};
+
+/// The earliest contact from configuration q0 at plan time 0 against `objects` anchored at that
+/// instant (see advance()); g in m/s². Throws std::invalid_argument for unusable parameters.
+OracleResult oracle_search(const LimbModel& model, const std::vector<Object>& objects, double g, const JointVec& q0,
+                           const OracleParams& params = {});
+
+}  // namespace limbwave

@@ -1,0 +1,470 @@
+// The potential fields of the baseline controllers pf-khatib, pf-intercept and pf-dynamic, as pure
+// functions (no ABI, no state), so tests/test_baselines.cpp checks them without physics. Private
+// to the plugins: not installed, not part of the public headers.
+//
+// Units. The fields are written as forces: an attractive potential ½k_p‖x − x_d‖² (J) pulls the
+// hand point with k_p (x_d − x) (N), repulsive potentials push limb points away from objects (N),
+// joint-limit potentials push joints away from their stops (N·m). Workspace forces become joint
+// torques by the Jacobian transpose, τ = Σ_i J_iᵀ F_i (N·m), with J_i = jacobian_point() at the
+// point the force acts on. The limb is velocity-controlled, so τ becomes a joint velocity through
+// a viscous model of the joint, q̇ = joint_gain · τ (rad/s; joint_gain in rad/(N·m·s), i.e. the
+// inverse of a joint damping), which is then capped: the compound speed of eq. (17),
+// √(‖ẋ_wrist‖² + γ0 α̇²), at most `speed` (default LimbModel::c, the bound the GCM plans with), and
+// every joint at most max_joint_speed. Only ratios of gains matter for the direction; joint_gain
+// sets how far from equilibrium the speed cap stops binding.
+//
+// Every default, its unit and why it is what it is: the table in ../../README.md ("Potential-field
+// baselines") and the comments on Params below.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include <Eigen/Cholesky>
+
+#include "limbwave/geometry2d.hpp"
+#include "limbwave/limb.hpp"
+#include "limbwave/motion.hpp"
+
+namespace limbwave::pf {
+
+/// Which of the three baselines a field belongs to.
+enum class Kind { khatib, intercept, dynamic };
+
+/// Every tunable of the fields; each is a key of the plugin's JSON config (same name).
+struct Params {
+  // ---- attraction ----
+  /// Attractive stiffness k_p of ½k_p‖x − x_d‖², N/m. 100 N/m: the hand leaves the speed cap only
+  /// within ≈ 3 cm of x_d (c / (k_p·joint_gain·‖J‖²) with ‖J‖² ≈ 0.5 m²), i.e. inside the 4.5 cm
+  /// contact distance of a 3 cm ball, so the hand arrives at full speed; and k_p·joint_gain·‖J‖²·dt
+  /// ≈ 0.7 < 1 keeps the 100 Hz loop from overshooting.
+  double k_p = 100.0;
+  /// Relative-velocity gain k_v of Ge & Cui's ½k_v‖v_d − v‖² (pf-dynamic only), N·s/m. The term
+  /// feeds back the measured hand velocity, so k_v·joint_gain·‖J‖² < 1 for a stable 100 Hz loop;
+  /// 0.6 gives ≈ 0.3–0.4 of the ball's velocity as feed-forward.
+  double k_v = 0.6;
+  /// Where the attraction acts: this fraction of the hand's length from the wrist (1 = tip). The
+  /// tip gives the longest reach (0.72 m against 0.66 m for the middle) and makes contact a whole
+  /// hand length (12 cm) away from the forearm, whose touch would be a collision.
+  double hand_point = 1.0;
+  // ---- repulsion ----
+  /// Obstacle repulsion gain η: FIRAS ½η(1/ρ − 1/ρ0)² (pf-khatib, pf-intercept), N·m³; Ge & Cui
+  /// η(1/(ρs − ρm) − 1/ρ0) (pf-dynamic), N·m². Defaults (default_params) balance a ~30 N attraction
+  /// (k_p times a 0.3 m approach) at ≈ 1.5 cm clearance.
+  double eta = 1e-3;
+  /// Influence distance ρ0 of the obstacle repulsion, m (clearance from the limb's surface). 5 cm ≈
+  /// the ball's diameter plus the limb's: the distance the hand covers at c in 3 control ticks.
+  double rho0 = 0.05;
+  /// Repulsion of the target from the upper arm and forearm (their touch is a collision): gain, in
+  /// the units of eta, and influence, m. Shorter than rho0 because the hand must get within 0 of the
+  /// target while the forearm is only 12 cm behind the tip.
+  double eta_target = 1e-3;
+  double rho0_target = 0.03;
+  /// Approach deceleration a_max of Ge & Cui's ρm = v_RO²/(2a_max) (pf-dynamic), m/s². The motors
+  /// could brake a limb point at > 100 m/s²; 40 m/s² allows for the 10 ms control period (a stop
+  /// from c then takes ≈ 4 cm, about rho0).
+  double a_max = 40.0;
+  /// 1: an obstacle that recedes (v_RO ≤ 0) still repels like one at rest (pf-dynamic). Ge & Cui
+  /// set the repulsion to 0 then; with a velocity-controlled limb that switches the force on and off
+  /// every 10 ms tick (it retreats, is pulled back, retreats), so the default keeps it on.
+  double static_repulsion = 1.0;
+  /// Floor of every clearance in 1/ρ terms, m: keeps forces finite in contact; 2 mm ≈ the motors'
+  /// tracking error.
+  double rho_min = 0.002;
+  /// 1: the ground plane repels like an obstacle.
+  double ground = 1.0;
+  // ---- joint limits ----
+  /// Joint-limit potential ½η_q(1/d − 1/d0)² of the distance d to each stop: gain N·m·rad³ and
+  /// influence d0, rad. 4e-4 balances ≈ 12 N·m (30 N at the elbow's 0.4 m lever) at d = 0.03 rad;
+  /// d0 = 0.15 rad costs the straight elbow < 1 mm of reach.
+  double eta_limit = 4e-4;
+  double rho0_limit = 0.15;
+  /// Commands stay this far inside every joint limit, rad (≈ 1.1°).
+  double limit_margin = 0.02;
+  // ---- joint-space mapping ----
+  /// q̇ = joint_gain · τ, rad/(N·m·s) (the inverse of a joint damping of 1 N·m·s/rad).
+  double joint_gain = 1.0;
+  /// Cap on the compound speed of eq. (17), m/s; 0 = the limb's c (as the GCM).
+  double speed = 0.0;
+  /// Cap on every joint speed, rad/s: eq. (17) does not bound the shoulder when the wrist is near
+  /// it; 15 rad/s is above what a speed-c motion needs anywhere else.
+  double max_joint_speed = 15.0;
+  // ---- interception (pf-intercept) ----
+  /// Sampling step of the predicted ballistic path, s (refined by bisection to 0.1 ms).
+  double predict_step = 0.005;
+  /// Longest look-ahead for an interception point, s (0 = until lost_time / the trial's end).
+  double horizon = 0.0;
+};
+
+/// Defaults of one baseline (Ge & Cui's η has other units than FIRAS's).
+inline Params default_params(Kind k) {
+  Params p;
+  if (k == Kind::dynamic) {
+    p.eta = 0.02;         // N·m²
+    p.eta_target = 0.02;  // N·m²
+  }
+  return p;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Geometry: closest points between a limb segment and an object (geometry2d gives the distance
+// only; a force needs the direction too).
+
+/// Closest pair between a limb segment and a shape.
+struct Closest {
+  double distance = std::numeric_limits<double>::infinity();  ///< m, 0 when overlapping (= segment_shape_distance)
+  Vec2 on_limb{0, 0};   ///< m, world
+  double s = 0;         ///< distance of on_limb from the segment's start, m
+  Vec2 normal{0, 1};    ///< unit, from the shape towards the limb point (the direction of repulsion)
+};
+
+/// Closest point of [a, b] to p; `frac` ∈ [0, 1] its position along the segment.
+inline Vec2 closest_on_segment(const Vec2& p, const Vec2& a, const Vec2& b, double* frac = nullptr) {
+  const Vec2 ab = b - a;
+  const double L2 = ab.squaredNorm();
+  const double s = L2 > 0 ? std::clamp((p - a).dot(ab) / L2, 0.0, 1.0) : 0.0;
+  if (frac) *frac = s;
+  return a + s * ab;
+}
+
+namespace detail {
+inline Vec2 unit_or(const Vec2& v, const Vec2& fallback) {
+  const double n = v.norm();
+  return n > 1e-12 ? Vec2(v / n) : fallback;
+}
+inline Vec2 segment_normal(const Vec2& a, const Vec2& b) {
+  const Vec2 d = unit_or(b - a, Vec2(1, 0));
+  return {-d.y(), d.x()};
+}
+// Closest pair (limb point, shape-core point) of [a, b] and [c, d], both outside each other.
+inline void segment_pair(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d, Vec2& on_ab, Vec2& on_cd) {
+  double best = std::numeric_limits<double>::infinity();
+  auto consider = [&](const Vec2& p, const Vec2& q) {
+    const double dd = (p - q).squaredNorm();
+    if (dd < best) {
+      best = dd;
+      on_ab = p;
+      on_cd = q;
+    }
+  };
+  consider(a, closest_on_segment(a, c, d));
+  consider(b, closest_on_segment(b, c, d));
+  consider(closest_on_segment(c, a, b), c);
+  consider(closest_on_segment(d, a, b), d);
+}
+}  // namespace detail
+
+/// Closest pair between the limb segment [a, b] (its axis; the capsule radius is the caller's) and a
+/// placed shape. Exact for the convex shapes of geometry2d: for disjoint convex sets in the plane one
+/// point of the closest pair is a vertex or segment end. When they overlap the distance is 0 and
+/// the normal points from the shape's centre to the limb's nearest axis point.
+inline Closest segment_shape_closest(const Vec2& a, const Vec2& b, const PlacedShape& sh) {
+  Closest c;
+  const double L = (b - a).norm();
+  auto finish = [&](const Vec2& on_limb, const Vec2& core, double core_radius) {
+    c.on_limb = on_limb;
+    c.s = (on_limb - a).norm();
+    c.s = std::min(c.s, L);
+    const Vec2 d = on_limb - core;
+    c.normal = detail::unit_or(d, detail::segment_normal(a, b));
+    c.distance = std::max(0.0, d.norm() - core_radius);
+  };
+  switch (sh.type) {
+    case ShapeType::sphere: finish(closest_on_segment(sh.center, a, b), sh.center, sh.radius); break;
+    case ShapeType::capsule: {
+      Vec2 p = Vec2::Zero(), q = Vec2::Zero();
+      detail::segment_pair(a, b, sh.cap_a, sh.cap_b, p, q);
+      if (segment_segment_distance(a, b, sh.cap_a, sh.cap_b) == 0.0) {
+        finish(closest_on_segment(sh.center, a, b), sh.center, 0.0);
+        c.distance = 0.0;
+      } else {
+        finish(p, q, sh.radius);
+      }
+      break;
+    }
+    case ShapeType::box:
+    case ShapeType::polygon: {
+      if (segment_polygon_distance(a, b, sh.polygon) == 0.0) {
+        Vec2 centroid = Vec2::Zero();
+        for (const Vec2& v : sh.polygon) centroid += v;
+        centroid /= static_cast<double>(std::max<size_t>(1, sh.polygon.size()));
+        finish(closest_on_segment(centroid, a, b), centroid, 0.0);
+        c.distance = 0.0;
+        break;
+      }
+      double best = std::numeric_limits<double>::infinity();
+      Vec2 bp = a, bq = a;
+      const size_t n = sh.polygon.size();
+      for (size_t i = 0; i < n; ++i) {
+        Vec2 p = Vec2::Zero(), q = Vec2::Zero();
+        detail::segment_pair(a, b, sh.polygon[i], sh.polygon[(i + 1) % n], p, q);
+        const double dd = (p - q).squaredNorm();
+        if (dd < best) {
+          best = dd;
+          bp = p;
+          bq = q;
+        }
+      }
+      finish(bp, bq, 0.0);
+      break;
+    }
+  }
+  return c;
+}
+
+/// Closest point of [a, b] to the ground plane z = ground_z (the lower end; the normal is +z).
+inline Closest segment_ground_closest(const Vec2& a, const Vec2& b, double ground_z) {
+  Closest c;
+  const bool use_a = a.y() <= b.y();
+  c.on_limb = use_a ? a : b;
+  c.s = use_a ? 0.0 : (b - a).norm();
+  c.normal = Vec2(0, 1);
+  c.distance = std::max(0.0, c.on_limb.y() - ground_z);
+  return c;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Potentials.
+
+/// FIRAS potential ½η(1/ρ − 1/ρ0)² for ρ ≤ ρ0, else 0; J for η in N·m³ (ρ floored at rho_min).
+inline double firas_potential(double rho, double rho0, double eta, double rho_min) {
+  if (!(rho < rho0)) return 0.0;
+  const double r = std::max(rho, rho_min);
+  const double d = 1.0 / r - 1.0 / rho0;
+  return 0.5 * eta * d * d;
+}
+
+/// Magnitude of the FIRAS force −dU/dρ = η(1/ρ − 1/ρ0)/ρ², N; 0 for ρ ≥ ρ0, growing without bound
+/// (up to the rho_min floor) as ρ → 0.
+inline double firas_force(double rho, double rho0, double eta, double rho_min) {
+  if (!(rho < rho0)) return 0.0;
+  const double r = std::max(rho, rho_min);
+  return eta * (1.0 / r - 1.0 / rho0) / (r * r);
+}
+
+/// Ge & Cui's (2002) repulsive force on a limb point, N: ρs the clearance (m), `away` the unit
+/// vector from the obstacle to the limb point, v_rel the limb point's velocity relative to the
+/// obstacle (m/s). With v_RO = v_rel·(−away) the approach speed and ρm = v_RO²/(2a_max) the
+/// distance needed to stop, U = η(1/(ρs − ρm) − 1/ρ0) for 0 ≤ ρs − ρm < ρ0, and
+///   F = η/(ρs − ρm)² (1 + v_RO/a_max) away  +  η v_RO/(ρs a_max (ρs − ρm)²) v_⊥
+/// (their F_rep1 + F_rep2; v_⊥ = v_rel − v_RO n_RO, so F_rep2 steers the point on round the side
+/// it already passes). ρs − ρm ≤ 0 (a collision they call unavoidable) saturates at rho_min. A
+/// receding obstacle (v_RO ≤ 0) repels as one at rest if static_part, else not at all (theirs).
+inline Vec2 ge_cui_force(double rho_s, const Vec2& away, const Vec2& v_rel, double rho0, double eta, double a_max,
+                         double rho_min, bool static_part) {
+  const Vec2 n_ro = -away;
+  double v_ro = v_rel.dot(n_ro);
+  if (v_ro <= 0) {
+    if (!static_part) return Vec2::Zero();
+    v_ro = 0;
+  }
+  const double rho_m = v_ro * v_ro / (2 * a_max);
+  if (rho_s - rho_m >= rho0) return Vec2::Zero();
+  const double e = std::max(rho_s - rho_m, rho_min);
+  const Vec2 v_perp = v_rel - v_rel.dot(n_ro) * n_ro;
+  return eta / (e * e) * (1 + v_ro / a_max) * away + eta * v_ro / (std::max(rho_s, rho_min) * a_max * e * e) * v_perp;
+}
+
+/// Joint-space force of the joint-limit potentials ½η(1/d − 1/d0)² on both stops of every joint,
+/// N·m (a continuous shoulder has no stops).
+inline JointVec joint_limit_torque(const LimbModel& m, const JointVec& q, const Params& p) {
+  const JointLimits lim[3] = {m.shoulder, m.elbow, m.wrist};
+  JointVec tau = JointVec::Zero();
+  for (int i = 0; i < 3; ++i) {
+    if (i == 0 && m.shoulder_continuous) continue;
+    tau[i] += firas_force(q[i] - lim[i].lo, p.rho0_limit, p.eta_limit, 1e-3);
+    tau[i] -= firas_force(lim[i].hi - q[i], p.rho0_limit, p.eta_limit, 1e-3);
+  }
+  return tau;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The whole field.
+
+/// One object as the field sees it at this instant.
+struct FieldObject {
+  PlacedShape shape;
+  Vec2 velocity{0, 0};  ///< m/s
+  bool target = false;  ///< repels the upper arm and forearm only (the hand is meant to touch it)
+};
+
+struct FieldInput {
+  JointVec q = JointVec::Zero();   ///< observed joint angles, rad
+  JointVec qd = JointVec::Zero();  ///< observed joint speeds, rad/s (pf-dynamic's relative velocities)
+  bool has_goal = false;
+  Vec2 goal{0, 0};                 ///< attractor x_d, m
+  Vec2 goal_velocity{0, 0};        ///< its velocity, m/s (pf-dynamic)
+  std::vector<FieldObject> objects;
+  double ground_z = -std::numeric_limits<double>::infinity();  ///< m
+};
+
+struct FieldOutput {
+  JointVec tau_att = JointVec::Zero(), tau_rep = JointVec::Zero(), tau_lim = JointVec::Zero();  ///< N·m
+  JointVec tau = JointVec::Zero();  ///< their sum, N·m
+  JointVec qd = JointVec::Zero();   ///< joint_gain · tau, before any cap, rad/s
+  Vec2 hand{0, 0};                  ///< the attracted hand point, m
+  double min_clearance = std::numeric_limits<double>::infinity();  ///< limb surface to any obstacle, m
+};
+
+/// The hand point the attraction acts on, and its distance from the wrist (m).
+inline double hand_point_s(const LimbModel& m, const Params& p) { return std::clamp(p.hand_point, 0.0, 1.0) * m.hand; }
+
+/// Evaluates the field of `kind` at the input's configuration.
+inline FieldOutput evaluate(const LimbModel& m, const Params& p, Kind kind, const FieldInput& in) {
+  FieldOutput out;
+  const LimbPose pose = forward_kinematics(m, in.q);
+  const double sh = hand_point_s(m, p);
+  const Eigen::Matrix<double, 2, 3> Jh = jacobian_point(m, in.q, Segment::hand, sh);
+  out.hand = pose.wrist + sh * Vec2(std::cos(pose.hand_angle), std::sin(pose.hand_angle));
+  if (in.has_goal) {
+    const Vec2 f = p.k_p * (in.goal - out.hand);
+    out.tau_att = Jh.transpose() * f;
+    if (kind == Kind::dynamic && p.k_v > 0) {
+      // Ge & Cui's k_v(v_d − v) with v the hand velocity this command produces, v = J_h q̇: solving
+      // q̇ = K J_hᵀ(k_p Δx + k_v(v_d − J_h q̇)) for q̇ (implicitly) is stable for any k_v, where the
+      // measured velocity of the last tick makes the 100 Hz loop oscillate once K k_v ‖J_h‖² > 1.
+      // The joint-space force reported is the q̇ it produces over the gain.
+      const Eigen::Matrix3d A = Eigen::Matrix3d::Identity() + p.joint_gain * p.k_v * Jh.transpose() * Jh;
+      out.tau_att = A.ldlt().solve(Jh.transpose() * (f + p.k_v * in.goal_velocity));
+    }
+  }
+  auto repel = [&](Segment seg, const Closest& c, const Vec2& obj_velocity, bool target) {
+    const double rho = c.distance - m.radius;
+    if (!target) out.min_clearance = std::min(out.min_clearance, rho);
+    const double rho0 = target ? p.rho0_target : p.rho0, eta = target ? p.eta_target : p.eta;
+    if (rho >= rho0 + 0.5) return;  // far outside any influence (Ge & Cui's ρm < 0.5 m below ~6 m/s)
+    const Eigen::Matrix<double, 2, 3> J = jacobian_point(m, in.q, seg, c.s);
+    Vec2 f;
+    if (kind == Kind::dynamic)
+      f = ge_cui_force(rho, c.normal, J * in.qd - obj_velocity, rho0, eta, p.a_max, p.rho_min, p.static_repulsion != 0);
+    else
+      f = firas_force(rho, rho0, eta, p.rho_min) * c.normal;
+    out.tau_rep += J.transpose() * f;
+  };
+  for (int k = 0; k < kSegments; ++k) {
+    const Segment seg = static_cast<Segment>(k);
+    const auto [a, b] = pose.segment(seg);
+    for (const FieldObject& o : in.objects) {
+      if (o.target && seg == Segment::hand) continue;
+      repel(seg, segment_shape_closest(a, b, o.shape), o.velocity, o.target);
+    }
+    if (p.ground != 0 && std::isfinite(in.ground_z)) repel(seg, segment_ground_closest(a, b, in.ground_z), Vec2::Zero(), false);
+  }
+  out.tau_lim = joint_limit_torque(m, in.q, p);
+  out.tau = out.tau_att + out.tau_rep + out.tau_lim;
+  out.qd = p.joint_gain * out.tau;
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// From a joint velocity to a command.
+
+/// Compound speed of eq. (17) of the joint velocity qd at q: √(‖ẋ_wrist‖² + γ0 α̇²), m/s — the
+/// metric in which the GCM bounds its paths by c.
+inline double compound_speed(const LimbModel& m, const JointVec& q, const JointVec& qd) {
+  const Vec3 v = jacobian_handspace(m, q) * qd;
+  return std::sqrt(v.x() * v.x() + v.y() * v.y() + m.gamma0 * v.z() * v.z());
+}
+
+/// The speed cap of a limb under these parameters, m/s.
+inline double speed_cap(const LimbModel& m, const Params& p) { return p.speed > 0 ? p.speed : m.c; }
+
+struct JointCommand {
+  JointVec q = JointVec::Zero();   ///< position target at the start of the tick, rad
+  JointVec qd = JointVec::Zero();  ///< velocity target over the tick, rad/s
+};
+
+/// Joint limits narrowed by the margin (never inverted).
+inline void inner_limits(const LimbModel& m, const Params& p, int i, double& lo, double& hi) {
+  const JointLimits l = i == 0 ? m.shoulder : (i == 1 ? m.elbow : m.wrist);
+  const double mg = std::min(p.limit_margin, 0.25 * l.width());
+  lo = l.lo + mg;
+  hi = l.hi - mg;
+  if (i == 0 && m.shoulder_continuous) {
+    lo = -std::numeric_limits<double>::infinity();
+    hi = std::numeric_limits<double>::infinity();
+  }
+}
+
+/// The command for one control tick of dt seconds from the reference q_ref (where the motors' target
+/// is now) and the field's velocity qd: the host moves the position target from q at qd during the
+/// tick, so q is clamped inside the limits (with the margin) and qd so that q + qd·dt is too; then
+/// qd is scaled down uniformly (the direction kept) until the compound speed at q_obs is ≤ the
+/// speed cap and every joint ≤ max_joint_speed. Uniform scaling keeps the limits: the end of the
+/// tick only moves back towards q.
+inline JointCommand shape_command(const LimbModel& m, const Params& p, const JointVec& q_obs, const JointVec& q_ref,
+                                  const JointVec& qd, double dt) {
+  JointCommand c;
+  for (int i = 0; i < 3; ++i) {
+    double lo, hi;
+    inner_limits(m, p, i, lo, hi);
+    c.q[i] = std::clamp(q_ref[i], lo, hi);
+    double v = std::isfinite(qd[i]) ? qd[i] : 0.0;
+    const double end = c.q[i] + v * dt;
+    if (end > hi) v = (hi - c.q[i]) / dt;
+    if (end < lo) v = (lo - c.q[i]) / dt;
+    c.qd[i] = v;
+  }
+  double scale = 1.0;
+  const double sp = compound_speed(m, q_obs, c.qd), cap = speed_cap(m, p);
+  if (sp > cap) scale = cap / sp;
+  const double peak = c.qd.cwiseAbs().maxCoeff();
+  if (peak * scale > p.max_joint_speed) scale = p.max_joint_speed / peak;
+  c.qd *= scale;
+  return c;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Interception (pf-intercept).
+
+struct Intercept {
+  bool found = false;
+  double t = std::nan("");  ///< s after the object's anchor instant
+  Vec2 point{0, 0};         ///< the object's predicted centre then, m
+};
+
+/// The earliest point of o's predicted path (limbwave::predict from its anchor, no later than
+/// `horizon` s and before it is lost: lost_time, or its centre below ground_z) that a hand point at
+/// `hand` moving straight at `speed` can touch: ‖p(t) − hand‖ − contact ≤ speed·t, with p(t) also
+/// within `reach` of the shoulder (a point beyond the stretched limb is not a way to touch it).
+/// Sampled every `step` s, the first crossing refined by bisection to 0.1 ms.
+inline Intercept earliest_intercept(const Object& o, double g, const Vec2& hand, double speed, double contact,
+                                    double reach, double horizon, double step, double ground_z) {
+  Intercept r;
+  // Never unbounded: a target that is never lost (e.g. rising at constant velocity) stops at 60 s.
+  const double t_end = std::min({horizon, lost_time(o, g), 60.0});
+  auto ok = [&](double t, Vec2& pos) {
+    pos = predict(o, t, g).position;
+    return pos.norm() <= reach && (pos - hand).norm() - contact <= speed * t;
+  };
+  auto in_play = [&](const Vec2& pos) { return pos.y() >= ground_z; };
+  Vec2 pos;
+  double prev = 0;
+  for (int k = 0;; ++k) {
+    const double t = std::min(k * step, t_end);
+    const bool good = ok(t, pos);
+    if (!in_play(pos)) break;
+    if (good) {
+      double lo = prev, hi = t;  // ok(lo) false (or lo = t = 0)
+      if (k > 0) {
+        for (int it = 0; it < 60 && hi - lo > 1e-4; ++it) {
+          const double mid = 0.5 * (lo + hi);
+          Vec2 pm;
+          if (ok(mid, pm)) hi = mid;
+          else lo = mid;
+        }
+      }
+      r.found = true;
+      r.t = hi;
+      r.point = predict(o, hi, g).position;
+      return r;
+    }
+    if (t >= t_end || !std::isfinite(t)) break;
+    prev = t;
+  }
+  return r;
+}
+
+}  // namespace limbwave::pf
