@@ -9,6 +9,7 @@ add_library(limbwave_core STATIC
   src/wave.cpp
   src/gcm.cpp
   src/wave_kernel.cpp
+  src/kalman.cpp
 )
 add_library(limbwave::core ALIAS limbwave_core)
 set_target_properties(limbwave_core PROPERTIES OUTPUT_NAME limbwave_core POSITION_INDEPENDENT_CODE ON

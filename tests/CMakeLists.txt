@@ -33,3 +33,8 @@ limbwave_test(test_gcm SOURCES test_gcm.cpp LIBS limbwave::core)
 limbwave_test(test_extended SOURCES test_extended.cpp LIBS limbwave::core)
 limbwave_test(test_trial SOURCES test_trial.cpp LIBS limbwave::sim)
 add_dependencies(test_trial limbwave)  # runs `limbwave run` and loads the controller plugins
+# The oracle's search is compiled into the test too (it lives beside its plugin, not in a library).
+limbwave_test(test_oracle SOURCES test_oracle.cpp ${PROJECT_SOURCE_DIR}/plugin/controllers/oracle/oracle_search.cpp
+              LIBS limbwave::sim)
+add_dependencies(test_oracle limbwave)  # runs trials with the oracle plugin
+limbwave_test(test_kalman SOURCES test_kalman.cpp LIBS limbwave::core)

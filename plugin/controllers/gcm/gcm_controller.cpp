@@ -21,7 +21,7 @@ const char* const kConfigKeys[] = {"replan_period", "retry_period", "replan_tole
 
 class GcmController : public sdk::Controller {
  public:
-  GcmController(const Scenario& s, const char* config) : scene_(s) {
+  GcmController(const Scenario& s, const char* config) : scene_(s), tracker_(s) {
     const nlohmann::json cfg = sdk::parse_config(config, kConfigKeys);
     PlannerSettings ps = s.planner;
     ps.space = kH3 ? Space::H3 : Space::H2;
@@ -44,6 +44,7 @@ class GcmController : public sdk::Controller {
   }
 
   void step(const lw_observation& obs, lw_command& cmd) override {
+    tracker_.observe(obs);
     const double t = obs.t;
     const JointVec q(obs.q[0], obs.q[1], obs.q[2]);
     bool want = !has_plan_ ? t + 1e-9 >= next_try_ : false;
@@ -69,20 +70,15 @@ class GcmController : public sdk::Controller {
   }
 
  private:
-  // Distance between the observed target and where the plan predicted it, m (0 without a plan or
-  // when the target is not visible).
+  // Distance between the target's current estimate and where the plan predicted it, m.
   double target_deviation(const lw_observation& obs) const {
-    for (int32_t k = 0; k < obs.n_objects; ++k) {
-      const lw_object_obs& o = obs.objects[k];
-      if (o.id != target_ || !o.visible) continue;
-      const ObjectState p = predict(plan_objects_[target_], obs.t - plan_t0_, scene_.world.gravity);
-      return (Vec2(o.position[0], o.position[1]) - p.position).norm();
-    }
-    return 0.0;
+    const std::vector<Object> now = tracker_.objects(obs.t);
+    const ObjectState p = predict(plan_objects_[target_], obs.t - plan_t0_, scene_.world.gravity);
+    return (now[target_].motion.position - p.position).norm();
   }
 
   void replan(const lw_observation& obs, const JointVec& q, lw_command& cmd) {
-    std::vector<Object> objs = sdk::objects_from_observation(scene_, obs, has_plan_ ? &plan_objects_ : nullptr, plan_t0_);
+    std::vector<Object> objs = tracker_.objects(obs.t);
     const double horizon = std::max(0.0, (scene_.planner.horizon > 0 ? std::min(scene_.planner.horizon, scene_.world.duration - obs.t)
                                                                     : scene_.world.duration - obs.t));
     JointVec q0 = q;
@@ -110,6 +106,7 @@ class GcmController : public sdk::Controller {
   }
 
   Scenario scene_;
+  sdk::ObservationTracker tracker_;
   int target_ = -1;
   double replan_period_ = 0.1, replan_tol_ = 0.02, commit_ = 0.05, retry_ = 0.02;
   std::unique_ptr<GcmPlanner> planner_;
