@@ -23,11 +23,14 @@
 //   the lattice's metric within a few per cent of the Euclidean one (8 neighbours alone would
 //   overestimate travel at 22.5° by 8%).
 // - The search stops at the first tick at which a move (or a wait) ends with the hand touching a
-//   target and nothing else touching anything; backtracking the parent pointers gives a timed
+//   target and nothing else touching anything (a move whose intermediate pose already touches
+//   the target is a contact on the way, at that tick); backtracking the parent pointers gives a timed
 //   handspace path with waits, returned as a limbwave::Trajectory.
 // Resolution: the contact time is exact for this discrete model; against the continuous optimum
 // it is late by at most about one tick plus the cost of reaching cell centres (≈ one cell of
-// travel), and by the stencil's direction error (≲ 3% of the travel time).
+// travel), and by the stencil's direction error (≲ 3% of the travel time). Measured on the figure
+// scenes: the defaults give 0.2400 s (fig2) and 0.2825 s (fig4) in ≈ 0.1–0.3 s of one core; r = 80,
+// K = 40, dt = 1 ms gives 0.2380 s and 0.2790 s in ≈ 9 s; r = 32, K = 16 gives 0.2450 s and 0.2850 s.
 #pragma once
 
 #include <cstddef>

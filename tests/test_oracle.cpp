@@ -1,0 +1,266 @@
+// The oracle: its plans checked kinematically at 0.25 ms, never later than the GCM, waiting for a
+// late ball, a quick "infeasible", determinism, and the plugin through run_trial on every scenario.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+
+#include "../plugin/controllers/oracle/oracle_search.hpp"
+#include "gcm_fixtures.hpp"
+#include "limbwave/gcm.hpp"
+#include "limbwave/sim/scenario_io.hpp"
+#include "limbwave/sim/trial.hpp"
+
+using namespace limbwave;
+using namespace limbwave::fixtures;
+
+namespace {
+
+// Executes a trajectory in time against the predicted objects at 0.25 ms with the true limb radius
+// and no margin (as tests/test_gcm.cpp does): the first hand–target time, the forbidden-contact
+// samples before it, and the peak compound speed of eq. (17).
+struct Execution {
+  double first_target = -1;
+  int forbidden = 0;
+  double vmax = 0;
+};
+
+Execution execute(const LimbModel& m, const Trajectory& tr, const std::vector<Object>& objs, double until) {
+  Execution e;
+  ExtendedObjects ext(m, objs, 9.81, {});
+  JointVec qp, qd;
+  tr.sample(0, qp, qd);
+  const double dt = 2.5e-4;
+  for (int n = 0; n * dt <= until; ++n) {
+    const double t = n * dt;
+    JointVec q;
+    tr.sample(t, q, qd);
+    ext.set_time(t);
+    const Touch tc = ext.classify(forward_kinematics(m, q));
+    if (tc.cls == CellClass::obstacle) ++e.forbidden;
+    if (tc.cls == CellClass::target && e.first_target < 0) e.first_target = t;
+    if (n > 0) {
+      const LimbPose a = forward_kinematics(m, qp), b = forward_kinematics(m, q);
+      const double da = q[2] - qp[2];
+      e.vmax = std::max(e.vmax, std::sqrt((b.wrist - a.wrist).squaredNorm() + m.gamma0 * da * da) / dt);
+    }
+    if (e.first_target >= 0) break;
+    qp = q;
+  }
+  return e;
+}
+
+// One oracle cell of travel at the wrist speed bound, s.
+double cell_s(const LimbModel& m, const OracleParams& p) { return (m.upper_arm + m.forearm) / p.r / m.c; }
+
+void expect_valid_plan(const std::string& name, const LimbModel& m, const OracleResult& r, const std::vector<Object>& objs,
+                       const OracleParams& p) {
+  ASSERT_TRUE(r.feasible) << name << ": " << r.reason;
+  const Trajectory& tr = r.trajectory;
+  ASSERT_FALSE(tr.points.empty()) << name;
+  EXPECT_DOUBLE_EQ(tr.contact_time, r.contact_time) << name;
+  EXPECT_DOUBLE_EQ(tr.points.back().t, r.contact_time) << name;
+  for (size_t i = 1; i < tr.points.size(); ++i) EXPECT_GT(tr.points[i].t, tr.points[i - 1].t) << name << " point " << i;
+  const Execution e = execute(m, tr, objs, r.contact_time + 0.05);
+  EXPECT_EQ(e.forbidden, 0) << name << ": forbidden contacts along the way (true radius, no margin)";
+  ASSERT_GE(e.first_target, 0) << name << ": the hand never touches the target";
+  // Every tick of the plan before the contact was classified free, so the first touch comes within
+  // the last tick; the brief's bound (one tick plus one cell of travel) holds a fortiori.
+  const double tol = p.dt + cell_s(m, p);
+  EXPECT_LE(e.first_target, r.contact_time + 1e-6) << name;
+  EXPECT_GE(e.first_target, r.contact_time - tol) << name;
+  EXPECT_GE(e.first_target, r.contact_time - p.dt - 5e-4) << name << " (within the last tick)";
+  EXPECT_LE(e.vmax, 1.05 * m.c) << name << ": eq. (17) speed bound";
+  std::printf("[ oracle   ] %-28s contact %.4f s (executed %.4f s), %6.1f ms (classify %5.1f), %zu states, %zu moves checked, "
+              "vmax %.3f m/s\n",
+              name.c_str(), r.contact_time, e.first_target, r.ms, r.classify_ms, r.cells_expanded, r.moves_checked, e.vmax);
+}
+
+// Σ of the durations of the path's segments along which the limb moves, s.
+double moving_time(const Trajectory& tr) {
+  double s = 0;
+  for (size_t i = 1; i < tr.points.size(); ++i) {
+    const PathPoint &a = tr.points[i - 1], &b = tr.points[i];
+    if ((b.xh - a.xh).norm() > 1e-12 || std::abs(b.alpha - a.alpha) > 1e-12) s += b.t - a.t;
+  }
+  return s;
+}
+
+sim::LoadResult load(const std::string& path) {
+  const sim::LoadResult r = sim::load_scenario_file(path);
+  EXPECT_TRUE(r.ok()) << r.report();
+  return r;
+}
+
+}  // namespace
+
+TEST(Oracle, PlansPassKinematicValidation) {
+  const LimbModel m;
+  const OracleParams p;
+  const Fig2 f2;
+  const Fig4 f4;
+  expect_valid_plan("fig2", m, oracle_search(m, f2.objects, 9.81, f2.q0, p), f2.objects, p);
+  expect_valid_plan("fig4", m, oracle_search(m, f4.objects, 9.81, f4.q0, p), f4.objects, p);
+  // Random scenes: a thrown ball and a bar sweeping and spinning through the workspace.
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> U(-1, 1);
+  int feasible = 0;
+  for (int n = 0; n < 6; ++n) {
+    Object ball = falling_ball(Vec2(0.3 + 0.3 * U(rng), 0.6 + 0.1 * U(rng)), -0.6);
+    ball.motion.velocity = Vec2(0.5 * U(rng), 0.5 * U(rng));
+    Object bar = box_obstacle(Vec2(0.25 * U(rng), 0.35 + 0.1 * U(rng)), Vec2(0.02, 0.3));
+    bar.motion.type = MotionType::kinematic;
+    bar.motion.velocity = Vec2(0.4 * U(rng), 0.0);
+    bar.motion.angular_velocity = U(rng);
+    const std::vector<Object> objs{ball, bar};
+    const JointVec q0(deg2rad(-40), deg2rad(110), 0.2 * U(rng));
+    const OracleResult r = oracle_search(m, objs, 9.81, q0, p);
+    if (!r.feasible) continue;
+    ++feasible;
+    expect_valid_plan("random " + std::to_string(n), m, r, objs, p);
+  }
+  EXPECT_GE(feasible, 3) << "random scenes that prove something";
+}
+
+TEST(Oracle, NeverLaterThanTheGcm) {
+  // The GCM's first successful plan (gcm-h3 in closed loop: at t = 0 for fig2; for fig4 the map
+  // of t = 0 has no target and the controller retries every 20 ms with the limb held still).
+  // Both plan with the same obstacle margin. Allowance: the oracle's contact is rounded up to its
+  // tick, and the GCM's contact time is the front's arrival at its target cell, known to one GCM
+  // cell of front travel (an effective target freezes anywhere in the [0.4, 0.7] band, ≈ one cell
+  // wide): so oracle ≤ GCM + one oracle tick + one GCM cell of travel.
+  const LimbModel m;
+  PlannerSettings ps;  // gcm-h3 defaults: H3, r = 64, K = 32, margin 10 mm
+  GcmPlanner gcm(m, ps);
+  const double gcm_cell_s = gcm.lattice().cell_m() / m.c;
+  OracleParams p;
+  p.obstacle_margin = ps.obstacle_margin;
+  struct Fig {
+    std::string name;
+    std::vector<Object> objects;
+    JointVec q0;
+    double horizon;
+    const Fig4* f4;
+  };
+  const Fig2 f2;
+  const Fig4 f4;
+  for (const Fig& f : {Fig{"fig2", f2.objects, f2.q0, f2.horizon, nullptr}, Fig{"fig4", f4.objects, f4.q0, f4.horizon, &f4}}) {
+    double gcm_contact = NAN, t0 = 0;
+    for (; t0 < 0.3; t0 += 0.02) {
+      const Plan g = gcm.plan(f.q0, f.f4 ? f.f4->at(t0) : f.objects, 9.81, f.horizon - t0);
+      if (g.ok()) {
+        gcm_contact = t0 + g.trajectory.contact_time;
+        break;
+      }
+    }
+    ASSERT_TRUE(std::isfinite(gcm_contact)) << f.name << ": the GCM found no plan";
+    const OracleResult o = oracle_search(m, f.objects, 9.81, f.q0, p);
+    ASSERT_TRUE(o.feasible) << f.name << ": " << o.reason;
+    const OracleResult o2 = oracle_search(m, f.objects, 9.81, f.q0, OracleParams{});
+    ASSERT_TRUE(o2.feasible) << f.name << ": " << o2.reason;
+    std::printf("[ oracle   ] %s: GCM contact %.4f s (plan of t = %.2f s); oracle %.4f s with the GCM's 10 mm margin (%.0f ms), "
+                "%.4f s with its own 2 mm (%.0f ms)\n",
+                f.name.c_str(), gcm_contact, t0, o.contact_time, o.ms, o2.contact_time, o2.ms);
+    EXPECT_LE(o.contact_time, gcm_contact + p.dt + gcm_cell_s) << f.name;
+    EXPECT_LE(o2.contact_time, o.contact_time + 1e-9) << f.name << ": a smaller margin can only help";
+  }
+}
+
+TEST(Oracle, WaitsForALateBall) {
+  // fig2 with the ball dropped from 2.0 m: it enters the reach (0.72 m + radii) only after ≈ 0.55 s,
+  // while the limb needs ≈ 0.36 s to stretch up to where it meets the ball. The earliest contact
+  // needs waiting.
+  const LimbModel m;
+  OracleParams p;
+  p.horizon = 1.0;
+  const std::vector<Object> objs{falling_ball({0.58, 2.0}, -0.05)};
+  const JointVec q0(deg2rad(-60), deg2rad(100), 0.0);
+  const OracleResult r = oracle_search(m, objs, 9.81, q0, p);
+  expect_valid_plan("fig2 dropped from 2.0 m", m, r, objs, p);
+  ASSERT_TRUE(r.feasible);
+  EXPECT_GT(r.contact_time, 0.50);
+  const double moving = moving_time(r.trajectory);
+  EXPECT_LT(moving, r.contact_time - 0.1) << "the limb waits for the ball";
+  // The same ball from the original height is caught much earlier: waiting is a choice, not a limit.
+  const OracleResult early = oracle_search(m, {falling_ball({0.58, 0.60}, -0.05)}, 9.81, q0, p);
+  ASSERT_TRUE(early.feasible);
+  EXPECT_LT(early.contact_time, r.contact_time - 0.2);
+  std::printf("[ oracle   ] late ball: contact %.4f s after %.4f s of motion\n", r.contact_time, moving);
+}
+
+TEST(Oracle, InfeasibleIsAQuickAnswer) {
+  const LimbModel m;
+  const JointVec q0(deg2rad(-60), deg2rad(100), 0.0);
+  const OracleResult r = oracle_search(m, {falling_ball({2.0, 0.5}, -0.5)}, 9.81, q0, OracleParams{});
+  EXPECT_FALSE(r.feasible);
+  EXPECT_FALSE(r.reason.empty());
+  EXPECT_TRUE(r.trajectory.points.empty());
+  EXPECT_TRUE(std::isnan(r.contact_time));
+  EXPECT_LT(r.ms, 1000.0);
+  std::printf("[ oracle   ] infeasible answered in %.1f ms: %s\n", r.ms, r.reason.c_str());
+  // A ball within reach but lost before the limb can get there: the search runs and says no.
+  const OracleResult late = oracle_search(m, {falling_ball({-0.55, 0.1}, 0.0)}, 9.81, q0, OracleParams{});
+  EXPECT_FALSE(late.feasible);
+  EXPECT_GT(late.cells_expanded, 0u);
+  EXPECT_LT(late.ms, 2000.0);
+  std::printf("[ oracle   ] reachable but too late: searched %zu states in %.1f ms: %s\n", late.cells_expanded, late.ms,
+              late.reason.c_str());
+  // No target at all.
+  EXPECT_FALSE(oracle_search(m, {box_obstacle({0.3, 0.3}, {0.02, 0.1})}, 9.81, q0, OracleParams{}).feasible);
+}
+
+TEST(Oracle, IsDeterministicAndValidatesItsParameters) {
+  const LimbModel m;
+  const Fig4 f4;
+  const OracleResult a = oracle_search(m, f4.objects, 9.81, f4.q0), b = oracle_search(m, f4.objects, 9.81, f4.q0);
+  ASSERT_EQ(a.trajectory.points.size(), b.trajectory.points.size());
+  for (size_t i = 0; i < a.trajectory.points.size(); ++i) {
+    EXPECT_EQ(a.trajectory.points[i].t, b.trajectory.points[i].t);
+    EXPECT_EQ(a.trajectory.points[i].q, b.trajectory.points[i].q);
+  }
+  OracleParams p;
+  p.move_radius = 0.001;  // shorter than a cell: no move exists
+  EXPECT_THROW(oracle_search(m, f4.objects, 9.81, f4.q0, p), std::invalid_argument);
+  p = OracleParams{};
+  p.dt = 0;
+  EXPECT_THROW(oracle_search(m, f4.objects, 9.81, f4.q0, p), std::invalid_argument);
+}
+
+TEST(Oracle, PluginRunsEveryScenario) {
+  const std::filesystem::path dir = std::filesystem::path(LIMBWAVE_SOURCE_DIR) / "assets" / "scenarios";
+  int n = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().extension() != ".yaml") continue;
+    const sim::LoadResult l = load(entry.path().string());
+    if (!l.ok()) continue;
+    const sim::TrialResult r = sim::run_trial(*l.scenario, "oracle");
+    ++n;
+    const std::string name = entry.path().filename().string();
+    std::printf("[ oracle   ] %-28s %-9s plans %d (ok %d), plan %.0f ms, contact %.3f s, max tracking %.1f mm: %s\n", name.c_str(),
+                sim::outcome_name(r.outcome), r.plans, r.plans_ok, r.plan_ms.empty() ? 0.0 : r.plan_ms[0], r.contact_time,
+                1e3 * r.max_tracking_error, r.reason.c_str());
+    EXPECT_TRUE(r.outcome == sim::Outcome::caught || r.outcome == sim::Outcome::collided || r.outcome == sim::Outcome::missed)
+        << name << ": " << r.reason;
+    EXPECT_GE(r.plans, 1) << name;
+    if (name == "fig2_falling_ball.yaml" || name == "fig4_hidden_ball.yaml") {
+      EXPECT_EQ(r.outcome, sim::Outcome::caught) << name << ": " << r.reason;
+    }
+  }
+  EXPECT_GE(n, 2);
+  // An infeasible scene: the oracle holds still and says so (plan_ok = 0), and the trial is missed.
+  sim::LoadResult far = sim::load_scenario_file((dir / "fig2_falling_ball.yaml").string(), {"objects.ball.motion.position=[-0.70, 0.1]"});
+  ASSERT_TRUE(far.ok()) << far.report();
+  const sim::TrialResult r = sim::run_trial(*far.scenario, "oracle");
+  EXPECT_EQ(r.outcome, sim::Outcome::missed) << r.reason;
+  EXPECT_EQ(r.plans, 1);
+  EXPECT_EQ(r.plans_ok, 0);
+  // Bad configuration is refused at create().
+  for (const char* bad : {"{\"dt\": -1}", "{\"speed\": 2}", "{\"r\": 40.5}"}) {
+    sim::TrialOptions opt;
+    opt.config = bad;
+    EXPECT_THROW(sim::run_trial(*far.scenario, "oracle", opt), sim::PluginError) << bad;
+  }
+}
+
