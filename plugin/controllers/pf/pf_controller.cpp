@@ -14,19 +14,18 @@
 // "plan" (planned = 1, plan_ms the field's wall time, plan_ok = 1); the reported path is the
 // straight line from the hand point to its attractor.
 //
-// Parameters (JSON config keys; defaults, units and reasons in pf_field.hpp `Params` and in
-// plugin/README.md "Potential-field baselines"): common to all three
-//   k_p [N/m] 100, hand_point [fraction of the hand from the wrist] 1 (tip), eta 2e-6 N·m³
-//   (pf-dynamic: 5e-3 N·m²), rho0 [m] 0.05, eta_target (as eta), rho0_target [m] 0.03,
-//   rho_min [m] 0.002, ground [0/1] 1, eta_limit [N·m·rad³] 4e-4, rho0_limit [rad] 0.15,
-//   limit_margin [rad] 0.02, joint_gain [rad/(N·m·s)] 1, speed [m/s] 0 (= the limb's c),
-//   max_joint_speed [rad/s] 15, tracking_tolerance [rad] 0.05;
-// pf-intercept also predict_step [s] 0.005, horizon [s] 0 (= until lost / the trial ends);
-// pf-dynamic also k_v [N·s/m] 0.6, a_max [m/s²] 40, static_repulsion [0/1] 1.
+// Parameters (JSON config keys, unknown keys are errors; units, reasons: pf_field.hpp `Params` and
+// plugin/README.md "Potential-field baselines"). Common to all three:
+//   k_p 100 N/m · hand_point 1 (fraction of the hand from the wrist: the tip) · eta 1e-3 N·m³
+//   (pf-dynamic 0.02 N·m²) · rho0 0.05 m · eta_target 1e-3 N·m³ (pf-dynamic 0.002 N·m²) ·
+//   rho0_target 0.03 m · rho_min 0.002 m · ground 1 (0/1) · eta_limit 4e-4 N·m·rad³ ·
+//   rho0_limit 0.15 rad · limit_margin 0.02 rad · joint_gain 10 rad/(N·m·s) · speed 0 m/s (= the
+//   limb's c) · max_joint_speed 15 rad/s · substeps 10 · tracking_tolerance 0.05 rad;
+// pf-intercept also: predict_step 0.005 s · horizon 0 s (= until the target is lost / the trial ends);
+// pf-dynamic also: k_v 2 N·s/m · a_max 40 m/s² · static_repulsion 1 (0/1) · velocity_lag 0.005 s.
 #include <chrono>
-#include <cstdio>
-#include <cstdlib>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -44,13 +43,13 @@ constexpr pf::Kind kKind = static_cast<pf::Kind>(LIMBWAVE_PF_KIND);
 
 #define LW_PF_COMMON_KEYS                                                                                          \
   "k_p", "hand_point", "eta", "rho0", "eta_target", "rho0_target", "rho_min", "ground", "eta_limit", "rho0_limit", \
-      "limit_margin", "joint_gain", "speed", "max_joint_speed", "tracking_tolerance"
+      "limit_margin", "joint_gain", "speed", "max_joint_speed", "substeps", "tracking_tolerance"
 #if LIMBWAVE_PF_KIND == 0
 const char* const kConfigKeys[] = {LW_PF_COMMON_KEYS, nullptr};
 #elif LIMBWAVE_PF_KIND == 1
 const char* const kConfigKeys[] = {LW_PF_COMMON_KEYS, "predict_step", "horizon", nullptr};
 #else
-const char* const kConfigKeys[] = {LW_PF_COMMON_KEYS, "k_v", "a_max", "static_repulsion", nullptr};
+const char* const kConfigKeys[] = {LW_PF_COMMON_KEYS, "k_v", "a_max", "static_repulsion", "velocity_lag", nullptr};
 #endif
 #undef LW_PF_COMMON_KEYS
 
@@ -73,6 +72,7 @@ class PfController : public sdk::Controller {
     num("joint_gain", p_.joint_gain);
     num("speed", p_.speed);
     num("max_joint_speed", p_.max_joint_speed);
+    num("substeps", p_.substeps);
     num("tracking_tolerance", track_tol_);
     if (kKind == pf::Kind::intercept) {
       num("predict_step", p_.predict_step);
@@ -82,6 +82,7 @@ class PfController : public sdk::Controller {
       num("k_v", p_.k_v);
       num("a_max", p_.a_max);
       num("static_repulsion", p_.static_repulsion);
+      num("velocity_lag", p_.velocity_lag);
     }
     auto require = [](bool ok, const char* what) {
       if (!ok) throw sdk::BadInput(std::string("config: ") + what);
@@ -96,8 +97,10 @@ class PfController : public sdk::Controller {
     require(p_.speed >= 0, "speed must be >= 0 (0 = the limb's c)");
     require(p_.max_joint_speed > 0, "max_joint_speed must be > 0");
     require(track_tol_ > 0, "tracking_tolerance must be > 0");
+    require(p_.substeps >= 1 && p_.substeps <= 1000, "substeps must be in [1, 1000]");
     require(p_.predict_step > 0 && p_.horizon >= 0, "predict_step must be > 0 and horizon >= 0");
     require(p_.a_max > 0, "a_max must be > 0");
+    require(p_.velocity_lag >= 0, "velocity_lag must be >= 0");
     if (s.first_target() < 0) throw sdk::BadInput("the scene has no target");
     dt_ = 1.0 / s.world.control_rate;
   }
@@ -151,13 +154,13 @@ class PfController : public sdk::Controller {
       }
     }
 
-    const pf::FieldOutput f = pf::evaluate(scene_.limb, p_, kKind, in);
-    // The motors' position target is where the last command left it (q_next_), which the limb
-    // tracks within millimetres; restarting from the observed q each tick would let the static
-    // motor offset under gravity accumulate into a sag. Far from it (the limb blocked, or the first
-    // tick) restart from the observed q.
+    // The command starts where the last one left the motors' position target (q_next_), so the
+    // target moves continuously across ticks (restarting it at the observed q would drop the motors'
+    // few-mm lag and static offset under gravity into the reference every tick). Far from the limb
+    // (blocked, or the first tick) it restarts at the observed q.
     const JointVec ref = have_prev_ && (q_next_ - q).cwiseAbs().maxCoeff() < track_tol_ ? q_next_ : q;
-    const pf::JointCommand c = pf::shape_command(scene_.limb, p_, q, ref, f.qd, dt_);
+    pf::FieldOutput f;
+    const pf::JointCommand c = pf::integrate_tick(scene_.limb, p_, kKind, in, ref, dt_, &f);
     q_next_ = c.q + c.qd * dt_;
     for (int i = 0; i < 3; ++i) {
       cmd.q[i] = c.q[i];
@@ -173,11 +176,6 @@ class PfController : public sdk::Controller {
     prev_ = std::move(objs);
     prev_t_ = obs.t;
     have_prev_ = true;
-    if (std::getenv("LW_PF_DEBUG"))
-      std::fprintf(stderr, "t=%.3f q=(%.3f %.3f %.3f) hand=(%.3f %.3f) goal=(%.3f %.3f) tau_att=(%.2f %.2f %.2f) rep=(%.2f %.2f %.2f) lim=(%.2f %.2f %.2f) qd=(%.2f %.2f %.2f) sp=%.2f\n",
-                   obs.t, q[0], q[1], q[2], f.hand.x(), f.hand.y(), in.goal.x(), in.goal.y(), f.tau_att[0], f.tau_att[1], f.tau_att[2],
-                   f.tau_rep[0], f.tau_rep[1], f.tau_rep[2], f.tau_lim[0], f.tau_lim[1], f.tau_lim[2], c.qd[0], c.qd[1], c.qd[2],
-                   pf::compound_speed(scene_.limb, q, c.qd));
     cmd.plan_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - w0).count();
   }
 

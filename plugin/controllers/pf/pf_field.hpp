@@ -1,20 +1,27 @@
 // The potential fields of the baseline controllers pf-khatib, pf-intercept and pf-dynamic, as pure
 // functions (no ABI, no state), so tests/test_baselines.cpp checks them without physics. Private
-// to the plugins: not installed, not part of the public headers.
+// to the plugins (plugin/controllers/pf/): not installed, not part of the public headers.
 //
 // Units. The fields are written as forces: an attractive potential ½k_p‖x − x_d‖² (J) pulls the
 // hand point with k_p (x_d − x) (N), repulsive potentials push limb points away from objects (N),
-// joint-limit potentials push joints away from their stops (N·m). Workspace forces become joint
-// torques by the Jacobian transpose, τ = Σ_i J_iᵀ F_i (N·m), with J_i = jacobian_point() at the
-// point the force acts on. The limb is velocity-controlled, so τ becomes a joint velocity through
-// a viscous model of the joint, q̇ = joint_gain · τ (rad/s; joint_gain in rad/(N·m·s), i.e. the
-// inverse of a joint damping), which is then capped: the compound speed of eq. (17),
-// √(‖ẋ_wrist‖² + γ0 α̇²), at most `speed` (default LimbModel::c, the bound the GCM plans with), and
-// every joint at most max_joint_speed. Only ratios of gains matter for the direction; joint_gain
-// sets how far from equilibrium the speed cap stops binding.
+// joint-limit potentials push joints away from their stops (N·m). Repulsion acts, as Khatib's
+// "points subject to potential", on the point of each segment nearest to each object (exact
+// closest pairs below; their distance is geometry2d's segment_shape_distance) with ρ the clearance
+// to the limb's surface (distance − capsule radius). Workspace forces become joint torques by the
+// Jacobian transpose, τ = Σ_i J_iᵀ F_i (N·m), J_i = jacobian_point() at the point the force acts
+// on. The limb is velocity-controlled, so τ becomes a joint velocity through a viscous joint model,
+// q̇ = joint_gain · τ (rad/s), which is then capped: the compound speed of eq. (17),
+// √(‖ẋ_wrist‖² + γ0 α̇²), at most `speed` (default LimbModel::c: the GCM's bound, in the GCM's
+// metric, so the tip may move up to ≈ 13 % faster than c for both), and every joint at most
+// max_joint_speed; then clamped so that no joint target leaves its limits (minus a margin).
 //
-// Every default, its unit and why it is what it is: the table in ../../README.md ("Potential-field
-// baselines") and the comments on Params below.
+// Time. The field defines a flow q̇(q); each 10 ms control tick integrates it in 1 ms steps from
+// the observed configuration (integrate_tick) and commands the mean velocity. The host moves the
+// motors' position target from the command's q at its q̇ during the tick (controller_abi.h), so
+// the command q is the target now and q + q̇·dt the target at the next tick.
+//
+// Every default, its unit and why it is what it is: the comments on Params below and the section
+// "Potential-field baselines" of plugin/README.md.
 #pragma once
 
 #include <algorithm>
@@ -33,68 +40,97 @@ namespace limbwave::pf {
 /// Which of the three baselines a field belongs to.
 enum class Kind { khatib, intercept, dynamic };
 
-/// Every tunable of the fields; each is a key of the plugin's JSON config (same name).
+/// Every tunable of the fields; each is a key of the plugin's JSON config (same name). The defaults
+/// come from the limb's scale (0.72 m reach, c = 1.5 m/s, 15 mm capsules, 3 cm balls, 100 Hz
+/// control) and were checked on the figure scenarios and a few `--set` variants of them (ball
+/// dropped elsewhere or thrown, the bar moved); a tuning campaign on its own suite may change them.
+/// "Typical attraction" below is k_p × a 0.3 m approach = 30 N.
 struct Params {
   // ---- attraction ----
-  /// Attractive stiffness k_p of ½k_p‖x − x_d‖², N/m. 100 N/m: the hand leaves the speed cap only
-  /// within ≈ 3 cm of x_d (c / (k_p·joint_gain·‖J‖²) with ‖J‖² ≈ 0.5 m²), i.e. inside the 4.5 cm
-  /// contact distance of a 3 cm ball, so the hand arrives at full speed; and k_p·joint_gain·‖J‖²·dt
-  /// ≈ 0.7 < 1 keeps the 100 Hz loop from overshooting.
+  /// Attractive stiffness k_p of ½k_p‖x − x_d‖², N/m. Only k_p·joint_gain sets the speed (see
+  /// joint_gain); 100 N/m puts the forces in round numbers: 30 N typical, 4.5 N at contact.
   double k_p = 100.0;
-  /// Relative-velocity gain k_v of Ge & Cui's ½k_v‖v_d − v‖² (pf-dynamic only), N·s/m. The term
-  /// feeds back the measured hand velocity, so k_v·joint_gain·‖J‖² < 1 for a stable 100 Hz loop;
-  /// 0.6 gives ≈ 0.3–0.4 of the ball's velocity as feed-forward.
-  double k_v = 0.6;
+  /// Relative-velocity gain k_v of Ge & Cui's ½k_v‖v_d − v‖² (pf-dynamic only), N·s/m. With
+  /// F = k_p(Δx + (k_v/k_p)Δv), k_v/k_p is a look-ahead time: 2 N·s/m = 20 ms, two control ticks
+  /// (0.6 and 2 caught the same tuning variants).
+  double k_v = 2.0;
   /// Where the attraction acts: this fraction of the hand's length from the wrist (1 = tip). The
-  /// tip gives the longest reach (0.72 m against 0.66 m for the middle) and makes contact a whole
-  /// hand length (12 cm) away from the forearm, whose touch would be a collision.
+  /// tip reaches farthest (0.72 m against 0.66 m for the middle) and meets the ball a hand length
+  /// (12 cm) ahead of the forearm, whose touch is a collision. With the middle (0.5) pf-khatib
+  /// missed Fig. 2 and a drop at x = 0.66 m, which the tip caught.
   double hand_point = 1.0;
   // ---- repulsion ----
-  /// Obstacle repulsion gain η: FIRAS ½η(1/ρ − 1/ρ0)² (pf-khatib, pf-intercept), N·m³; Ge & Cui
-  /// η(1/(ρs − ρm) − 1/ρ0) (pf-dynamic), N·m². Defaults (default_params) balance a ~30 N attraction
-  /// (k_p times a 0.3 m approach) at ≈ 1.5 cm clearance.
+  /// Obstacle repulsion gain η. FIRAS ½η(1/ρ − 1/ρ0)² (pf-khatib, pf-intercept), N·m³: 1e-3 gives
+  /// F = 15 N at ρ = 3 cm, 75 N at 2 cm, 207 N at 1.5 cm, i.e. it overtakes the typical attraction
+  /// at ≈ 2.5 cm, a control tick at c (1.5 cm) before contact. Ge & Cui η(1/(ρs − ρm) − 1/ρ0)
+  /// (pf-dynamic), N·m², default_params: 0.02 gives η/ρ² = 8 N at ρ0 (their force steps there),
+  /// 32 N at 2.5 cm, 89 N at 1.5 cm (at rest; approaching, everything moves out by ρm).
   double eta = 1e-3;
-  /// Influence distance ρ0 of the obstacle repulsion, m (clearance from the limb's surface). 5 cm ≈
-  /// the ball's diameter plus the limb's: the distance the hand covers at c in 3 control ticks.
+  /// Influence distance ρ0 of the obstacle repulsion, m (clearance from the limb's surface): 5 cm
+  /// is 3 control ticks at c, and about the ball's diameter plus the limb's.
   double rho0 = 0.05;
-  /// Repulsion of the target from the upper arm and forearm (their touch is a collision): gain, in
-  /// the units of eta, and influence, m. Shorter than rho0 because the hand must get within 0 of the
-  /// target while the forearm is only 12 cm behind the tip.
+  /// Repulsion of the targets from the upper arm and forearm (their touch is a collision): gain (the
+  /// units of eta) and influence, m. 3 cm, shorter than rho0: the hand closes on the target with
+  /// the forearm 12 cm behind the tip, and a wide zone pushes the whole limb off the ball. FIRAS
+  /// 1e-3 N·m³ (11 N at 2.5 cm, 42 N at 2 cm, 670 N at 1 cm); Ge & Cui 0.002 N·m² (2.2 N at ρ0,
+  /// 8.9 N at 1.5 cm): their force steps to η/ρ0² at ρ0, and 0.02 (22 N there) kept the hand off
+  /// a ball falling beside the forearm (tuning variant: ball dropped at x = 0.2 m).
   double eta_target = 1e-3;
   double rho0_target = 0.03;
   /// Approach deceleration a_max of Ge & Cui's ρm = v_RO²/(2a_max) (pf-dynamic), m/s². The motors
-  /// could brake a limb point at > 100 m/s²; 40 m/s² allows for the 10 ms control period (a stop
-  /// from c then takes ≈ 4 cm, about rho0).
+  /// brake a limb point at > 100 m/s²; 40 m/s² allows for the 10 ms control period: stopping from c
+  /// then takes ρm = 2.8 cm plus 1.5 cm of reaction, about rho0.
   double a_max = 40.0;
-  /// 1: an obstacle that recedes (v_RO ≤ 0) still repels like one at rest (pf-dynamic). Ge & Cui
-  /// set the repulsion to 0 then; with a velocity-controlled limb that switches the force on and off
-  /// every 10 ms tick (it retreats, is pulled back, retreats), so the default keeps it on.
+  /// 1: an obstacle that recedes (v_RO ≤ 0) repels like one at rest (pf-dynamic); 0: not at all
+  /// (Ge & Cui's original, whose force then jumps from η/ρs² to 0 as v_RO changes sign). Both caught
+  /// the same tuning variants; 1 kept up to 4 mm more clearance and is continuous in v_RO.
   double static_repulsion = 1.0;
-  /// Floor of every clearance in 1/ρ terms, m: keeps forces finite in contact; 2 mm ≈ the motors'
-  /// tracking error.
+  /// Floor of every clearance in 1/ρ terms, m: keeps forces finite in contact (2 mm ≈ the motors'
+  /// tracking error).
   double rho_min = 0.002;
-  /// 1: the ground plane repels like an obstacle.
+  /// 1: the ground plane z = world.ground_z repels like an obstacle.
   double ground = 1.0;
   // ---- joint limits ----
-  /// Joint-limit potential ½η_q(1/d − 1/d0)² of the distance d to each stop: gain N·m·rad³ and
-  /// influence d0, rad. 4e-4 balances ≈ 12 N·m (30 N at the elbow's 0.4 m lever) at d = 0.03 rad;
-  /// d0 = 0.15 rad costs the straight elbow < 1 mm of reach.
+  /// Joint-limit potential ½η_q(1/d − 1/d0)² of the distance d to each stop: gain, N·m·rad³, and
+  /// influence d0, rad. 4e-4 gives 12 N·m (the typical attraction at the elbow's 0.4 m lever) at
+  /// d = 0.03 rad; d0 = 0.15 rad (8.6°) costs the straight elbow < 1 mm of reach.
   double eta_limit = 4e-4;
   double rho0_limit = 0.15;
-  /// Commands stay this far inside every joint limit, rad (≈ 1.1°).
+  /// Commands stay this far inside every joint limit, rad (0.02 ≈ 1.1°).
   double limit_margin = 0.02;
   // ---- joint-space mapping ----
-  /// q̇ = joint_gain · τ, rad/(N·m·s) (the inverse of a joint damping of 1 N·m·s/rad).
-  double joint_gain = 1.0;
-  /// Cap on the compound speed of eq. (17), m/s; 0 = the limb's c (as the GCM).
+  /// q̇ = joint_gain · τ, rad/(N·m·s) (a joint damping of 0.1 N·m·s/rad). The speed cap binds while
+  /// joint_gain·k_p·σ²·‖Δx‖ > c, σ the hand Jacobian's singular value along Δx: σ² ≈ 0.2–0.7 m²
+  /// across the limb, only 0.03–0.05 m² radially with the elbow bent (→ 0 as it straightens). At
+  /// 10 the hand slows within ≈ 4 cm radially (≈ 3 mm across) of its goal, inside the 4.5 cm at
+  /// which it touches a 3 cm ball: it arrives at speed c. At 1 it slowed 20 cm out and missed Fig. 2;
+  /// 30 caught nothing that 10 did not. And joint_gain·k_p·σ²_max·h = 10·100·0.72·1 ms = 0.72 < 1
+  /// keeps the explicit integration of the attraction free of overshoot.
+  double joint_gain = 10.0;
+  /// Cap on the compound speed of eq. (17), √(‖ẋ_wrist‖² + γ0 α̇²), m/s; 0 = the limb's c, the bound
+  /// the GCM plans with.
   double speed = 0.0;
   /// Cap on every joint speed, rad/s: eq. (17) does not bound the shoulder when the wrist is near
-  /// it; 15 rad/s is above what a speed-c motion needs anywhere else.
+  /// it. 15 rad/s is twice what the baselines reach on the figure scenarios (≈ 7 rad/s).
   double max_joint_speed = 15.0;
+  /// Response time of pf-dynamic's limb velocity, s. Ge & Cui's forces depend on the limb's own
+  /// velocity, which a velocity-controlled limb sets from those very forces: with the velocity just
+  /// commanded, the repulsion switches on (approaching), pushes the limb back, switches off
+  /// (receding), every integration step. As for their robot, whose velocity is a state changed by
+  /// forces through its inertia, the flow's velocity follows the field's with this lag. 5 ms
+  /// smooths the switching (tracking error 4 → 0.5 mm); 10–50 ms made catches later or lost them.
+  double velocity_lag = 0.005;
+  /// The field's flow q̇ = joint_gain·τ(q) is integrated over each control tick in this many
+  /// explicit steps (10 → 1 ms, the physics rate), and the command is the mean velocity. One step
+  /// per 10 ms tick is unstable against the stiff 1/ρ² repulsion: the limb chattered at the control
+  /// rate between "pushed off" and "pulled in", ±c·dt = ±1.5 cm, into the bar of Fig. 4; at 1 ms
+  /// the speed cap bounds any such chatter to ±1.5 mm, and the mean slides along the obstacle.
+  double substeps = 10;
   // ---- interception (pf-intercept) ----
-  /// Sampling step of the predicted ballistic path, s (refined by bisection to 0.1 ms).
+  /// Sampling step of the predicted ballistic path, s (the first hit refined by bisection to 0.1 ms).
   double predict_step = 0.005;
-  /// Longest look-ahead for an interception point, s (0 = until lost_time / the trial's end).
+  /// Longest look-ahead for an interception point, s (0 = until the target is lost or the trial
+  /// ends).
   double horizon = 0.0;
 };
 
@@ -102,8 +138,8 @@ struct Params {
 inline Params default_params(Kind k) {
   Params p;
   if (k == Kind::dynamic) {
-    p.eta = 0.02;         // N·m²
-    p.eta_target = 0.02;  // N·m²
+    p.eta = 0.02;          // N·m²
+    p.eta_target = 0.002;  // N·m²
   }
   return p;
 }
@@ -292,7 +328,7 @@ struct FieldObject {
 
 struct FieldInput {
   JointVec q = JointVec::Zero();   ///< observed joint angles, rad
-  JointVec qd = JointVec::Zero();  ///< observed joint speeds, rad/s (pf-dynamic's relative velocities)
+  JointVec qd = JointVec::Zero();  ///< joint speeds, rad/s (pf-dynamic only: the velocity state, see integrate_tick)
   bool has_goal = false;
   Vec2 goal{0, 0};                 ///< attractor x_d, m
   Vec2 goal_velocity{0, 0};        ///< its velocity, m/s (pf-dynamic)
@@ -319,22 +355,16 @@ inline FieldOutput evaluate(const LimbModel& m, const Params& p, Kind kind, cons
   const Eigen::Matrix<double, 2, 3> Jh = jacobian_point(m, in.q, Segment::hand, sh);
   out.hand = pose.wrist + sh * Vec2(std::cos(pose.hand_angle), std::sin(pose.hand_angle));
   if (in.has_goal) {
-    const Vec2 f = p.k_p * (in.goal - out.hand);
+    Vec2 f = p.k_p * (in.goal - out.hand);
+    // Ge & Cui's relative-velocity attraction; in.qd is the limb's velocity state (integrate_tick).
+    if (kind == Kind::dynamic) f += p.k_v * (in.goal_velocity - Jh * in.qd);
     out.tau_att = Jh.transpose() * f;
-    if (kind == Kind::dynamic && p.k_v > 0) {
-      // Ge & Cui's k_v(v_d − v) with v the hand velocity this command produces, v = J_h q̇: solving
-      // q̇ = K J_hᵀ(k_p Δx + k_v(v_d − J_h q̇)) for q̇ (implicitly) is stable for any k_v, where the
-      // measured velocity of the last tick makes the 100 Hz loop oscillate once K k_v ‖J_h‖² > 1.
-      // The joint-space force reported is the q̇ it produces over the gain.
-      const Eigen::Matrix3d A = Eigen::Matrix3d::Identity() + p.joint_gain * p.k_v * Jh.transpose() * Jh;
-      out.tau_att = A.ldlt().solve(Jh.transpose() * (f + p.k_v * in.goal_velocity));
-    }
   }
   auto repel = [&](Segment seg, const Closest& c, const Vec2& obj_velocity, bool target) {
     const double rho = c.distance - m.radius;
     if (!target) out.min_clearance = std::min(out.min_clearance, rho);
     const double rho0 = target ? p.rho0_target : p.rho0, eta = target ? p.eta_target : p.eta;
-    if (rho >= rho0 + 0.5) return;  // far outside any influence (Ge & Cui's ρm < 0.5 m below ~6 m/s)
+    if (kind != Kind::dynamic && rho >= rho0) return;  // FIRAS is 0 there (Ge & Cui's reach grows by ρm)
     const Eigen::Matrix<double, 2, 3> J = jacobian_point(m, in.q, seg, c.s);
     Vec2 f;
     if (kind == Kind::dynamic)
@@ -416,6 +446,30 @@ inline JointCommand shape_command(const LimbModel& m, const Params& p, const Joi
   return c;
 }
 
+/// One control tick of dt seconds: the flow q̇ = shape(joint_gain·τ(q)) integrated from the observed
+/// configuration in.q in `substeps` explicit steps (each capped and clamped like a command), the
+/// objects held where they were observed. pf-dynamic's velocity is a state: it starts at the
+/// observed q̇ and follows the field's velocity with the lag `velocity_lag`; the other two follow the
+/// field at once (their fields do not depend on velocity). The command starts at q_ref (where
+/// the motors' target is) with the mean velocity of the flow, shaped once more at in.q so the caps
+/// and limits hold exactly. `first` receives the field at in.q (what the plugin reports).
+inline JointCommand integrate_tick(const LimbModel& m, const Params& p, Kind kind, FieldInput in, const JointVec& q_ref,
+                                   double dt, FieldOutput* first = nullptr) {
+  const int n = std::clamp(static_cast<int>(std::lround(p.substeps)), 1, 1000);
+  const double h = dt / n;
+  const JointVec q0 = in.q;
+  const double lag = kind == Kind::dynamic ? std::clamp(h / std::max(p.velocity_lag, 1e-9), 0.0, 1.0) : 1.0;
+  for (int k = 0; k < n; ++k) {
+    const FieldOutput f = evaluate(m, p, kind, in);
+    if (k == 0 && first) *first = f;
+    const JointVec want = shape_command(m, p, in.q, in.q, f.qd, h).qd;
+    const JointCommand c = shape_command(m, p, in.q, in.q, in.qd + lag * (want - in.qd), h);
+    in.q = c.q + c.qd * h;
+    in.qd = c.qd;
+  }
+  return shape_command(m, p, q0, q_ref, (in.q - q0) / dt, dt);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Interception (pf-intercept).
 
@@ -440,7 +494,7 @@ inline Intercept earliest_intercept(const Object& o, double g, const Vec2& hand,
     return pos.norm() <= reach && (pos - hand).norm() - contact <= speed * t;
   };
   auto in_play = [&](const Vec2& pos) { return pos.y() >= ground_z; };
-  Vec2 pos;
+  Vec2 pos = Vec2::Zero();
   double prev = 0;
   for (int k = 0;; ++k) {
     const double t = std::min(k * step, t_end);
@@ -451,7 +505,7 @@ inline Intercept earliest_intercept(const Object& o, double g, const Vec2& hand,
       if (k > 0) {
         for (int it = 0; it < 60 && hi - lo > 1e-4; ++it) {
           const double mid = 0.5 * (lo + hi);
-          Vec2 pm;
+          Vec2 pm = Vec2::Zero();
           if (ok(mid, pm)) hi = mid;
           else lo = mid;
         }
