@@ -6,6 +6,8 @@ add_library(limbwave_sim STATIC
   src/render.cpp
   src/plugin_host.cpp
   src/trial.cpp
+  src/suite.cpp
+  src/campaign.cpp
 )
 add_library(limbwave::sim ALIAS limbwave_sim)
 set_target_properties(limbwave_sim PROPERTIES OUTPUT_NAME limbwave_sim POSITION_INDEPENDENT_CODE ON EXPORT_NAME sim)
@@ -25,7 +27,7 @@ add_executable(limbwave
   app/cmd_validate.cpp
   app/cmd_map.cpp
   app/cmd_run.cpp
-  app/cmd_stubs.cpp
+  app/cmd_bench.cpp
 )
 target_link_libraries(limbwave PRIVATE limbwave::sim CLI11::CLI11 limbwave_flags)
 # The command finds its controllers next to it; build them with it.

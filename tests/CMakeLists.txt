@@ -38,3 +38,9 @@ limbwave_test(test_oracle SOURCES test_oracle.cpp ${PROJECT_SOURCE_DIR}/plugin/c
               LIBS limbwave::sim)
 add_dependencies(test_oracle limbwave)  # runs trials with the oracle plugin
 limbwave_test(test_kalman SOURCES test_kalman.cpp LIBS limbwave::core)
+limbwave_test(test_suite SOURCES test_suite.cpp LIBS limbwave::sim)
+add_dependencies(test_suite limbwave)  # runs `limbwave validate` on suite files
+limbwave_test(test_bench SOURCES test_bench.cpp LIBS limbwave::sim)
+add_dependencies(test_bench limbwave)  # runs `limbwave bench` (and its controller plugins)
+limbwave_test(test_baselines SOURCES test_baselines.cpp LIBS limbwave::sim)
+add_dependencies(test_baselines limbwave)  # loads the pf-* controller plugins

@@ -8,6 +8,7 @@
 #include "commands.hpp"
 #include "limbwave/motion.hpp"
 #include "limbwave/sim/scenario_io.hpp"
+#include "limbwave/sim/suite.hpp"
 
 namespace limbwave::app {
 namespace {
@@ -97,15 +98,50 @@ bool validate_scenario_file(const std::string& path, const Options& opt) {
   return true;
 }
 
-// The kinds of file `validate` understands, tried in order. Extension point: suite files
-// (assets/suites: a scenario with randomised fields) get a row before the scenario row, with a
-// predicate that recognises them and their own loader and summary.
+// A suite: every problem of the file (and of its base scenarios) with FILE:LINE:COL, then the first
+// few draws, each loaded and validated like a scenario file, and a summary of the distributions.
+bool validate_suite(const std::string& path, const Options& opt) {
+  const sim::LoadSuiteResult r = sim::load_suite_file(path, opt.sets);
+  std::cerr << r.report();
+  if (!r.ok()) return false;
+  const sim::Suite& s = *r.suite;
+  constexpr int kDraws = 5;
+  std::ostringstream draws;
+  int attempts = 0, n = 0;
+  bool ok = true;
+  for (int i = 0; i < std::min(kDraws, s.trials); ++i) {
+    try {
+      const sim::TrialDraw d = sim::draw(s, i, 0);
+      attempts += d.attempts;
+      ++n;
+      draws << "  trial " << i << " (seed 0): " << d.attempts << " draw(s)";
+      if (s.components.size() > 1) draws << ", component " << s.components[d.component].name;
+      draws << ": " << (d.overrides.empty() ? "the base scenario" : d.overrides_text()) << "\n";
+    } catch (const sim::SuiteError& e) {
+      std::cerr << path << ": " << e.what() << "\n";
+      ok = false;
+    }
+  }
+  if (!ok) return false;
+  if (!opt.quiet) {
+    std::cout << path << ": valid suite '" << s.name << "' (" << s.trials << " trials by default)\n";
+    if (!s.description.empty()) std::cout << "  " << s.description << "\n";
+    std::cout << sim::describe_suite(s) << draws.str();
+    std::cout << "  " << n << " trial(s) drawn in " << attempts << " draw(s): " << (attempts ? 100 * n / attempts : 0)
+              << "% of the draws accepted by the scenario validator\n";
+  }
+  return true;
+}
+
+// The kinds of file `validate` understands, tried in order: a suite is recognised by its
+// top-level `suite:` key; anything else is read as a scenario.
 struct FileKind {
   const char* name;
   bool (*accepts)(const std::string& path);
   bool (*validate)(const std::string& path, const Options& opt);
 };
 const FileKind kKinds[] = {
+    {"suite", sim::is_suite_file, validate_suite},
     {"scenario", [](const std::string&) { return true; }, validate_scenario_file},
 };
 
@@ -126,8 +162,8 @@ int run(const Options& opt) {
 void add_validate(CLI::App& app, int& exit_code) {
   auto opt = std::make_shared<Options>();
   CLI::App* sub = app.add_subcommand(
-      "validate", "check scenario files and say what is wrong, as FILE:LINE:COL: message");
-  sub->add_option("files", opt->files, "scenario YAML files (units m, s, kg, degrees)")->required();
+      "validate", "check scenario and suite files and say what is wrong, as FILE:LINE:COL: message");
+  sub->add_option("files", opt->files, "scenario or suite YAML files (units m, s, kg, degrees)")->required();
   sub->add_option("--set", opt->sets,
                   "override a field before checking, as key.path=value with a YAML value, e.g. planner.r=100 or "
                   "objects.ball.motion.position=[0.5,0.6] (objects by name or index); repeatable, applies to every FILE")

@@ -77,6 +77,7 @@ Entry* Tree::find(std::string_view key) {
 struct Sink {
   std::vector<Diagnostic> out;
   void error(const Where& w, std::string msg) { out.push_back({w.file, w.line, w.col, std::move(msg)}); }
+  void refuse(const Where& w, std::string msg) { out.push_back({w.file, w.line, w.col, std::move(msg), true}); }
 };
 
 // Where the text handed to yaml-cpp came from. A --set value sits on "line" `line` of the
@@ -801,7 +802,7 @@ class Checker {
     return true;
   }
   void expect(bool ok, const std::vector<std::string>& paths, const std::string& msg) {
-    if (!ok) sink_.error(at(paths), msg);
+    if (!ok) sink_.refuse(at(paths), msg);
   }
   size_t count() const { return sink_.out.size(); }
 

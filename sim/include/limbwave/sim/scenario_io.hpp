@@ -39,6 +39,10 @@ struct Diagnostic {
   int line = 0;      ///< 1-based; 0 when the problem has no position (e.g. unreadable file)
   int col = 0;       ///< 1-based
   std::string message;
+  /// True for a physical-validation refusal (the values decode but describe an impossible scene,
+  /// e.g. a ball inside the limb); false for a format problem (syntax, unknown key, wrong type).
+  /// Suites re-draw a refused random draw but report a format problem as an error in the suite.
+  bool physical = false;
   /// "FILE:LINE:COL: message" (or "FILE: message" without a position).
   std::string str() const;
 };

@@ -1,0 +1,1399 @@
+// Campaigns: rows, summaries, the chart, and the fork-per-trial runner (formats and process model:
+// campaign.hpp).
+#include "limbwave/sim/campaign.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <sched.h>
+#include <sys/prctl.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <set>
+#include <sstream>
+#include <tuple>
+
+#include "limbwave/sim/plugin_host.hpp"
+#include "limbwave/sim/suite.hpp"
+#include "limbwave/sim/trial.hpp"
+
+namespace limbwave::sim {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+const std::vector<std::string> kCsvColumns = {
+    "suite",  "controller",     "trial",       "seed",    "outcome", "contact_time", "hand_angle", "min_clearance",
+    "plans",  "plan_ms_median", "plan_ms_max", "wall_ms", "reason",  "state_hash",   "scenario",   "overrides"};
+
+bool is_timing_column(const std::string& c) { return c == "plan_ms_median" || c == "plan_ms_max" || c == "wall_ms"; }
+
+namespace {
+
+// ---------------------------------------------------------------- number text
+
+std::string shortest(double x) {
+  if (!std::isfinite(x)) return "";
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);
+  return std::string(buf, r.ptr);
+}
+
+std::string fixed(double x, int digits) {
+  if (!std::isfinite(x)) return "";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, x);
+  return buf;
+}
+
+double parse_num(const std::string& s, bool& ok) {
+  if (s.empty()) return std::nan("");
+  double v = 0;
+  const char* b = s.data();
+  const auto [end, ec] = std::from_chars(b, b + s.size(), v);
+  ok = ok && ec == std::errc() && end == b + s.size();
+  return v;
+}
+
+template <class I>
+I parse_int(const std::string& s, bool& ok) {
+  I v{};
+  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  ok = ok && !s.empty() && ec == std::errc() && end == s.data() + s.size();
+  return v;
+}
+
+std::string one_line(std::string s) {
+  for (char& c : s)
+    if (c == '\n' || c == '\r') c = ' ';
+  return s;
+}
+
+std::string csv_field(const std::string& raw) {
+  const std::string s = one_line(raw);
+  const bool quote = s.find_first_of(",\"") != std::string::npos || (!s.empty() && (s.front() == ' ' || s.back() == ' '));
+  if (!quote) return s;
+  std::string q = "\"";
+  for (const char c : s) {
+    if (c == '"') q += '"';
+    q += c;
+  }
+  return q + "\"";
+}
+
+std::optional<std::vector<std::string>> split_csv(const std::string& line) {
+  std::vector<std::string> f;
+  std::string cur;
+  size_t i = 0;
+  while (true) {
+    cur.clear();
+    if (i < line.size() && line[i] == '"') {
+      ++i;
+      while (true) {
+        if (i >= line.size()) return std::nullopt;  // unterminated quote
+        if (line[i] == '"') {
+          if (i + 1 < line.size() && line[i + 1] == '"') {
+            cur += '"';
+            i += 2;
+            continue;
+          }
+          ++i;
+          break;
+        }
+        cur += line[i++];
+      }
+      if (i < line.size() && line[i] != ',') return std::nullopt;
+    } else {
+      while (i < line.size() && line[i] != ',') {
+        if (line[i] == '"') return std::nullopt;
+        cur += line[i++];
+      }
+    }
+    f.push_back(cur);
+    if (i >= line.size()) break;
+    ++i;  // the comma
+  }
+  return f;
+}
+
+std::string hex64(uint64_t v) {
+  char b[20];
+  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(v));
+  return b;
+}
+
+double median(std::vector<double> v) {
+  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+nlohmann::ordered_json num(double v) {
+  if (std::isfinite(v)) return v;
+  return nullptr;
+}
+
+std::string pct(double p, int digits = 1) { return std::isfinite(p) ? fixed(100 * p, digits) + "%" : "–"; }
+
+// ---------------------------------------------------------------- files
+
+bool write_all(int fd, const std::string& s) {
+  size_t off = 0;
+  while (off < s.size()) {
+    const ssize_t n = ::write(fd, s.data() + off, s.size() - off);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return false;
+    }
+    off += static_cast<size_t>(n);
+  }
+  return true;
+}
+
+void fsync_dir(const fs::path& dir) {
+  const int fd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
+}
+
+// Writes the file through a temporary and a rename, so a reader (or a kill) sees the old or the new.
+bool write_atomic(const fs::path& path, const std::string& text) {
+  const fs::path tmp = path.string() + ".tmp";
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) return false;
+  const bool ok = write_all(fd, text) && ::fsync(fd) == 0;
+  ::close(fd);
+  if (!ok || ::rename(tmp.c_str(), path.c_str()) != 0) return false;
+  fsync_dir(path.parent_path());
+  return true;
+}
+
+std::optional<std::string> read_file(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- rows
+
+std::string csv_header_line() {
+  std::string s;
+  for (size_t i = 0; i < kCsvColumns.size(); ++i) {
+    if (i) s += ',';
+    s += kCsvColumns[i];
+  }
+  return s + "\n";
+}
+
+std::string csv_line(const TrialRow& r) {
+  const std::vector<std::string> f = {r.suite,
+                                      r.controller,
+                                      std::to_string(r.trial),
+                                      std::to_string(r.seed),
+                                      r.outcome,
+                                      shortest(r.contact_time),
+                                      shortest(r.hand_angle),
+                                      shortest(r.min_clearance),
+                                      r.plans >= 0 ? std::to_string(r.plans) : "",
+                                      fixed(r.plan_ms_median, 3),
+                                      fixed(r.plan_ms_max, 3),
+                                      fixed(r.wall_ms, 1),
+                                      r.reason,
+                                      r.state_hash,
+                                      r.scenario,
+                                      r.overrides};
+  std::string s;
+  for (size_t i = 0; i < f.size(); ++i) {
+    if (i) s += ',';
+    s += csv_field(f[i]);
+  }
+  return s + "\n";
+}
+
+std::optional<TrialRow> parse_csv_line(const std::string& line, std::string* why) {
+  const auto f = split_csv(line);
+  if (!f || f->size() != kCsvColumns.size()) {
+    if (why)
+      *why = f ? "expected " + std::to_string(kCsvColumns.size()) + " fields, got " + std::to_string(f->size())
+               : std::string("malformed quoting");
+    return std::nullopt;
+  }
+  const std::vector<std::string>& v = *f;
+  TrialRow r;
+  bool ok = true;
+  r.suite = v[0];
+  r.controller = v[1];
+  r.trial = parse_int<int>(v[2], ok);
+  r.seed = parse_int<uint64_t>(v[3], ok);
+  r.outcome = v[4];
+  r.contact_time = parse_num(v[5], ok);
+  r.hand_angle = parse_num(v[6], ok);
+  r.min_clearance = parse_num(v[7], ok);
+  r.plans = v[8].empty() ? -1 : parse_int<int>(v[8], ok);
+  r.plan_ms_median = parse_num(v[9], ok);
+  r.plan_ms_max = parse_num(v[10], ok);
+  r.wall_ms = parse_num(v[11], ok);
+  r.reason = v[12];
+  r.state_hash = v[13];
+  r.scenario = v[14];
+  r.overrides = v[15];
+  if (!ok || r.suite.empty() || r.controller.empty() || r.outcome.empty()) {
+    if (why) *why = "a field does not parse (trial, seed and the numbers must be numbers)";
+    return std::nullopt;
+  }
+  return r;
+}
+
+void sort_rows(std::vector<TrialRow>& rows) {
+  std::stable_sort(rows.begin(), rows.end(), [](const TrialRow& a, const TrialRow& b) {
+    return std::tie(a.suite, a.controller, a.trial) < std::tie(b.suite, b.controller, b.trial);
+  });
+}
+
+TrialsFile read_trials_csv(const std::string& path, bool repair) {
+  TrialsFile t;
+  auto text = read_file(path);
+  if (!text) return t;
+  t.exists = true;
+  if (!text->empty() && text->back() != '\n') {
+    const size_t keep = text->rfind('\n') == std::string::npos ? 0 : text->rfind('\n') + 1;
+    t.dropped_bytes = text->size() - keep;
+    text->resize(keep);
+    if (repair && ::truncate(path.c_str(), static_cast<off_t>(keep)) != 0)
+      t.errors.push_back(path + ": cannot drop the truncated last line: " + std::strerror(errno));
+  }
+  std::istringstream in(*text);
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (n == 1) {
+      if (line + "\n" != csv_header_line())
+        t.errors.push_back(path + ":1: not a limbwave trials file (expected the header " +
+                           csv_header_line().substr(0, csv_header_line().size() - 1) + ")");
+      continue;
+    }
+    std::string why;
+    if (auto r = parse_csv_line(line, &why)) t.rows.push_back(std::move(*r));
+    else t.errors.push_back(path + ":" + std::to_string(n) + ": unreadable row: " + why);
+  }
+  return t;
+}
+
+// ---------------------------------------------------------------- summary
+
+Interval wilson_interval(int k, int n, double z) {
+  if (n <= 0) return {0, 1};
+  const double p = static_cast<double>(k) / n, z2 = z * z, nn = n;
+  const double denom = 1 + z2 / nn;
+  const double centre = (p + z2 / (2 * nn)) / denom;
+  const double half = z * std::sqrt(p * (1 - p) / nn + z2 / (4 * nn * nn)) / denom;
+  // At k = 0 and k = n the bound is exactly 0 or 1; rounding must not move it off.
+  return {k <= 0 ? 0.0 : std::max(0.0, centre - half), k >= n ? 1.0 : std::min(1.0, centre + half)};
+}
+
+namespace {
+std::string plugin_of(const std::string& label) { return label.substr(0, label.find('@')); }
+}  // namespace
+
+std::vector<GroupSummary> summarize(const std::vector<TrialRow>& in) {
+  std::vector<TrialRow> rows = in;
+  sort_rows(rows);
+  // The oracle of each suite: the first controller (in label order) whose plugin is `oracle`.
+  std::map<std::string, std::string> oracle_label;
+  for (const TrialRow& r : rows)
+    if (plugin_of(r.controller) == "oracle" && !oracle_label.count(r.suite)) oracle_label[r.suite] = r.controller;
+  std::map<std::string, std::map<int, bool>> oracle;  // suite → trial → caught
+  for (const TrialRow& r : rows)
+    if (auto it = oracle_label.find(r.suite); it != oracle_label.end() && it->second == r.controller)
+      oracle[r.suite][r.trial] = r.outcome == "caught";
+
+  std::vector<GroupSummary> out;
+  std::map<std::pair<std::string, std::string>, std::vector<const TrialRow*>> groups;
+  for (const TrialRow& r : rows) groups[{r.suite, r.controller}].push_back(&r);
+  for (const auto& [key, rs] : groups) {
+    GroupSummary g;
+    g.suite = key.first;
+    g.controller = key.second;
+    g.trials = static_cast<int>(rs.size());
+    std::vector<double> plan, wall;
+    for (const TrialRow* r : rs) {
+      const std::string& o = r->outcome;
+      g.caught += o == "caught";
+      g.collided += o == "collided";
+      g.missed += o == "missed";
+      g.controller_error += o == "controller-error";
+      g.physics_error += o == "physics-error";
+      g.timeout += o == "timeout";
+      plan.push_back(r->plan_ms_median);
+      wall.push_back(r->wall_ms);
+    }
+    g.catch_rate = g.trials ? static_cast<double>(g.caught) / g.trials : 0;
+    g.catch_ci = wilson_interval(g.caught, g.trials);
+    g.collision_rate = g.trials ? static_cast<double>(g.collided) / g.trials : 0;
+    g.miss_rate = g.trials ? static_cast<double>(g.missed) / g.trials : 0;
+    g.plan_ms_median = median(plan);
+    g.wall_ms_median = median(wall);
+    if (const auto it = oracle.find(g.suite); it != oracle.end()) {
+      g.has_oracle = true;
+      g.oracle_trials = static_cast<int>(it->second.size());
+      for (const auto& [i, c] : it->second) g.oracle_feasible += c;
+      g.feasible_fraction = g.oracle_trials ? static_cast<double>(g.oracle_feasible) / g.oracle_trials : std::nan("");
+      for (const TrialRow* r : rs)
+        if (const auto f = it->second.find(r->trial); f != it->second.end() && f->second) {
+          ++g.feasible_trials;
+          g.feasible_caught += r->outcome == "caught";
+        }
+      g.feasible_catch_rate = g.feasible_trials ? static_cast<double>(g.feasible_caught) / g.feasible_trials : std::nan("");
+      g.feasible_ci = wilson_interval(g.feasible_caught, g.feasible_trials);
+    }
+    out.push_back(g);
+  }
+  return out;
+}
+
+nlohmann::ordered_json summary_json(const std::vector<GroupSummary>& groups, uint64_t seed) {
+  nlohmann::ordered_json j;
+  j["format"] = "limbwave-campaign-summary/1";
+  j["seed"] = seed;
+  j["interval"] = "Wilson score interval, 95% (z = 1.959964)";
+  j["groups"] = nlohmann::ordered_json::array();
+  for (const GroupSummary& g : groups) {
+    nlohmann::ordered_json e;
+    e["suite"] = g.suite;
+    e["controller"] = g.controller;
+    e["trials"] = g.trials;
+    e["outcomes"] = {{"caught", g.caught},           {"collided", g.collided},           {"missed", g.missed},
+                     {"controller-error", g.controller_error}, {"physics-error", g.physics_error}, {"timeout", g.timeout}};
+    e["catch_rate"] = g.catch_rate;
+    e["catch_rate_ci95"] = {g.catch_ci.lo, g.catch_ci.hi};
+    e["collision_rate"] = g.collision_rate;
+    e["miss_rate"] = g.miss_rate;
+    e["errors"] = g.controller_error + g.physics_error;
+    e["timeouts"] = g.timeout;
+    if (g.has_oracle)
+      e["oracle"] = {{"trials", g.oracle_trials},
+                     {"feasible", g.oracle_feasible},
+                     {"feasible_fraction", num(g.feasible_fraction)},
+                     {"trials_feasible", g.feasible_trials},
+                     {"caught_feasible", g.feasible_caught},
+                     {"catch_rate_feasible", num(g.feasible_catch_rate)},
+                     {"catch_rate_feasible_ci95", {g.feasible_ci.lo, g.feasible_ci.hi}}};
+    else e["oracle"] = nullptr;
+    e["timing"] = {{"plan_ms_median", num(g.plan_ms_median)}, {"wall_ms_median", num(g.wall_ms_median)}};
+    j["groups"].push_back(e);
+  }
+  return j;
+}
+
+std::string summary_markdown(const std::vector<GroupSummary>& groups, uint64_t seed) {
+  std::ostringstream o;
+  o << "# Campaign summary (seed " << seed << ")\n\n"
+    << "Catch rate with its 95% Wilson score interval; every trial counts (errors and timeouts are not catches). "
+       "errors = controller-error + physics-error. Oracle columns: the fraction of trials the `oracle` controller "
+       "caught (feasible) and this controller's catch rate on those trials. Plan time: median over trials of each "
+       "trial's median plan time.\n\n"
+    << "| suite | controller | trials | catch rate [95% CI] | collided | missed | errors | timeouts | oracle-feasible "
+       "| catch rate if feasible | plan ms (median) |\n"
+    << "|---|---|---:|---|---:|---:|---:|---:|---:|---|---:|\n";
+  for (const GroupSummary& g : groups) {
+    o << "| " << g.suite << " | " << g.controller << " | " << g.trials << " | " << pct(g.catch_rate) << " ["
+      << fixed(100 * g.catch_ci.lo, 1) << ", " << fixed(100 * g.catch_ci.hi, 1) << "] | " << pct(g.collision_rate) << " | "
+      << pct(g.miss_rate) << " | " << g.controller_error + g.physics_error << " | " << g.timeout << " | ";
+    if (g.has_oracle)
+      o << pct(g.feasible_fraction) << " | " << pct(g.feasible_catch_rate) << " (" << g.feasible_caught << "/"
+        << g.feasible_trials << ") | ";
+    else o << "– | – | ";
+    o << (std::isfinite(g.plan_ms_median) ? fixed(g.plan_ms_median, 2) : "–") << " |\n";
+  }
+  return o.str();
+}
+
+bool write_catch_rate_chart(const std::vector<GroupSummary>& groups, const std::string& path) {
+  std::vector<std::string> suites, ctrls;
+  for (const GroupSummary& g : groups) {
+    if (std::find(suites.begin(), suites.end(), g.suite) == suites.end()) suites.push_back(g.suite);
+    if (std::find(ctrls.begin(), ctrls.end(), g.controller) == ctrls.end()) ctrls.push_back(g.controller);
+  }
+  std::sort(ctrls.begin(), ctrls.end());
+  const cv::Scalar palette[] = {{180, 119, 31}, {14, 127, 255}, {44, 160, 44},  {40, 39, 214},  {189, 103, 148},
+                                {75, 86, 140},  {194, 119, 227}, {127, 127, 127}, {34, 189, 188}, {207, 190, 23}};
+  const int font = cv::FONT_HERSHEY_SIMPLEX;
+  const int nc = std::max<int>(1, static_cast<int>(ctrls.size())), ns = std::max<int>(1, static_cast<int>(suites.size()));
+  // Bars 22-34 px, clusters 44 px apart at least; a small campaign is widened to 760 px with
+  // wider bars (up to 64 px) and gaps, so the chart never has an empty half.
+  const int gap_in = 4, x0 = 78;
+  int bar_w = nc > 6 ? 22 : 34, cluster_gap = 44;
+  const int natural = ns * (nc * bar_w + (nc - 1) * gap_in) + (ns + 1) * cluster_gap;
+  const int W = std::max(760, x0 + natural + 30), plot_w = W - x0 - 30;
+  bar_w = std::clamp((plot_w - (ns + 1) * cluster_gap) / ns - (nc - 1) * gap_in, bar_w * nc, 64 * nc) / nc;
+  const int cluster_w = nc * bar_w + (nc - 1) * gap_in;
+  cluster_gap = (plot_w - ns * cluster_w) / (ns + 1);
+  // Legend: entries flow left to right, wrapping.
+  std::vector<std::pair<cv::Point, int>> legend;
+  int lx = x0, ly = 62;
+  for (int i = 0; i < static_cast<int>(ctrls.size()); ++i) {
+    int base = 0;
+    const int tw = cv::getTextSize(ctrls[i], font, 0.5, 1, &base).width + 40;
+    if (lx + tw > W - 20 && lx > x0) {
+      lx = x0;
+      ly += 24;
+    }
+    legend.push_back({{lx, ly}, i});
+    lx += tw;
+  }
+  const int y0 = ly + 34, plot_h = 320, H = y0 + plot_h + 86;
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
+  const auto ypix = [&](double v) { return y0 + static_cast<int>(std::lround(plot_h * (1 - std::clamp(v, 0.0, 1.0)))); };
+  {
+    const std::string title = "Catch rate by suite and controller (whiskers: 95% Wilson interval)";
+    double scale = 0.65;
+    int base = 0;
+    while (cv::getTextSize(title, font, scale, 1, &base).width > W - 20 && scale > 0.35) scale -= 0.05;
+    cv::putText(img, title, {10, 30}, font, scale, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  }
+  for (const auto& [p, i] : legend) {
+    cv::rectangle(img, {p.x, p.y - 12}, {p.x + 24, p.y + 2}, palette[i % 10], cv::FILLED);
+    cv::putText(img, ctrls[i], {p.x + 30, p.y}, font, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  }
+  for (int t = 0; t <= 10; t += 2) {
+    const int y = ypix(t / 10.0);
+    cv::line(img, {x0, y}, {x0 + plot_w, y}, t == 0 ? cv::Scalar(0, 0, 0) : cv::Scalar(225, 225, 225), 1);
+    const std::string lab = std::to_string(t * 10) + "%";
+    int base = 0;
+    const int tw = cv::getTextSize(lab, font, 0.45, 1, &base).width;
+    cv::putText(img, lab, {x0 - 8 - tw, y + 5}, font, 0.45, cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
+  }
+  cv::line(img, {x0, y0}, {x0, y0 + plot_h}, cv::Scalar(0, 0, 0), 1);
+  cv::putText(img, "catch rate", {8, y0 - 12}, font, 0.45, cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
+  if (groups.empty())
+    cv::putText(img, "no trials recorded", {x0 + 20, y0 + plot_h / 2}, font, 0.7, cv::Scalar(0, 0, 200), 1, cv::LINE_AA);
+  for (int s = 0; s < static_cast<int>(suites.size()); ++s) {
+    const int cx = x0 + cluster_gap + s * (cluster_w + cluster_gap);
+    int nmin = 1 << 30, nmax = 0;
+    for (int c = 0; c < static_cast<int>(ctrls.size()); ++c) {
+      const auto g = std::find_if(groups.begin(), groups.end(),
+                                  [&](const GroupSummary& x) { return x.suite == suites[s] && x.controller == ctrls[c]; });
+      if (g == groups.end()) continue;
+      nmin = std::min(nmin, g->trials);
+      nmax = std::max(nmax, g->trials);
+      const int bx = cx + c * (bar_w + gap_in);
+      cv::rectangle(img, {bx, ypix(g->catch_rate)}, {bx + bar_w - 1, ypix(0)}, palette[c % 10], cv::FILLED);
+      const int mx = bx + bar_w / 2, ylo = ypix(g->catch_ci.lo), yhi = ypix(g->catch_ci.hi);
+      cv::line(img, {mx, ylo}, {mx, yhi}, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+      cv::line(img, {mx - 5, ylo}, {mx + 5, ylo}, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+      cv::line(img, {mx - 5, yhi}, {mx + 5, yhi}, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+      const std::string v = std::to_string(static_cast<int>(std::lround(100 * g->catch_rate)));
+      int base = 0;
+      const cv::Size ts = cv::getTextSize(v, font, 0.4, 1, &base);
+      cv::putText(img, v, {mx - ts.width / 2, yhi - 5}, font, 0.4, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    }
+    // Suite name under its cluster, shrunk to fit the cluster and its gaps.
+    double scale = 0.5;
+    int base = 0;
+    cv::Size ts = cv::getTextSize(suites[s], font, scale, 1, &base);
+    while (ts.width > cluster_w + cluster_gap - 6 && scale > 0.3) {
+      scale -= 0.05;
+      ts = cv::getTextSize(suites[s], font, scale, 1, &base);
+    }
+    const int mid = cx + cluster_w / 2;
+    cv::putText(img, suites[s], {mid - ts.width / 2, y0 + plot_h + 24}, font, scale, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    if (nmax > 0) {
+      const std::string n = nmin == nmax ? "n = " + std::to_string(nmax) : "n = " + std::to_string(nmin) + ".." + std::to_string(nmax);
+      const cv::Size ns_ = cv::getTextSize(n, font, 0.4, 1, &base);
+      cv::putText(img, n, {mid - ns_.width / 2, y0 + plot_h + 44}, font, 0.4, cv::Scalar(90, 90, 90), 1, cv::LINE_AA);
+    }
+  }
+  try {
+    return cv::imwrite(path, img);
+  } catch (const cv::Exception&) {
+    return false;
+  }
+}
+
+// ================================================================ the runner
+
+namespace {
+
+volatile std::sig_atomic_t g_interrupted = 0;
+extern "C" void on_interrupt(int) { g_interrupted = 1; }
+
+struct SuiteEntry {
+  Suite suite;
+  std::string file;  // as resolved
+  int trials = 0;
+  TrialDraw first;  // trial 0: checked up front, and the scene of the controller check
+};
+
+struct Manifest {
+  uint64_t seed = 0;
+  std::vector<std::string> sets;
+  std::optional<std::string> shard;
+  double timeout = 120;
+  struct S {
+    std::string name, file;
+    uint64_t fingerprint = 0;
+    int trials = 0;
+  };
+  std::vector<S> suites;
+  std::vector<ControllerSpec> controllers;
+};
+
+nlohmann::ordered_json manifest_json(const Manifest& m) {
+  nlohmann::ordered_json j;
+  j["format"] = "limbwave-campaign/1";
+  j["version"] = LIMBWAVE_VERSION;
+  j["seed"] = m.seed;
+  j["sets"] = m.sets;
+  j["shard"] = m.shard ? nlohmann::ordered_json(*m.shard) : nlohmann::ordered_json();
+  j["timeout"] = m.timeout;
+  j["suites"] = nlohmann::ordered_json::array();
+  for (const auto& s : m.suites)
+    j["suites"].push_back({{"name", s.name}, {"file", s.file}, {"fingerprint", hex64(s.fingerprint)}, {"trials", s.trials}});
+  j["controllers"] = nlohmann::ordered_json::array();
+  for (const auto& c : m.controllers) j["controllers"].push_back({{"label", c.label}, {"plugin", c.plugin}, {"config", c.config}});
+  return j;
+}
+
+std::optional<Manifest> read_manifest(const fs::path& dir, std::string& why) {
+  const fs::path p = dir / "campaign.json";
+  const auto text = read_file(p);
+  if (!text) {
+    why = p.string() + ": no campaign here (cannot read campaign.json)";
+    return std::nullopt;
+  }
+  try {
+    const nlohmann::json j = nlohmann::json::parse(*text);
+    if (j.value("format", "") != "limbwave-campaign/1") throw std::runtime_error("unknown format");
+    Manifest m;
+    m.seed = j.at("seed").get<uint64_t>();
+    m.sets = j.at("sets").get<std::vector<std::string>>();
+    if (!j.at("shard").is_null()) m.shard = j.at("shard").get<std::string>();
+    m.timeout = j.at("timeout").get<double>();
+    for (const auto& s : j.at("suites"))
+      m.suites.push_back({s.at("name").get<std::string>(), s.at("file").get<std::string>(),
+                          std::stoull(s.at("fingerprint").get<std::string>(), nullptr, 16), s.at("trials").get<int>()});
+    for (const auto& c : j.at("controllers"))
+      m.controllers.push_back({c.at("label").get<std::string>(), c.at("plugin").get<std::string>(), c.at("config").get<std::string>()});
+    return m;
+  } catch (const std::exception& e) {
+    why = p.string() + ": not a limbwave campaign file (" + e.what() + ")";
+    return std::nullopt;
+  }
+}
+
+// Whether `b` describes the same campaign as `a` where they overlap; `why` says how they differ.
+bool compatible(const Manifest& a, const Manifest& b, std::string& why) {
+  if (a.seed != b.seed) {
+    why = "the campaign seed differs (" + std::to_string(a.seed) + " there, " + std::to_string(b.seed) + " here)";
+    return false;
+  }
+  if (a.sets != b.sets) {
+    why = "the --set overrides differ";
+    return false;
+  }
+  for (const auto& s : a.suites)
+    for (const auto& t : b.suites)
+      if (s.name == t.name && s.fingerprint != t.fingerprint) {
+        why = "suite '" + s.name + "' changed (its file or base scenario is not the one that campaign ran: " + s.file + ")";
+        return false;
+      }
+  for (const auto& c : a.controllers)
+    for (const auto& d : b.controllers)
+      if (c.label == d.label && (c.plugin != d.plugin || c.config != d.config)) {
+        why = "controller '" + c.label + "' has a different config (" + c.config + " there, " + d.config + " here)";
+        return false;
+      }
+  return true;
+}
+
+// `a` extended by what `b` adds (b's values win for per-run settings).
+Manifest merged(const Manifest& a, const Manifest& b) {
+  Manifest m = a;
+  m.timeout = b.timeout;
+  m.shard = b.shard;
+  for (const auto& t : b.suites) {
+    auto it = std::find_if(m.suites.begin(), m.suites.end(), [&](const Manifest::S& s) { return s.name == t.name; });
+    if (it == m.suites.end()) m.suites.push_back(t);
+    else {
+      it->trials = std::max(it->trials, t.trials);
+      it->file = t.file;
+    }
+  }
+  for (const auto& d : b.controllers)
+    if (std::none_of(m.controllers.begin(), m.controllers.end(), [&](const ControllerSpec& c) { return c.label == d.label; }))
+      m.controllers.push_back(d);
+  return m;
+}
+
+int usable_cores() {
+  cpu_set_t set;
+  if (sched_getaffinity(0, sizeof set, &set) == 0) return std::max(1, CPU_COUNT(&set));
+  return static_cast<int>(std::max(1L, sysconf(_SC_NPROCESSORS_ONLN)));
+}
+
+std::string signal_text(int sig) {
+  const char* abbrev = sigabbrev_np(sig);
+  const char* desc = strsignal(sig);
+  std::string s = abbrev ? std::string("SIG") + abbrev : "signal " + std::to_string(sig);
+  if (desc) {
+    s += " (";
+    s += desc;
+    s += ")";
+  }
+  return s;
+}
+
+std::string duration_text(double s) {
+  if (!std::isfinite(s) || s < 0) return "?";
+  const long t = std::lround(s);
+  char b[32];
+  if (t >= 3600) std::snprintf(b, sizeof b, "%ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
+  else std::snprintf(b, sizeof b, "%ld:%02ld", t / 60, t % 60);
+  return b;
+}
+
+// The child's side: what a fresh trial process does before anything else.
+void child_setup() {
+  ::setpgid(0, 0);  // Ctrl-C at a terminal reaches the parent only; it ends the children
+  const pid_t parent = ::getppid();
+  ::prctl(PR_SET_PDEATHSIG, SIGKILL);  // a parent killed with SIGKILL takes its trials with it
+  if (::getppid() != parent) ::_exit(0);
+  const rlimit no_core{0, 0};
+  ::setrlimit(RLIMIT_CORE, &no_core);  // crashing controllers are expected here; no core files
+  for (int s : {SIGINT, SIGTERM, SIGHUP, SIGPIPE}) std::signal(s, SIG_DFL);
+  const int devnull = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
+  if (devnull >= 0) ::dup2(devnull, STDOUT_FILENO);  // a chatty plugin must not write into our stdout
+}
+
+// One trial in this (child) process, as one JSON line.
+std::string run_in_child(const Scenario& s, const ControllerSpec& c, uint64_t seed) {
+  nlohmann::json j;
+  try {
+    TrialOptions o;
+    o.seed = seed;
+    o.config = c.config;
+    const TrialResult r = run_trial(s, c.plugin, o);
+    std::vector<double> ms = r.plan_ms;
+    std::sort(ms.begin(), ms.end());
+    j["outcome"] = outcome_name(r.outcome);
+    j["reason"] = r.reason;
+    j["contact_time"] = num(r.contact_time);
+    j["hand_angle"] = num(r.hand_angle);
+    j["min_clearance"] = num(r.min_clearance);
+    j["plans"] = r.plans;
+    j["plan_ms_median"] = ms.empty() ? nlohmann::json() : nlohmann::json(ms[ms.size() / 2]);
+    j["plan_ms_max"] = ms.empty() ? nlohmann::json() : nlohmann::json(ms.back());
+    j["wall_ms"] = r.wall_ms;
+    j["state_hash"] = hex64(r.final_hash);
+  } catch (const std::exception& e) {
+    j = nlohmann::json();
+    j["outcome"] = "controller-error";
+    j["reason"] = std::string("the trial could not start: ") + e.what();
+  }
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+}
+
+double jnum(const nlohmann::json& j, const char* k) {
+  return j.contains(k) && j[k].is_number() ? j[k].get<double>() : std::nan("");
+}
+
+struct Task {
+  int suite = 0, trial = 0, ctrl = 0;
+};
+
+struct Child {
+  pid_t pid = -1;
+  int fd = -1;
+  Task task;
+  std::string buf;
+  Clock::time_point start;
+  bool eof = false;
+};
+
+// Forks a child running `fn` (returning the text to send); the parent gets the pid and read end.
+template <class Fn>
+std::optional<Child> spawn(Fn&& fn) {
+  int p[2];
+  if (::pipe2(p, O_CLOEXEC) != 0) return std::nullopt;
+  std::cout.flush();
+  std::cerr.flush();
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    ::close(p[0]);
+    ::close(p[1]);
+    return std::nullopt;
+  }
+  if (pid == 0) {
+    ::close(p[0]);
+    child_setup();
+    std::string text;
+    try {
+      text = fn();
+    } catch (...) {
+      ::_exit(3);
+    }
+    write_all(p[1], text);
+    ::_exit(0);
+  }
+  ::close(p[1]);
+  Child c;
+  c.pid = pid;
+  c.fd = p[0];
+  c.start = Clock::now();
+  return c;
+}
+
+// Reads what is available; true at end of file.
+bool drain(Child& c) {
+  char buf[8192];
+  while (true) {
+    const ssize_t n = ::read(c.fd, buf, sizeof buf);
+    if (n > 0) {
+      c.buf.append(buf, static_cast<size_t>(n));
+      continue;
+    }
+    if (n == 0) return true;
+    if (errno == EINTR) continue;
+    return errno != EAGAIN && errno != EWOULDBLOCK;
+  }
+}
+
+class Progress {
+ public:
+  Progress(std::ostream& err, size_t total, bool enabled)
+      : err_(err), total_(total), enabled_(enabled && total > 0), tty_(::isatty(STDERR_FILENO) == 1),
+        start_(Clock::now()), last_(start_) {}
+  void tick(size_t done, bool force = false) {
+    if (!enabled_) return;
+    const auto now = Clock::now();
+    const double since = std::chrono::duration<double>(now - last_).count();
+    if (!force && since < (tty_ ? 0.2 : 5.0)) return;
+    last_ = now;
+    const double el = std::chrono::duration<double>(now - start_).count();
+    const double rate = el > 0 ? done / el : 0;
+    const std::string eta = rate > 0 ? duration_text((total_ - done) / rate) : "?";
+    char stats[160];
+    std::snprintf(stats, sizeof stats, "%zu/%zu trials  %.2f trials/s  elapsed %s  ETA %s", done, total_, rate,
+                  duration_text(el).c_str(), done == total_ ? "0:00" : eta.c_str());
+    if (tty_) {
+      const int width = 28;
+      const int fill = total_ ? static_cast<int>(width * done / total_) : width;
+      err_ << "\r[" << std::string(fill, '#') << std::string(width - fill, '-') << "] " << stats << "   " << std::flush;
+      drawn_ = true;
+    } else {
+      err_ << "limbwave bench: " << stats << "\n" << std::flush;
+    }
+  }
+  void end(size_t done) {
+    if (!enabled_) return;
+    tick(done, true);
+    if (tty_ && drawn_) err_ << "\n" << std::flush;
+    drawn_ = false;
+  }
+  /// Clears the bar before another message.
+  void clear() {
+    if (tty_ && drawn_) err_ << "\r" << std::string(100, ' ') << "\r" << std::flush;
+    drawn_ = false;
+  }
+
+ private:
+  std::ostream& err_;
+  size_t total_;
+  bool enabled_, tty_, drawn_ = false;
+  Clock::time_point start_, last_;
+};
+
+std::optional<std::pair<int, int>> parse_shard(const std::string& s) {
+  const size_t slash = s.find('/');
+  if (slash == std::string::npos) return std::nullopt;
+  bool ok = true;
+  const int i = parse_int<int>(s.substr(0, slash), ok), n = parse_int<int>(s.substr(slash + 1), ok);
+  if (!ok || n < 1 || i < 1 || i > n) return std::nullopt;
+  return std::pair(i, n);
+}
+
+std::string resolve_suite(const std::string& arg) {
+  std::error_code ec;
+  if (fs::is_regular_file(arg, ec)) return arg;
+  if (arg.find('/') == std::string::npos) {
+    const std::string p = "assets/suites/" + arg + (fs::path(arg).extension() == ".yaml" ? "" : ".yaml");
+    if (fs::is_regular_file(p, ec)) return p;
+  }
+  return {};
+}
+
+// The summary files of a set of rows; false (with a message) if one cannot be written.
+bool write_summary(const fs::path& dir, const std::vector<TrialRow>& rows, uint64_t seed, std::ostream& out,
+                   std::ostream& err) {
+  const auto groups = summarize(rows);
+  bool ok = write_atomic(dir / "summary.json", summary_json(groups, seed).dump(2) + "\n");
+  const std::string md = summary_markdown(groups, seed);
+  ok = write_atomic(dir / "summary.md", md) && ok;
+  ok = write_catch_rate_chart(groups, (dir / "catch_rates.png").string()) && ok;
+  if (!ok) err << "limbwave bench: cannot write the summary files in " << dir.string() << "\n";
+  out << md << "\n"
+      << "rows: " << (dir / "trials.csv").string() << "\nsummary: " << (dir / "summary.json").string() << ", "
+      << (dir / "summary.md").string() << "\nchart: " << (dir / "catch_rates.png").string() << "\n";
+  return ok;
+}
+
+std::string row_key(const TrialRow& r) { return r.suite + '\n' + r.controller + '\n' + std::to_string(r.trial); }
+
+// The row without its timing columns (what two runs of one trial must agree on).
+std::string row_identity(TrialRow r) {
+  r.plan_ms_median = r.plan_ms_max = r.wall_ms = std::nan("");
+  return csv_line(r);
+}
+
+bool write_sorted_csv(const fs::path& path, std::vector<TrialRow> rows) {
+  sort_rows(rows);
+  std::string text = csv_header_line();
+  for (const TrialRow& r : rows) text += csv_line(r);
+  return write_atomic(path, text);
+}
+
+std::optional<std::string> normalise_config(const std::string& text, std::string& why) {
+  try {
+    const nlohmann::json j = nlohmann::json::parse(text);
+    if (!j.is_object()) {
+      why = "must be a JSON object, e.g. {\"replan_period\": 0.05}";
+      return std::nullopt;
+    }
+    return j.dump();
+  } catch (const std::exception& e) {
+    why = std::string("is not valid JSON: ") + e.what();
+    return std::nullopt;
+  }
+}
+
+}  // namespace
+
+int run_campaign(const CampaignArgs& a, std::ostream& out, std::ostream& err) {
+  const char* me = "limbwave bench: ";
+  if (a.out.empty()) {
+    err << me << "--out DIR is required\n";
+    return 2;
+  }
+  const fs::path dir = a.out;
+  std::optional<Manifest> old;
+  std::error_code ec;
+  if (fs::exists(dir / "campaign.json", ec)) {
+    std::string why;
+    old = read_manifest(dir, why);
+    if (!old) {
+      err << me << why << "\n";
+      return 2;
+    }
+  } else if (a.resume) {
+    err << me << "--resume: " << (dir / "campaign.json").string() << " does not exist (nothing to resume; run the campaign with --suite and --controllers first)\n";
+    return 2;
+  }
+
+  // ---- the campaign's definition: the command line, completed from campaign.json on --resume
+  std::vector<std::string> suite_args = a.suites;
+  std::vector<std::string> labels = a.controllers;
+  std::map<std::string, std::string> configs;  // label → normalised JSON
+  std::vector<std::string> sets = a.sets;
+  if (a.resume) {
+    if (suite_args.empty())
+      for (const auto& s : old->suites) suite_args.push_back(s.file);
+    if (labels.empty())
+      for (const auto& c : old->controllers) {
+        labels.push_back(c.label);
+        configs[c.label] = c.config;
+      }
+    if (sets.empty()) sets = old->sets;
+  }
+  if (suite_args.empty() || labels.empty()) {
+    err << me << "give --suite and --controllers (or --resume with --out of an existing campaign)\n";
+    return 2;
+  }
+  const uint64_t seed = a.seed ? *a.seed : (a.resume ? old->seed : 0);
+  const double timeout = a.timeout ? *a.timeout : (a.resume ? old->timeout : 120.0);
+  if (!(timeout > 0)) {
+    err << me << "--timeout must be > 0 s\n";
+    return 2;
+  }
+  std::optional<std::string> shard_text = a.shard ? a.shard : (a.resume ? old->shard : std::nullopt);
+  int shard_i = 1, shard_n = 1;
+  if (shard_text) {
+    const auto sh = parse_shard(*shard_text);
+    if (!sh) {
+      err << me << "--shard must be k/n with 1 <= k <= n (e.g. 3/8), got '" << *shard_text << "'\n";
+      return 2;
+    }
+    std::tie(shard_i, shard_n) = *sh;
+    if (shard_n == 1) shard_text.reset();
+  }
+  const int jobs = a.jobs ? *a.jobs : usable_cores();
+  if (jobs < 1) {
+    err << me << "--jobs must be >= 1\n";
+    return 2;
+  }
+  if (a.trials && *a.trials < 0) {
+    err << me << "--trials must be >= 0\n";
+    return 2;
+  }
+
+  std::vector<ControllerSpec> ctrls;
+  for (const std::string& l : labels) {
+    if (l.empty() || l.find_first_of(", \t\"=") != std::string::npos || plugin_of(l).empty()) {
+      err << me << "bad controller '" << l << "' (a plugin name or path, optionally with @tag: gcm-h2, test-faulty@crash)\n";
+      return 2;
+    }
+    if (std::any_of(ctrls.begin(), ctrls.end(), [&](const ControllerSpec& c) { return c.label == l; })) {
+      err << me << "controller '" << l << "' is listed twice (give a second config a tag: " << l << "@b)\n";
+      return 2;
+    }
+    ctrls.push_back({l, plugin_of(l), configs.count(l) ? configs[l] : "{}"});
+  }
+  for (const auto& [label, text] : a.configs) {
+    auto it = std::find_if(ctrls.begin(), ctrls.end(), [&](const ControllerSpec& c) { return c.label == label; });
+    if (it == ctrls.end()) {
+      err << me << "a config is given for '" << label << "', which is not in --controllers\n";
+      return 2;
+    }
+    std::string why;
+    const auto norm = normalise_config(text, why);
+    if (!norm) {
+      err << me << "the config of '" << label << "' " << why << "\n";
+      return 2;
+    }
+    it->config = *norm;
+  }
+
+  // ---- suites: load, and draw trial 0 of each (a suite that cannot draw is bad input)
+  std::vector<SuiteEntry> suites;
+  for (const std::string& arg : suite_args) {
+    const std::string file = resolve_suite(arg);
+    if (file.empty()) {
+      err << me << "unknown suite '" << arg << "': no such file";
+      if (arg.find('/') == std::string::npos) err << " (nor assets/suites/" << arg << ".yaml under the current folder)";
+      err << "\n";
+      return 2;
+    }
+    LoadSuiteResult r = load_suite_file(file, sets);
+    if (!r.ok()) {
+      err << r.report() << me << "suite file " << file << " is invalid (see above; `limbwave validate " << file
+          << "` checks it)\n";
+      return 2;
+    }
+    SuiteEntry e;
+    e.file = file;
+    e.suite = std::move(*r.suite);
+    if (std::any_of(suites.begin(), suites.end(), [&](const SuiteEntry& x) { return x.suite.name == e.suite.name; })) {
+      err << me << "two suites are named '" << e.suite.name << "' (" << file << ")\n";
+      return 2;
+    }
+    e.trials = a.trials ? *a.trials : e.suite.trials;
+    if (!a.trials && a.resume)
+      for (const auto& s : old->suites)
+        if (s.name == e.suite.name) e.trials = s.trials;
+    try {
+      e.first = draw(e.suite, 0, seed);
+    } catch (const SuiteError& x) {
+      err << me << x.what() << "\n";
+      return 2;
+    }
+    suites.push_back(std::move(e));
+  }
+
+  // ---- the controllers: loaded and created once each, in a child (the parent stays fork-clean)
+  {
+    auto check = spawn([&]() {
+      std::string lines;
+      for (const ControllerSpec& c : ctrls) {
+        nlohmann::json j;
+        try {
+          ControllerPlugin::load(c.plugin);
+        } catch (const std::exception& e) {
+          j["error"] = "unknown controller '" + c.plugin + "': " + e.what();
+          lines += j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+          continue;
+        }
+        for (const SuiteEntry& s : suites) try {
+            ControllerInstance inst(ControllerPlugin::load(c.plugin), s.first.scenario, c.config);
+          } catch (const std::exception& e) {
+            j["error"] = "controller '" + c.label + "' with config " + c.config + " cannot run suite '" + s.suite.name +
+                         "': " + e.what();
+            lines += j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+            break;
+          }
+      }
+      return lines;
+    });
+    if (!check) {
+      err << me << "cannot fork: " << std::strerror(errno) << "\n";
+      return 1;
+    }
+    const auto deadline = Clock::now() + std::chrono::duration<double>(std::max(timeout, 30.0));
+    bool done = false;
+    while (!done) {
+      pollfd p{check->fd, POLLIN, 0};
+      ::poll(&p, 1, 100);
+      done = drain(*check);
+      if (!done && Clock::now() > deadline) {
+        ::kill(check->pid, SIGKILL);
+        break;
+      }
+    }
+    ::close(check->fd);
+    int status = 0;
+    ::waitpid(check->pid, &status, 0);
+    std::istringstream in(check->buf);
+    std::string line;
+    bool bad = false;
+    while (std::getline(in, line)) {
+      try {
+        err << me << nlohmann::json::parse(line).at("error").get<std::string>() << "\n";
+      } catch (const std::exception&) {
+        err << me << "garbled controller check: " << line << "\n";
+      }
+      bad = true;
+    }
+    if (!bad && !(WIFEXITED(status) && WEXITSTATUS(status) == 0)) {
+      err << me << "checking the controllers failed: the check process "
+          << (WIFSIGNALED(status) ? "was killed by " + signal_text(WTERMSIG(status)) : "exited with status " + std::to_string(WEXITSTATUS(status)))
+          << " (a controller crashes or hangs when it loads or is created)\n";
+      bad = true;
+    }
+    if (bad) return 2;
+  }
+
+  // ---- the directory: campaign.json (checked against an earlier run), trials.csv
+  fs::create_directories(dir, ec);
+  if (ec) {
+    err << me << "cannot create " << dir.string() << ": " << ec.message() << "\n";
+    return 2;
+  }
+  Manifest now;
+  now.seed = seed;
+  now.sets = sets;
+  now.shard = shard_text;
+  now.timeout = timeout;
+  for (const SuiteEntry& s : suites)
+    now.suites.push_back({s.suite.name, fs::absolute(s.file).lexically_normal().string(), s.suite.fingerprint, s.trials});
+  now.controllers = ctrls;
+  if (old) {
+    std::string why;
+    if (!compatible(*old, now, why)) {
+      err << me << dir.string() << " holds a different campaign: " << why
+          << ". Use another --out, or the arguments of that campaign (--resume takes them from its campaign.json).\n";
+      return 2;
+    }
+    now = merged(*old, now);
+  }
+  if (!write_atomic(dir / "campaign.json", manifest_json(now).dump(2) + "\n")) {
+    err << me << "cannot write " << (dir / "campaign.json").string() << "\n";
+    return 1;
+  }
+  const fs::path csv = dir / "trials.csv";
+  TrialsFile tf = read_trials_csv(csv.string(), true);
+  if (!tf.errors.empty()) {
+    for (const std::string& e : tf.errors) err << me << e << "\n";
+    err << me << csv.string() << " is damaged beyond a truncated last line; move it away to start over\n";
+    return 2;
+  }
+  if (tf.dropped_bytes)
+    err << me << "dropped a truncated last line (" << tf.dropped_bytes << " bytes) of " << csv.string()
+        << ": that trial runs again\n";
+  std::vector<TrialRow> rows;
+  std::set<std::string> done;
+  for (TrialRow& r : tf.rows)
+    if (done.insert(row_key(r)).second) rows.push_back(std::move(r));
+  const int fd = ::open(csv.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    err << me << "cannot open " << csv.string() << ": " << std::strerror(errno) << "\n";
+    return 1;
+  }
+  struct stat st{};
+  if (::fstat(fd, &st) == 0 && st.st_size == 0 && !(write_all(fd, csv_header_line()) && ::fdatasync(fd) == 0)) {
+    err << me << "cannot write " << csv.string() << "\n";
+    ::close(fd);
+    return 1;
+  }
+
+  // ---- the tasks: trial-major, so a campaign stopped early is balanced over suites and controllers
+  std::vector<Task> tasks;
+  int max_trials = 0;
+  for (const SuiteEntry& s : suites) max_trials = std::max(max_trials, s.trials);
+  size_t skipped = 0;
+  for (int i = 0; i < max_trials; ++i) {
+    if (i % shard_n != shard_i - 1) continue;
+    for (int s = 0; s < static_cast<int>(suites.size()); ++s) {
+      if (i >= suites[s].trials) continue;
+      for (int c = 0; c < static_cast<int>(ctrls.size()); ++c) {
+        TrialRow probe;
+        probe.suite = suites[s].suite.name;
+        probe.controller = ctrls[c].label;
+        probe.trial = i;
+        if (done.count(row_key(probe))) ++skipped;
+        else tasks.push_back({s, i, c});
+      }
+    }
+  }
+  if (a.progress)
+    err << me << tasks.size() << " trial(s) to run" << (skipped ? " (" + std::to_string(skipped) + " already in " + csv.string() + ")" : "")
+        << ", " << jobs << " job(s), timeout " << timeout << " s" << (shard_text ? ", shard " + *shard_text : "") << "\n";
+
+  // ---- the run
+  struct sigaction sa{}, old_int{}, old_term{}, old_hup{};
+  sa.sa_handler = on_interrupt;
+  sigemptyset(&sa.sa_mask);
+  g_interrupted = 0;
+  ::sigaction(SIGINT, &sa, &old_int);
+  ::sigaction(SIGTERM, &sa, &old_term);
+  ::sigaction(SIGHUP, &sa, &old_hup);
+
+  Progress progress(err, tasks.size(), a.progress);
+  std::vector<Child> running;
+  size_t next = 0, finished = 0;
+  int rc = 0;
+  bool stop = false;
+  std::pair<int, int> draw_key{-1, -1};
+  TrialDraw current;
+  const auto record = [&](const Child& c, TrialRow r) {
+    r.suite = suites[c.task.suite].suite.name;
+    r.controller = ctrls[c.task.ctrl].label;
+    r.trial = c.task.trial;
+    if (!write_all(fd, csv_line(r)) || ::fdatasync(fd) != 0) {
+      progress.clear();
+      err << me << "cannot append to " << csv.string() << ": " << std::strerror(errno) << "\n";
+      rc = 1;
+      stop = true;
+    }
+    rows.push_back(std::move(r));
+    ++finished;
+  };
+  // The row of a child that ended: its JSON line, or what killed it.
+  const auto finish = [&](Child& c, int status, bool timed_out) {
+    TrialRow r;  // the seed, scenario and overrides are added by the caller (the parent drew them)
+    const double wall = std::chrono::duration<double, std::milli>(Clock::now() - c.start).count();
+    r.wall_ms = wall;
+    const auto line_end = c.buf.find('\n');
+    if (timed_out) {
+      r.outcome = "timeout";
+      std::ostringstream why;
+      why << "no result after the --timeout of " << timeout
+          << " s of wall time: the trial process was killed (the controller or the simulation hangs)";
+      r.reason = why.str();
+    } else if (WIFSIGNALED(status)) {
+      r.outcome = "controller-error";
+      r.reason = "the trial process was killed by " + signal_text(WTERMSIG(status)) +
+                 ": a crash in the controller (or in the simulation)";
+    } else if (line_end == std::string::npos || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+      r.outcome = "controller-error";
+      r.reason = "the trial process exited with status " + std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) +
+                 " without a result (a controller that calls exit()?)";
+    } else {
+      try {
+        const nlohmann::json j = nlohmann::json::parse(c.buf.substr(0, line_end));
+        r.outcome = j.at("outcome").get<std::string>();
+        r.reason = j.at("reason").get<std::string>();
+        r.contact_time = jnum(j, "contact_time");
+        r.hand_angle = jnum(j, "hand_angle");
+        r.min_clearance = jnum(j, "min_clearance");
+        r.plans = j.contains("plans") && j["plans"].is_number() ? j["plans"].get<int>() : -1;
+        r.plan_ms_median = jnum(j, "plan_ms_median");
+        r.plan_ms_max = jnum(j, "plan_ms_max");
+        if (j.contains("wall_ms") && j["wall_ms"].is_number()) r.wall_ms = j["wall_ms"].get<double>();
+        r.state_hash = j.value("state_hash", "");
+      } catch (const std::exception& e) {
+        r = TrialRow{};
+        r.wall_ms = wall;
+        r.outcome = "controller-error";
+        r.reason = std::string("the trial process sent a garbled result: ") + e.what();
+      }
+    }
+    return r;
+  };
+  // Draws are per (suite, trial) and the tasks of one trial are consecutive: one cached draw; each
+  // child's seed, scenario name and overrides are kept by pid for its row.
+  std::map<pid_t, std::tuple<uint64_t, std::string, std::string>> drawn;  // pid → seed, scenario, overrides
+  while (true) {
+    while (!stop && !g_interrupted && running.size() < static_cast<size_t>(jobs) && next < tasks.size()) {
+      const Task t = tasks[next];
+      if (draw_key != std::pair(t.suite, t.trial)) {
+        try {
+          current = t.trial == 0 ? suites[t.suite].first : draw(suites[t.suite].suite, t.trial, seed);
+          draw_key = {t.suite, t.trial};
+        } catch (const SuiteError& e) {
+          progress.clear();
+          err << me << e.what() << "\n";
+          rc = 2;
+          stop = true;
+          break;
+        }
+      }
+      const ControllerSpec& cs = ctrls[t.ctrl];
+      auto child = spawn([&]() { return run_in_child(current.scenario, cs, current.noise_seed); });
+      if (!child) {
+        progress.clear();
+        err << me << "cannot fork: " << std::strerror(errno) << "\n";
+        rc = 1;
+        stop = true;
+        break;
+      }
+      child->task = t;
+      ::fcntl(child->fd, F_SETFL, O_NONBLOCK);
+      drawn[child->pid] = {current.noise_seed, current.scenario.name, current.overrides_text()};
+      running.push_back(std::move(*child));
+      ++next;
+    }
+    if (running.empty()) break;
+    if (g_interrupted) {
+      for (Child& c : running) ::kill(c.pid, SIGKILL);
+      for (Child& c : running) {
+        ::waitpid(c.pid, nullptr, 0);
+        if (c.fd >= 0) ::close(c.fd);
+      }
+      running.clear();
+      break;
+    }
+    // Sleep until output, a deadline, or the next progress tick.
+    const auto now = Clock::now();
+    double wait_ms = 1000;
+    std::vector<pollfd> fds;
+    for (const Child& c : running) {
+      const double left =
+          timeout * 1000 - std::chrono::duration<double, std::milli>(now - c.start).count();
+      wait_ms = std::min(wait_ms, std::max(0.0, left));
+      if (c.eof) wait_ms = std::min(wait_ms, 5.0);
+      else fds.push_back({c.fd, POLLIN, 0});
+    }
+    ::poll(fds.data(), fds.size(), static_cast<int>(std::ceil(wait_ms)));
+    for (size_t k = 0; k < running.size();) {
+      Child& c = running[k];
+      if (!c.eof && drain(c)) {
+        c.eof = true;
+        ::close(c.fd);
+        c.fd = -1;
+      }
+      int status = 0;
+      bool ended = false, timed_out = false;
+      if (c.eof && ::waitpid(c.pid, &status, WNOHANG) == c.pid) ended = true;
+      if (!ended && std::chrono::duration<double>(Clock::now() - c.start).count() > timeout) {
+        ::kill(c.pid, SIGKILL);
+        ::waitpid(c.pid, &status, 0);
+        if (c.fd >= 0) ::close(c.fd);
+        ended = timed_out = true;
+      }
+      if (!ended) {
+        ++k;
+        continue;
+      }
+      TrialRow r = finish(c, status, timed_out);
+      const auto& [nseed, scen, ovr] = drawn[c.pid];
+      r.seed = nseed;
+      r.scenario = scen;
+      r.overrides = ovr;
+      drawn.erase(c.pid);
+      if (rc != 1) record(c, std::move(r));  // after a failed write, stop writing
+      running.erase(running.begin() + static_cast<std::ptrdiff_t>(k));
+    }
+    progress.tick(finished);
+  }
+  progress.end(finished);
+  ::sigaction(SIGINT, &old_int, nullptr);
+  ::sigaction(SIGTERM, &old_term, nullptr);
+  ::sigaction(SIGHUP, &old_hup, nullptr);
+  ::close(fd);
+
+  const bool complete = !g_interrupted && !stop && finished == tasks.size();
+  if (complete && !write_sorted_csv(csv, rows)) {
+    err << me << "cannot rewrite " << csv.string() << " sorted (the unsorted rows are intact)\n";
+    rc = 1;
+  }
+  if (!write_summary(dir, rows, seed, out, err) && rc == 0) rc = 1;
+  if (g_interrupted) {
+    err << me << "interrupted: " << finished << " of " << tasks.size()
+        << " trial(s) recorded; run the same command again (or with --resume) to continue\n";
+    return 1;
+  }
+  return rc;
+}
+
+int merge_campaigns(const std::vector<std::string>& dirs, const std::string& out_dir, std::ostream& out,
+                    std::ostream& err) {
+  const char* me = "limbwave bench merge: ";
+  if (dirs.empty() || out_dir.empty()) {
+    err << me << "give the shard directories and --out DIR\n";
+    return 2;
+  }
+  std::optional<Manifest> all;
+  std::map<std::string, TrialRow> rows;
+  for (const std::string& d : dirs) {
+    std::string why;
+    const auto m = read_manifest(d, why);
+    if (!m) {
+      err << me << why << "\n";
+      return 2;
+    }
+    if (all && !compatible(*all, *m, why)) {
+      err << me << d << " is not a shard of the same campaign as " << dirs.front() << ": " << why << "\n";
+      return 2;
+    }
+    all = all ? merged(*all, *m) : *m;
+    const TrialsFile t = read_trials_csv((fs::path(d) / "trials.csv").string(), false);
+    if (!t.errors.empty()) {
+      for (const std::string& e : t.errors) err << me << e << "\n";
+      return 2;
+    }
+    if (t.dropped_bytes)
+      err << me << "ignoring a truncated last line of " << (fs::path(d) / "trials.csv").string()
+          << " (resume that shard to complete it)\n";
+    for (const TrialRow& r : t.rows) {
+      const auto [it, fresh] = rows.emplace(row_key(r), r);
+      if (!fresh && row_identity(it->second) != row_identity(r)) {
+        err << me << "conflicting rows for suite " << r.suite << ", controller " << r.controller << ", trial " << r.trial
+            << " (" << it->second.outcome << " vs " << r.outcome << "): these directories disagree on one trial\n";
+        return 2;
+      }
+    }
+  }
+  all->shard.reset();
+  std::vector<TrialRow> v;
+  for (auto& [k, r] : rows) v.push_back(r);
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec) {
+    err << me << "cannot create " << out_dir << ": " << ec.message() << "\n";
+    return 2;
+  }
+  const fs::path o = out_dir;
+  if (!write_atomic(o / "campaign.json", manifest_json(*all).dump(2) + "\n") || !write_sorted_csv(o / "trials.csv", v)) {
+    err << me << "cannot write into " << out_dir << "\n";
+    return 1;
+  }
+  size_t expected = 0;
+  for (const auto& s : all->suites) expected += static_cast<size_t>(s.trials) * all->controllers.size();
+  if (v.size() < expected)
+    err << me << "note: " << v.size() << " of " << expected << " trials present (a shard is missing or unfinished)\n";
+  return write_summary(o, v, all->seed, out, err) ? 0 : 1;
+}
+
+}  // namespace limbwave::sim

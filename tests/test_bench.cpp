@@ -1,0 +1,411 @@
+// Campaigns: the Wilson interval, rows and summaries (in-process), and `limbwave bench` itself
+// (run as a binary): determinism over job counts, shards merged equal to one run, resume after
+// SIGKILL at random instants, crashing and hanging controllers, bad input.
+#include <gtest/gtest.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <random>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "limbwave/sim/campaign.hpp"
+
+using namespace limbwave::sim;
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kBin = LIMBWAVE_BINARY_DIR "/bin/limbwave";
+const std::string kScenarios = LIMBWAVE_SOURCE_DIR "/assets/scenarios";
+
+fs::path temp_path() { return fs::temp_directory_path() / ("limbwave_test_bench_" + std::to_string(::getpid())); }
+
+fs::path temp_dir() {
+  static const fs::path d = [] {
+    const fs::path p = temp_path();
+    fs::remove_all(p);
+    fs::create_directories(p);
+    return p;
+  }();
+  return d;
+}
+
+// Removes this process's files when every test passed (they are kept for a look otherwise).
+class Cleanup : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    if (!::testing::UnitTest::GetInstance()->Failed()) {
+      std::error_code ec;
+      fs::remove_all(temp_path(), ec);
+    }
+  }
+};
+[[maybe_unused]] ::testing::Environment* const kCleanup = ::testing::AddGlobalTestEnvironment(new Cleanup);
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Two small suites (short trials; the limb held still by test-hold drops some balls on the hand,
+// some on the forearm, and misses others; gcm-h2 plans).
+std::string tiny_suites() {
+  static const std::string args = [] {
+    const fs::path a = temp_dir() / "tiny.yaml", b = temp_dir() / "tiny-two.yaml";
+    std::ofstream(a) << "# tiny: short drops above the limb\nsuite: tiny\nbase: " << kScenarios
+                     << "/fig2_falling_ball.yaml\ntrials: 4\nvary:\n"
+                        "  objects.ball.motion.position: {uniform: [[0.30, 0.25], [0.60, 0.45]]}\n"
+                        "  objects.ball.lost_below: -0.3\n  world.duration: 0.3\n";
+    std::ofstream(b) << "# tiny-two: two balls\nsuite: tiny-two\nbase: " << kScenarios
+                     << "/two_balls.yaml\ntrials: 3\nvary:\n"
+                        "  objects.other.motion.position: {uniform: [[0.30, 0.20], [0.60, 0.40]]}\n"
+                        "  world.duration: 0.3\n";
+    return a.string() + " " + b.string();
+  }();
+  return args;
+}
+
+struct BenchRun {
+  int status = -1;
+  std::string out;  // stdout and stderr
+};
+
+BenchRun bench(const std::string& args) {
+  const fs::path log = temp_dir() / "bench.log";
+  const int s = std::system((kBin + " bench " + args + " > " + log.string() + " 2>&1").c_str());
+  return {WIFEXITED(s) ? WEXITSTATUS(s) : -1, slurp(log)};
+}
+
+// The rows of DIR/trials.csv without their timing columns, sorted: what must be identical.
+std::vector<std::string> rows_of(const fs::path& dir) {
+  const TrialsFile t = read_trials_csv((dir / "trials.csv").string(), false);
+  EXPECT_TRUE(t.errors.empty());
+  EXPECT_EQ(t.dropped_bytes, 0u);
+  std::vector<std::string> v;
+  for (TrialRow r : t.rows) {
+    r.plan_ms_median = r.plan_ms_max = r.wall_ms = std::nan("");
+    v.push_back(csv_line(r));
+  }
+  std::sort(v.begin(), v.end());
+  return v;
+}
+
+// summary.json without the "timing" members.
+nlohmann::json summary_of(const fs::path& dir) {
+  nlohmann::json j = nlohmann::json::parse(slurp(dir / "summary.json"));
+  for (auto& g : j["groups"]) g.erase("timing");
+  return j;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- in-process
+
+TEST(Campaign, WilsonIntervalMatchesHandComputedValues) {
+  // Wilson score interval, p̂ = k/n, z = 1.959964 (95%):
+  //   centre = (p̂ + z²/2n) / (1 + z²/n),  half = z √(p̂(1−p̂)/n + z²/4n²) / (1 + z²/n).
+  // Worked by hand (z² = 3.841459):
+  //   0/10:   centre = 0.192073/1.384146 = 0.138767 = half        → [0, 0.277533]
+  //   5/10:   centre = 0.5, half = 1.416000 · √(0.025 + 0.009604) = 0.263407 → [0.236593, 0.763407]
+  //   10/10:  mirror of 0/10                                      → [0.722467, 1]
+  //   81/100: centre = 0.829207/1.038415 = 0.798532,
+  //           half = 1.887456 · √(0.001539 + 0.000096) = 0.076320 → [0.722212, 0.874852]
+  //   1/3:    → [0.061492, 0.792340]
+  const struct {
+    int k, n;
+    double lo, hi;
+  } ref[] = {{0, 10, 0.0, 0.277533}, {5, 10, 0.236593, 0.763407}, {10, 10, 0.722467, 1.0},
+             {81, 100, 0.722212, 0.874852}, {1, 3, 0.061492, 0.792340}};
+  for (const auto& r : ref) {
+    const Interval w = wilson_interval(r.k, r.n);
+    EXPECT_NEAR(w.lo, r.lo, 1e-6) << r.k << "/" << r.n;
+    EXPECT_NEAR(w.hi, r.hi, 1e-6) << r.k << "/" << r.n;
+  }
+  EXPECT_EQ(wilson_interval(0, 10).lo, 0.0);  // exactly, not -1e-17
+  EXPECT_EQ(wilson_interval(10, 10).hi, 1.0);
+  EXPECT_EQ(wilson_interval(0, 0).lo, 0.0);   // no trials: no information
+  EXPECT_EQ(wilson_interval(0, 0).hi, 1.0);
+}
+
+TEST(Campaign, RowsRoundTripAndATruncatedLastLineIsDropped) {
+  TrialRow r;
+  r.suite = "s";
+  r.controller = "test-faulty@crash";
+  r.trial = 7;
+  r.seed = 18446744073709551615ull;
+  r.outcome = "controller-error";
+  r.contact_time = 0.1 + 0.2;  // not a short decimal: must survive exactly
+  r.plans = 3;
+  r.plan_ms_median = 1.5;
+  r.reason = "a \"quoted\", comma'd\nmulti-line reason";
+  r.overrides = "a=[1, 2]; b=c";
+  const std::string line = csv_line(r);
+  EXPECT_EQ(std::count(line.begin(), line.end(), '\n'), 1);  // one physical line
+  const auto back = parse_csv_line(line.substr(0, line.size() - 1));
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->controller, r.controller);
+  EXPECT_EQ(back->seed, r.seed);
+  EXPECT_EQ(back->contact_time, r.contact_time);
+  EXPECT_TRUE(std::isnan(back->hand_angle));
+  EXPECT_EQ(back->reason, "a \"quoted\", comma'd multi-line reason");
+  EXPECT_EQ(back->overrides, r.overrides);
+  EXPECT_EQ(csv_line(*back), line);
+
+  const fs::path p = temp_dir() / "partial.csv";
+  std::ofstream(p) << csv_header_line() << line << line.substr(0, 20);
+  const TrialsFile t = read_trials_csv(p.string(), true);
+  EXPECT_TRUE(t.errors.empty());
+  EXPECT_EQ(t.rows.size(), 1u);
+  EXPECT_EQ(t.dropped_bytes, 20u);
+  EXPECT_EQ(slurp(p), csv_header_line() + line);  // repaired on disk
+  std::ofstream(p) << "not,a,trials,file\n";
+  EXPECT_FALSE(read_trials_csv(p.string(), false).errors.empty());
+}
+
+TEST(Campaign, SummaryCountsOutcomesAndOracleFeasibility) {
+  std::vector<TrialRow> rows;
+  const auto add = [&](const std::string& c, int i, const std::string& o) {
+    TrialRow r;
+    r.suite = "s";
+    r.controller = c;
+    r.trial = i;
+    r.outcome = o;
+    rows.push_back(r);
+  };
+  // The oracle catches trials 0-2 of 5; "a" catches 0, 1 and 4; "b" times out once.
+  for (int i = 0; i < 5; ++i) add("oracle", i, i < 3 ? "caught" : "missed");
+  for (const char* o : {"caught", "caught", "collided", "missed", "caught"}) add("a", static_cast<int>(rows.size()) - 5, o);
+  for (const char* o : {"caught", "timeout", "controller-error", "missed", "missed"}) add("b", static_cast<int>(rows.size()) - 10, o);
+  std::reverse(rows.begin(), rows.end());  // order must not matter
+  const auto g = summarize(rows);
+  ASSERT_EQ(g.size(), 3u);
+  EXPECT_EQ(g[0].controller, "a");
+  EXPECT_EQ(g[0].trials, 5);
+  EXPECT_EQ(g[0].caught, 3);
+  EXPECT_DOUBLE_EQ(g[0].catch_rate, 0.6);
+  EXPECT_DOUBLE_EQ(g[0].collision_rate, 0.2);
+  EXPECT_NEAR(g[0].catch_ci.lo, wilson_interval(3, 5).lo, 0);
+  ASSERT_TRUE(g[0].has_oracle);
+  EXPECT_DOUBLE_EQ(g[0].feasible_fraction, 0.6);
+  EXPECT_EQ(g[0].feasible_trials, 3);
+  EXPECT_EQ(g[0].feasible_caught, 2);  // trials 0, 1 (trial 4 was caught but is not oracle-feasible)
+  EXPECT_EQ(g[1].controller, "b");
+  EXPECT_EQ(g[1].timeout, 1);
+  EXPECT_EQ(g[1].controller_error, 1);
+  EXPECT_EQ(g[1].feasible_caught, 1);
+  const auto j = summary_json(g, 3);
+  EXPECT_EQ(j["groups"][1]["errors"], 1);
+  EXPECT_EQ(j["groups"][1]["outcomes"]["timeout"], 1);
+  EXPECT_NEAR(j["groups"][0]["oracle"]["catch_rate_feasible"].get<double>(), 2.0 / 3, 1e-15);
+  EXPECT_TRUE(summary_json(summarize({rows[0]}), 0)["groups"][0].contains("oracle"));
+  EXPECT_NE(summary_markdown(g, 3).find("| s | a | 5 | 60.0% ["), std::string::npos) << summary_markdown(g, 3);
+}
+
+// ---------------------------------------------------------------- the command
+
+TEST(Bench, SameCommandSameRowsForAnyJobCount) {
+  const fs::path a = temp_dir() / "det_a", b = temp_dir() / "det_b", c = temp_dir() / "det_c";
+  const std::string common = "--suite " + tiny_suites() + " --controllers test-hold,gcm-h2 --seed 11";
+  const BenchRun ra = bench(common + " --jobs 2 --out " + a.string());
+  ASSERT_EQ(ra.status, 0) << ra.out;
+  // stderr is not a terminal here: plain progress lines.
+  EXPECT_NE(ra.out.find("trials/s"), std::string::npos) << ra.out;
+  EXPECT_NE(ra.out.find("ETA"), std::string::npos) << ra.out;
+  EXPECT_EQ(ra.out.find('\r'), std::string::npos);
+  ASSERT_EQ(bench(common + " --jobs 1 --out " + b.string()).status, 0);
+  ASSERT_EQ(bench(common + " --jobs 2 --out " + c.string()).status, 0);
+  const auto rows = rows_of(a);
+  EXPECT_EQ(rows.size(), 2u * (4 + 3));
+  EXPECT_EQ(rows, rows_of(b));
+  EXPECT_EQ(rows, rows_of(c));
+  EXPECT_EQ(summary_of(a), summary_of(b));
+  // Trials of a suite share their draw across controllers; the outcomes are not all alike.
+  const TrialsFile t = read_trials_csv((a / "trials.csv").string(), false);
+  std::set<std::string> outcomes;
+  for (const TrialRow& r : t.rows) {
+    outcomes.insert(r.outcome);
+    EXPECT_EQ(r.state_hash.size(), 16u) << r.reason;
+    EXPECT_FALSE(r.overrides.empty());
+  }
+  EXPECT_GE(outcomes.size(), 2u);
+  // The finished file is sorted by (suite, controller, trial).
+  std::vector<TrialRow> sorted = t.rows;
+  sort_rows(sorted);
+  for (size_t i = 0; i < sorted.size(); ++i) EXPECT_EQ(csv_line(sorted[i]), csv_line(t.rows[i]));
+  // The summary and its chart.
+  const nlohmann::json s = summary_of(a);
+  ASSERT_EQ(s["groups"].size(), 4u);
+  for (const auto& g : s["groups"]) {
+    EXPECT_GE(g["catch_rate"].get<double>(), g["catch_rate_ci95"][0].get<double>());
+    EXPECT_LE(g["catch_rate"].get<double>(), g["catch_rate_ci95"][1].get<double>());
+  }
+  EXPECT_NE(slurp(a / "summary.md").find("| tiny | gcm-h2 | 4 |"), std::string::npos);
+  const cv::Mat png = cv::imread((a / "catch_rates.png").string());
+  ASSERT_FALSE(png.empty());
+  EXPECT_GE(png.cols, 600);
+  // Running the same command again finds every trial recorded and changes nothing.
+  const BenchRun again = bench(common + " --jobs 2 --out " + a.string());
+  EXPECT_EQ(again.status, 0) << again.out;
+  EXPECT_NE(again.out.find("0 trial(s) to run"), std::string::npos) << again.out;
+  EXPECT_EQ(rows_of(a), rows);
+}
+
+TEST(Bench, ShardsMergeIntoTheUnshardedRun) {
+  const fs::path whole = temp_dir() / "sh_whole", s1 = temp_dir() / "sh_1", s2 = temp_dir() / "sh_2",
+                 merged = temp_dir() / "sh_merged";
+  const std::string common = "--suite " + tiny_suites() + " --controllers test-hold,gcm-h2 --seed 5 --jobs 2";
+  ASSERT_EQ(bench(common + " --out " + whole.string()).status, 0);
+  ASSERT_EQ(bench(common + " --shard 1/2 --out " + s1.string()).status, 0);
+  ASSERT_EQ(bench(common + " --shard 2/2 --out " + s2.string()).status, 0);
+  // The rule: trial index % n == k - 1.
+  for (const auto& [dir, parity] : {std::pair(s1, 0), std::pair(s2, 1)})
+    for (const TrialRow& r : read_trials_csv((dir / "trials.csv").string(), false).rows) EXPECT_EQ(r.trial % 2, parity);
+  const BenchRun m = bench("merge " + s2.string() + " " + s1.string() + " --out " + merged.string());
+  ASSERT_EQ(m.status, 0) << m.out;
+  EXPECT_EQ(rows_of(merged), rows_of(whole));
+  EXPECT_EQ(summary_of(merged), summary_of(whole));
+  EXPECT_TRUE(fs::exists(merged / "catch_rates.png"));
+  // Shards of different campaigns do not merge.
+  const fs::path other = temp_dir() / "sh_other";
+  ASSERT_EQ(bench("--suite " + tiny_suites() + " --controllers test-hold --seed 6 --trials 1 --out " + other.string()).status, 0);
+  EXPECT_EQ(bench("merge " + s1.string() + " " + other.string() + " --out " + (temp_dir() / "sh_bad").string()).status, 2);
+}
+
+TEST(Bench, ResumesAfterSigkillAtRandomInstants) {
+  const fs::path ref = temp_dir() / "kill_ref", dir = temp_dir() / "kill";
+  const std::string suite = (temp_dir() / "tiny.yaml").string();
+  tiny_suites();
+  const std::vector<std::string> argv_s = {kBin, "bench", "--suite", suite, "--controllers", "test-hold,gcm-h2",
+                                           "--trials", "12", "--jobs", "2", "--seed", "3", "--out", dir.string()};
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_EQ(bench("--suite " + suite + " --controllers test-hold,gcm-h2 --trials 12 --jobs 2 --seed 3 --out " + ref.string()).status, 0);
+  const double whole_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+
+  // Kills at random instants, each after 15-40% of an uninterrupted run's time, so that a few
+  // happen on any machine; the generator is seeded so the test is repeatable.
+  std::mt19937 rng(12345);
+  std::uniform_real_distribution<double> delay_ms(0.15 * whole_ms, 0.40 * whole_ms);
+  int kills = 0;
+  bool finished = false;
+  for (int round = 0; round < 12 && !finished; ++round) {
+    std::vector<char*> argv;
+    for (const std::string& s : argv_s) argv.push_back(const_cast<char*>(s.c_str()));
+    argv.push_back(nullptr);
+    const pid_t pid = ::fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      const int null = ::open("/dev/null", O_WRONLY);
+      ::dup2(null, 1);
+      ::dup2(null, 2);
+      ::execv(kBin.c_str(), argv.data());
+      ::_exit(127);
+    }
+    std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(delay_ms(rng)));
+    int status = 0;
+    if (::waitpid(pid, &status, WNOHANG) == pid) {
+      finished = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+      continue;
+    }
+    ::kill(pid, SIGKILL);
+    ::waitpid(pid, &status, 0);
+    ++kills;
+    // Once, leave a torn last line as a kill in the middle of a write would.
+    if (round == 1 && fs::exists(dir / "trials.csv")) std::ofstream(dir / "trials.csv", std::ios::app) << "tiny,test-hold,7,12";
+  }
+  EXPECT_GE(kills, 3) << "the campaign finished before it could be interrupted: make it longer";
+  const BenchRun last = bench("--resume --out " + dir.string());
+  ASSERT_EQ(last.status, 0) << last.out;
+  const auto rows = rows_of(dir);
+  std::set<std::string> keys;
+  for (const TrialRow& r : read_trials_csv((dir / "trials.csv").string(), false).rows)
+    EXPECT_TRUE(keys.insert(r.suite + "/" + r.controller + "/" + std::to_string(r.trial)).second) << "twice: " << r.trial;
+  EXPECT_EQ(keys.size(), 24u);
+  EXPECT_EQ(rows, rows_of(ref));
+  EXPECT_EQ(summary_of(dir), summary_of(ref));
+}
+
+TEST(Bench, CrashingAndHangingControllersBecomeRowsAndTheCampaignGoesOn) {
+  const fs::path dir = temp_dir() / "faults";
+  const std::string suite = (temp_dir() / "tiny.yaml").string();
+  tiny_suites();
+  const BenchRun r = bench("--suite " + suite +
+                      " --controllers test-hold,test-faulty@crash,test-faulty@hang --trials 2 --jobs 2 --timeout 2"
+                      " --config-test-faulty@crash '{\"mode\": \"crash\", \"at\": 0.05}'"
+                      " --config 'test-faulty@hang={\"mode\": \"hang\", \"at\": 0.05}' --out " + dir.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  const TrialsFile t = read_trials_csv((dir / "trials.csv").string(), false);
+  ASSERT_EQ(t.rows.size(), 6u);
+  for (const TrialRow& row : t.rows) {
+    if (row.controller == "test-faulty@crash") {
+      EXPECT_EQ(row.outcome, "controller-error");
+      EXPECT_NE(row.reason.find("SIGSEGV"), std::string::npos) << row.reason;
+    } else if (row.controller == "test-faulty@hang") {
+      EXPECT_EQ(row.outcome, "timeout");
+      EXPECT_NE(row.reason.find("--timeout of 2 s"), std::string::npos) << row.reason;
+      EXPECT_GE(row.wall_ms, 2000);
+    } else {
+      EXPECT_TRUE(row.outcome == "caught" || row.outcome == "collided" || row.outcome == "missed") << row.outcome;
+      EXPECT_EQ(row.state_hash.size(), 16u);
+    }
+  }
+  const nlohmann::json s = summary_of(dir);
+  for (const auto& g : s["groups"]) {
+    if (g["controller"] == "test-faulty@crash") {
+      EXPECT_EQ(g["errors"], 2);
+    }
+    if (g["controller"] == "test-faulty@hang") {
+      EXPECT_EQ(g["timeouts"], 2);
+    }
+  }
+}
+
+TEST(Bench, BadInputIsRefusedWithExitTwo) {
+  const std::string suite = (temp_dir() / "tiny.yaml").string();
+  tiny_suites();
+  const std::string out = " --out " + (temp_dir() / "bad").string();
+  const struct {
+    std::string args;
+    const char* says;
+  } cases[] = {
+      {"--suite /nonexistent/suite.yaml --controllers test-hold" + out, "unknown suite"},
+      {"--suite no-such-suite --controllers test-hold" + out, "assets/suites/no-such-suite.yaml"},
+      {"--suite " + suite + " --controllers test-hold,no-such-controller" + out, "unknown controller 'no-such-controller'"},
+      {"--suite " + suite + " --controllers test-hold --shard 0/2" + out, "--shard"},
+      {"--suite " + suite + " --controllers test-hold --shard 3/2" + out, "--shard"},
+      {"--suite " + suite + " --controllers test-hold --shard x" + out, "--shard"},
+      {"--suite " + suite + " --controllers test-hold --config 'test-hold={oops'" + out, "not valid JSON"},
+      {"--suite " + suite + " --controllers test-hold --config 'gcm-h2={}'" + out, "not in --controllers"},
+      {"--suite " + suite + " --controllers test-hold --config-test-hold '{\"q\": 3}'" + out, "cannot run suite"},
+      {"--suite " + suite + " --controllers test-hold --set world.durashun=1" + out, "--set:1:7"},
+      {"--suite " + suite + " --controllers test-hold,test-hold" + out, "listed twice"},
+      {"--controllers test-hold" + out, "--suite"},
+      {"--resume --out " + (temp_dir() / "never_ran").string(), "nothing to resume"},
+      {"merge " + (temp_dir() / "never_ran").string() + " --out " + (temp_dir() / "m").string(), "no campaign here"},
+  };
+  for (const auto& c : cases) {
+    const BenchRun r = bench(c.args);
+    EXPECT_EQ(r.status, 2) << c.args << "\n" << r.out;
+    EXPECT_NE(r.out.find(c.says), std::string::npos) << c.args << "\n" << r.out;
+  }
+  EXPECT_FALSE(fs::exists(temp_dir() / "bad" / "trials.csv"));  // nothing ran
+  // A directory holds one campaign: another seed into it is refused.
+  const std::string d = (temp_dir() / "one").string();
+  ASSERT_EQ(bench("--suite " + suite + " --controllers test-hold --trials 1 --out " + d).status, 0);
+  const BenchRun other = bench("--suite " + suite + " --controllers test-hold --trials 1 --seed 9 --out " + d);
+  EXPECT_EQ(other.status, 2);
+  EXPECT_NE(other.out.find("seed differs"), std::string::npos) << other.out;
+  EXPECT_EQ(bench("--help").status, 0);
+}
