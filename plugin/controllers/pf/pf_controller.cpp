@@ -16,13 +16,13 @@
 //
 // Parameters (JSON config keys, unknown keys are errors; units, reasons: pf_field.hpp `Params` and
 // plugin/README.md "Potential-field baselines"). Common to all three:
-//   k_p 100 N/m · hand_point 1 (fraction of the hand from the wrist: the tip) · eta 1e-3 N·m³
+//   k_p 200 N/m (pf-dynamic 100) · hand_point 1 (fraction of the hand from the wrist: the tip) · eta 1e-3 N·m³
 //   (pf-dynamic 0.02 N·m²) · rho0 0.05 m · eta_target 1e-3 N·m³ (pf-dynamic 0.002 N·m²) ·
 //   rho0_target 0.03 m · rho_min 0.002 m · ground 1 (0/1) · eta_limit 4e-4 N·m·rad³ ·
 //   rho0_limit 0.15 rad · limit_margin 0.02 rad · joint_gain 10 rad/(N·m·s) · speed 0 m/s (= the
 //   limb's c) · max_joint_speed 15 rad/s · substeps 10 · tracking_tolerance 0.05 rad;
 // pf-intercept also: predict_step 0.005 s · horizon 0 s (= until the target is lost / the trial ends);
-// pf-dynamic also: k_v 2 N·s/m · a_max 40 m/s² · static_repulsion 1 (0/1) · velocity_lag 0.005 s.
+// pf-dynamic also: k_v 4 N·s/m · a_max 40 m/s² · static_repulsion 1 (0/1) · velocity_lag 0.005 s.
 #include <chrono>
 #include <cmath>
 #include <limits>

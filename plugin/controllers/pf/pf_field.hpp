@@ -134,12 +134,21 @@ struct Params {
   double horizon = 0.0;
 };
 
-/// Defaults of one baseline (Ge & Cui's η has other units than FIRAS's).
+/// Defaults of one baseline (Ge & Cui's η has other units than FIRAS's). The gains below were
+/// tuned on assets/suites/tuning.yaml only (seed 7, 60 trials per cell; benchmarks/tune_baselines.sh):
+/// the cell with the highest catch rate among those whose explicit integration is stable
+/// (joint_gain·k_p·σ²_max·h < 2, i.e. k_p ≤ 270 N/m), then, within one trial of that rate, the one
+/// with the fewest collisions. pf-khatib: k_p 200, η 1e-3 (48.3% vs 50.0% best, 11.7% collided);
+/// pf-intercept: k_p 200, η 1e-3 (66.7% vs 68.3%, 8.3% collided); pf-dynamic: k_v 4, η 0.02
+/// (45.0% vs 46.7%, 8.3% collided). k_p = 400 scored within noise of these but overshoots.
 inline Params default_params(Kind k) {
   Params p;
   if (k == Kind::dynamic) {
     p.eta = 0.02;          // N·m²
     p.eta_target = 0.002;  // N·m²
+    p.k_v = 4.0;           // N·s/m: a 40 ms look-ahead
+  } else {
+    p.k_p = 200.0;  // N/m
   }
   return p;
 }
