@@ -75,6 +75,7 @@ std::shared_ptr<fcl::CollisionGeometryd> make_geometry(const Shape& s) {
 
 struct ExtendedObjects::Posed {
   bool present = false;
+  double slack = 0;  // speed × time_slack, m
   PlacedShape shape;
   Aabb2 cull;  // shape bounds inflated by the largest limb radius used against it
   std::shared_ptr<fcl::CollisionGeometryd> geom;
@@ -123,7 +124,9 @@ void ExtendedObjects::set_time(double t) {
     if (!p.present) continue;
     const ObjectState st = predict(objects_[i], t, g_);
     place_into(objects_[i].shape, st, p.shape);
-    p.cull = p.shape.box.inflated(pad);
+    // Rotation counts too: the fastest point of a spinning body moves at |v| + |ω|·r.
+    p.slack = opt_.time_slack * (st.velocity.norm() + std::abs(st.angular_velocity) * objects_[i].shape.bounding_radius());
+    p.cull = p.shape.box.inflated(pad + p.slack);
     p.tf = pose3(st.position, st.angle);
   }
 }
@@ -143,7 +146,10 @@ bool ExtendedObjects::any_present() const {
 
 bool ExtendedObjects::touching(const Vec2& a, const Vec2& b, Segment s, int obj, double radius) const {
   const Posed& p = posed_[obj];
-  if (opt_.narrowphase == Narrowphase::fast) return segment_shape_distance(a, b, p.shape) <= radius;
+  if (opt_.narrowphase == Narrowphase::fast) {
+    const bool hand_on_target = s == Segment::hand && objects_[obj].role == Role::target;
+    return segment_shape_distance(a, b, p.shape) <= radius + (hand_on_target ? 0.0 : p.slack);
+  }
   // The capsule radius is fixed per (role, segment) and matches limb_radius().
   const int role = (objects_[obj].role == Role::target && s == Segment::hand) ? 1 : 0;
   const fcl::CollisionGeometryd* cap = fcl_limb_->cap[role][static_cast<int>(s)].get();
@@ -172,7 +178,7 @@ int ExtendedObjects::arm_touch(const Vec2& elbow, const Vec2& wrist) const {
   for (size_t i = 0; i < posed_.size(); ++i) {
     const Posed& p = posed_[i];
     if (!p.present) continue;
-    const Aabb2 ob = p.shape.box.inflated(rad);
+    const Aabb2 ob = p.shape.box.inflated(rad + p.slack);
     if (ob.overlaps(b0) && touching(sh, elbow, Segment::upper_arm, static_cast<int>(i), rad)) return static_cast<int>(i);
     if (ob.overlaps(b1) && touching(elbow, wrist, Segment::forearm, static_cast<int>(i), rad)) return static_cast<int>(i);
   }
@@ -187,7 +193,7 @@ bool ExtendedObjects::hand_may_touch(const Vec2& wrist) const {
     if (!p.present) continue;
     // Distance from the wrist to the shape's bounding box, against the hand's reach.
     const Vec2 d = (p.shape.box.lo - wrist).cwiseMax(wrist - p.shape.box.hi).cwiseMax(Vec2::Zero());
-    if (d.squaredNorm() <= pad * pad) return true;
+    if (d.squaredNorm() <= (pad + p.slack) * (pad + p.slack)) return true;
   }
   return false;
 }
@@ -203,7 +209,7 @@ Touch ExtendedObjects::hand_touch(const Vec2& wrist, const Vec2& tip) const {
     if (!p.present) continue;
     const Role role = objects_[i].role;
     const double rad = limb_radius(Segment::hand, role);
-    if (!p.shape.box.inflated(rad).overlaps(hb)) continue;
+    if (!p.shape.box.inflated(rad + (role == Role::target ? 0.0 : p.slack)).overlaps(hb)) continue;
     if (!touching(wrist, tip, Segment::hand, static_cast<int>(i), rad)) continue;
     if (role == Role::obstacle) return {CellClass::obstacle, static_cast<int>(i)};
     if (out.cls == CellClass::free) out = {CellClass::target, static_cast<int>(i)};
@@ -231,7 +237,7 @@ double ExtendedObjects::clearance(const LimbPose& lp) const {
     const bool target = objects_[i].role == Role::target;
     for (int s = 0; s < kSegments; ++s) {
       if (target && s == static_cast<int>(Segment::hand)) continue;
-      const double d = segment_shape_distance(pts[s], pts[s + 1], posed_[i].shape) - model_.radius;
+      const double d = segment_shape_distance(pts[s], pts[s + 1], posed_[i].shape) - model_.radius - posed_[i].slack;
       best = std::min(best, std::max(0.0, d));
     }
   }

@@ -792,11 +792,13 @@ Plan GcmPlanner::plan(const JointVec& q0, const std::vector<Object>& objects, do
   eo.obstacle_margin = 0.0;
   eo.target_margin = ps_.target_margin;
   eo.ground_z = ground_z;
+  eo.time_slack = ps_.time_slack;
   // A limb that starts closer to an obstacle than the planning margin would find every cell
   // around the start frozen and could not move at all: keep half of the clearance it has instead.
   ExtendedObjects probe(model_, objects, gravity, eo);
   const double clear = probe.clearance(pose0);
   eo.obstacle_margin = std::min(ps_.obstacle_margin, 0.5 * clear);
+  if (clear <= 0.0) eo.time_slack = 0.0;  // already inside a fast object's allowance: plan without it
   ExtendedObjects ext(model_, objects, gravity, eo);
   p.margin_used = eo.obstacle_margin;
   GcmInput in;

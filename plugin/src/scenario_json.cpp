@@ -115,6 +115,7 @@ void fields(V& v, S& x) {
   v("effort_weights", x.effort_weights);
   v("obstacle_margin", x.obstacle_margin);
   v("target_margin", x.target_margin);
+  v("time_slack", x.time_slack);
   v("replan_period", x.replan_period);
   v("replan_tolerance", x.replan_tolerance);
   v("threads", x.threads);

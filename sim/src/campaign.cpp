@@ -971,7 +971,8 @@ int run_campaign(const CampaignArgs& a, std::ostream& out, std::ostream& err) {
     }
     ctrls.push_back({l, plugin_of(l), configs.count(l) ? configs[l] : "{}"});
   }
-  for (const auto& [label, text] : a.configs) {
+  for (const auto& [label_, text] : a.configs) {
+    const std::string& label = label_;  // a reference the lambda may capture (clang 14 cannot capture bindings)
     auto it = std::find_if(ctrls.begin(), ctrls.end(), [&](const ControllerSpec& c) { return c.label == label; });
     if (it == ctrls.end()) {
       err << me << "a config is given for '" << label << "', which is not in --controllers\n";

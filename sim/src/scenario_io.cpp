@@ -628,6 +628,7 @@ const Table<PlannerSettings>& planner_fields() {
       field<P>("effort_weights", "a list of 3 weights [shoulder, elbow, wrist]", Fixed<3>{}, LW_REF(effort_weights)),
       field<P>("obstacle_margin", in("metres"), Num{}, LW_REF(obstacle_margin)),
       field<P>("target_margin", in("metres"), Num{}, LW_REF(target_margin)),
+      field<P>("time_slack", in("seconds"), Num{}, LW_REF(time_slack)),
       field<P>("replan_period", in("seconds"), Num{}, LW_REF(replan_period)),
       field<P>("replan_tolerance", in("metres"), Num{}, LW_REF(replan_tolerance)),
       field<P>("threads", "an integer >= 1", Int{}, LW_REF(threads)),
@@ -1039,6 +1040,7 @@ void check_planner(const Scenario& s, bool limb_ok, Checker& c) {
   c.expect(p.horizon >= 0, {"planner.horizon", "planner"}, "planner.horizon must be >= 0 s (0 = world duration; got " + fmt(p.horizon) + ")");
   c.expect(p.effort_weights.minCoeff() >= 0, {"planner.effort_weights", "planner"}, "planner.effort_weights must all be >= 0");
   c.expect(p.obstacle_margin >= 0, {"planner.obstacle_margin", "planner"}, "planner.obstacle_margin must be >= 0 m (got " + fmt(p.obstacle_margin) + ")");
+  c.expect(p.time_slack >= 0, {"planner.time_slack", "planner"}, "planner.time_slack must be >= 0 s (got " + fmt(p.time_slack) + ")");
   c.expect(p.target_margin >= 0, {"planner.target_margin", "planner"}, "planner.target_margin must be >= 0 m (got " + fmt(p.target_margin) + ")");
   c.expect(p.replan_period >= 0, {"planner.replan_period", "planner"}, "planner.replan_period must be >= 0 s (0 = never; got " + fmt(p.replan_period) + ")");
   c.expect(p.replan_tolerance >= 0, {"planner.replan_tolerance", "planner"}, "planner.replan_tolerance must be >= 0 m (got " + fmt(p.replan_tolerance) + ")");

@@ -93,6 +93,10 @@ class GcmController : public sdk::Controller {
       return;
     }
     next_try_ = obs.t + (replan_period_ > 0 ? replan_period_ : 1e9);
+    // A limb in motion cannot jump onto a new path at full speed: keep the current plan while it is
+    // still valid under the new predictions (no forbidden contact along the rest of it, the hand
+    // still meets the target at its end), and switch only when it is not.
+    if (has_plan_ && still_valid(objs, obs.t)) return;
     plan_ = std::move(p);
     plan_objects_ = std::move(objs);
     plan_t0_ = obs.t;
@@ -103,6 +107,29 @@ class GcmController : public sdk::Controller {
       path_.push_back(tip.x());
       path_.push_back(tip.y());
     }
+  }
+
+  // Whether the plan being followed, executed from now on, stays clear of every obstacle (and of
+  // the target for the arm) and touches the target at its end, under the objects predicted from
+  // `objs` (anchored at `now`). Checked every 2.5 ms with the true capsules plus half the margin.
+  bool still_valid(const std::vector<Object>& objs, double now) const {
+    ExtendedOptions eo;
+    eo.obstacle_margin = 0.5 * plan_.margin_used;
+    eo.target_margin = scene_.planner.target_margin + 0.005;  // the end may be a few mm short of the ball
+    eo.ground_z = scene_.world.ground_z;
+    ExtendedObjects ext(scene_.limb, objs, scene_.world.gravity, eo);
+    const double end = plan_t0_ + plan_.trajectory.contact_time;
+    bool touched = false;
+    for (double t = now; t <= end + 0.01; t += 0.0025) {
+      JointVec q, qd;
+      plan_.trajectory.sample(t - plan_t0_, q, qd);
+      ext.set_time(t - now);
+      const Touch tc = ext.classify(forward_kinematics(scene_.limb, q));
+      if (tc.cls == CellClass::obstacle) return touched;  // forbidden before any catch: invalid
+      if (tc.cls == CellClass::target) touched = true;
+      if (touched) return true;
+    }
+    return touched;
   }
 
   Scenario scene_;

@@ -29,6 +29,9 @@ struct ExtendedOptions {
   double target_margin = 0.0;    ///< the hand is inflated by this against targets, m
   double ground_z = -std::numeric_limits<double>::infinity();  ///< limb below this is an obstacle
   Narrowphase narrowphase = Narrowphase::fast;  ///< fast: exact 2-D closed forms; fcl: fcl::collide
+  /// Clearance against a moving object grows by its speed × time_slack (s), for every segment
+  /// except the hand against a target. The FCL path ignores it (its capsules are built once).
+  double time_slack = 0.0;
 };
 
 struct Touch {
@@ -76,7 +79,8 @@ class ExtendedObjects {
   /// Every (object, segment) pair in contact, in object then segment order (tests, pictures).
   std::vector<SegmentTouch> touches(const LimbPose& p) const;
   /// Smallest distance between the limb surface and any present obstacle (and, for the upper arm
-  /// and forearm, any target), m; negative values are clamped to 0. +inf without objects.
+  /// and forearm, any target), less each object's speed allowance (time_slack), m; negative values
+  /// are clamped to 0. +inf without objects.
   double clearance(const LimbPose& p) const;
 
   const ExtendedOptions& options() const { return opt_; }

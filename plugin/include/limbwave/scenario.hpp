@@ -99,6 +99,9 @@ struct PlannerSettings {
   Vec3 effort_weights{1.0, 1.0, 1.0};  ///< per-joint weights (policy least_effort)
   double obstacle_margin = 0.01;  ///< extra clearance kept from obstacles (limb radius grows), m
   double target_margin = 0.0;     ///< extra reach towards targets (hand radius grows), m
+  /// A moving object's clearance grows by its speed × this, s: the map knows when a cell is reached
+  /// only to about one cell of travel (cell/c ≈ 6 ms), a fast bar covers that much more ground.
+  double time_slack = 0.008;
   double replan_period = 0.1;     ///< closed loop: re-plan every this many seconds (0 = never)
   double replan_tolerance = 0.02; ///< re-plan when the target leaves its prediction by this, m
   int threads = 1;                ///< wave threads (results identical for any count)
