@@ -44,3 +44,13 @@ limbwave_test(test_bench SOURCES test_bench.cpp LIBS limbwave::sim)
 add_dependencies(test_bench limbwave)  # runs `limbwave bench` (and its controller plugins)
 limbwave_test(test_baselines SOURCES test_baselines.cpp LIBS limbwave::sim)
 add_dependencies(test_baselines limbwave)  # loads the pf-* controller plugins
+limbwave_test(test_fuzz_replay SOURCES test_fuzz_replay.cpp LIBS limbwave::sim)
+target_include_directories(test_fuzz_replay PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# libFuzzer target of the loaders (clang only): see tests/fuzz/README.md.
+if(LIMBWAVE_FUZZ)
+  add_executable(fuzz_loader fuzz/fuzz_loader.cpp)
+  target_link_libraries(fuzz_loader PRIVATE limbwave::sim limbwave_flags)
+  target_compile_definitions(fuzz_loader PRIVATE LIMBWAVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_options(fuzz_loader PRIVATE -fsanitize=fuzzer)
+endif()
