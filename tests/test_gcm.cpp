@@ -309,6 +309,7 @@ TEST(Gcm, EffectiveObjectsOnlyFormOnTheFront) {
   PlannerSettings ps;
   ps.space = Space::H2;
   ps.r = 60;
+  ps.time_slack = 0;  // the principle itself, without the speed allowance of fast objects
   GcmPlanner pl(m, ps);
   const JointVec q0(deg2rad(-90), deg2rad(120), 0);  // wrist at (0.26, −0.45), far from the top
   // (a) A ball that sweeps through the top of the workspace before the front gets there and leaves.
@@ -377,7 +378,7 @@ TEST(Gcm, TrajectoriesPassKinematicValidation) {
   const LimbModel m;
   const Fig2 f2;
   const Fig4 f4;
-  const std::vector<Object> f4_late = f4.at(0.02);
+  const std::vector<Object> f4_late = f4.at(0.06);
   struct K {
     std::string name;
     Space space;
@@ -391,7 +392,7 @@ TEST(Gcm, TrajectoriesPassKinematicValidation) {
                      K{"fig2 H3 kick up-left", Space::H3, TargetPolicy::kick_angle, deg2rad(120), &f2.objects, f2.q0},
                      K{"fig2 H3 kick right", Space::H3, TargetPolicy::kick_angle, deg2rad(10), &f2.objects, f2.q0},
                      K{"fig2 H3 least effort", Space::H3, TargetPolicy::least_effort, 0, &f2.objects, f2.q0},
-                     K{"fig4 H3 (map of t = 0.02 s)", Space::H3, TargetPolicy::earliest, 0, &f4_late, f4.q0}}) {
+                     K{"fig4 H3 (map of t = 0.06 s)", Space::H3, TargetPolicy::earliest, 0, &f4_late, f4.q0}}) {
     PlannerSettings ps;
     ps.space = k.space;
     ps.policy = k.pol;
@@ -448,7 +449,7 @@ TEST(Gcm, ReproducesThePaperFigures) {
   const double r3 = hand_angle_range(g3);
   EXPECT_GT(r3, r2 + deg2rad(20)) << "H2 " << rad2deg(r2) << " deg, H3 " << rad2deg(r3) << " deg";
   // Fig. 4: H2 finds no trajectory from any start time (the limb holding still until then) — the
-  // contrast is geometric; H3's map of t = 0.02 s has one along which α changes by more than 10°
+  // contrast is geometric; H3's map of t = 0.06 s has one along which α changes by more than 10°
   // (its map of t = 0 has none: the front passes the hook region before the ball arrives).
   for (double t0 = 0; t0 < 0.3; t0 += 0.02) {
     const Plan a = g2.plan(f4.q0, f4.at(t0), 9.81, f4.horizon - t0);
@@ -456,7 +457,7 @@ TEST(Gcm, ReproducesThePaperFigures) {
     EXPECT_FALSE(a.reason.empty());
   }
   EXPECT_EQ(g3.plan(f4.q0, f4.objects, 9.81, f4.horizon).status, PlanStatus::no_target);
-  const Plan b = g3.plan(f4.q0, f4.at(0.02), 9.81, f4.horizon - 0.02);
+  const Plan b = g3.plan(f4.q0, f4.at(0.06), 9.81, f4.horizon - 0.06);
   ASSERT_TRUE(b.ok()) << b.reason;
   double amin = 1e9, amax = -1e9;
   for (const PathPoint& p : b.trajectory.points) {
@@ -510,7 +511,7 @@ TEST(Gcm, StepLoopDoesNotAllocateAndWorkspaceFits64MB) {
       during = g_allocs.load();
     }
   };
-  const Plan p = g.plan(f.q0, f.at(0.02), 9.81, f.horizon, -std::numeric_limits<double>::infinity(), opt);
+  const Plan p = g.plan(f.q0, f.at(0.06), 9.81, f.horizon, -std::numeric_limits<double>::infinity(), opt);
   g_count = false;
   ASSERT_GT(calls, 100);
   EXPECT_EQ(during, 0) << "allocations inside the wave's step loop";
@@ -526,7 +527,7 @@ TEST(Gcm, OneAndTwoThreadsGiveBitIdenticalMaps) {
     p1.space = p2.space = sp;
     p2.threads = 2;
     GcmPlanner a(m, p1), b(m, p2);
-    for (const auto& [objs, q0] : {std::pair{f2.objects, f2.q0}, std::pair{f4.at(0.02), f4.q0}}) {
+    for (const auto& [objs, q0] : {std::pair{f2.objects, f2.q0}, std::pair{f4.at(0.06), f4.q0}}) {
       const Plan pa = a.plan(q0, objs, 9.81, 0.5), pb = b.plan(q0, objs, 9.81, 0.5);
       EXPECT_EQ(pa.info.steps, pb.info.steps);
       EXPECT_EQ(std::memcmp(a.workspace().b.data(), b.workspace().b.data(), a.workspace().b.size() * 4), 0)

@@ -10,8 +10,8 @@
 # geometric — no waiting or re-planning lets the rigid wrist reach higher — so it holds in closed
 # loop. The map built at t = 0 has no effective target at all: from this start the front passes
 # the hook region before the ball gets there (the causality principle: effective objects form only
-# on the front). The limb holds still and the controller looks again; the map of t = 0.02 s
-# (`limbwave map --at 0.02`) has the H3 target (Fig. 4B).
+# on the front). The limb holds still and the controller looks again; the maps of t = 0.04–0.14 s
+# have the H3 target (Fig. 4B): `limbwave map --at 0.06`.
 # DESIGN.md's starting geometry left the hand 0.1 mm from the bar at the start and the rigid wrist
 # only 8 ms short.
 # Units: m, s, kg, deg.

@@ -7,6 +7,9 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <map>
+#include <mutex>
+#include <tuple>
 #include <stdexcept>
 #include <atomic>
 #include <thread>
@@ -214,7 +217,8 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
   auto _pt = wall0;
 #endif
   GcmInfo info;
-  info.map = TimeMap{0.0, cal.tau_offset, cal.v_radial, lat.cell_m(), lat.model().c};
+  info.map = cfg.map_v > 0 ? TimeMap{0.0, cfg.map_tau0, cfg.map_v, lat.cell_m(), lat.model().c}
+                           : TimeMap{0.0, cal.tau_offset, cal.v_radial, lat.cell_m(), lat.model().c};
   info.gamma_eff = lat.h3() ? cal.gamma_eff : 0.0;
   info.h = cfg.h;
   const auto& open = lat.open();
@@ -779,9 +783,90 @@ void Trajectory::sample(double t, JointVec& q, JointVec& qd) const {
   if (tb > ta) qd = (at(tb) - at(ta)) / (tb - ta);
 }
 
+std::pair<double, double> fit_time_map(const Lattice& lat, const WaveConfig& cfg, const FrontCalibration& cal) {
+  static std::mutex mu;
+  static std::map<std::string, std::pair<double, double>> cache;
+  const LimbModel& m = lat.model();
+  std::ostringstream key;
+  key.precision(17);
+  key << cal.key << " r=" << lat.r() << " K=" << lat.levels() << " cell=" << lat.cell_m() << " da=" << lat.dalpha();
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    if (auto it = cache.find(key.str()); it != cache.end()) return it->second;
+  }
+  // A reference start in the middle of J, half way out, where the most open cells surround it.
+  const double a0 = lat.h3() ? 0.5 * (m.wrist.lo + m.wrist.hi) : lat.spec().alpha_star;
+  const double rad = 0.5 * (m.reach_min() + m.reach_max());
+  Vec2 best(rad, 0.0);
+  size_t best_open = 0;
+  for (int k = 0; k < 16; ++k) {
+    const Vec2 x(rad * std::cos(k * kPi / 8), rad * std::sin(k * kPi / 8));
+    const size_t c = lat.nearest(x, a0);
+    if (c == Lattice::npos || !lat.open()[c]) continue;
+    size_t n = 0;
+    for (int dj = -12; dj <= 12; dj += 3)
+      for (int di = -12; di <= 12; di += 3) n += lat.open()[c + static_cast<long>(dj) * lat.stride_y() + di];
+    if (n > best_open) {
+      best_open = n;
+      best = x;
+    }
+  }
+  GcmWorkspace ws(lat, 1);
+  Object far;
+  far.role = Role::target;
+  far.motion.position = Vec2(1e6, 1e6);  // never touched, never lost: keeps the wave running
+  ExtendedObjects ext(m, {far}, 0.0, {});
+  WaveConfig c = cfg;
+  c.map_v = 0;
+  GcmInput in;
+  in.xh0 = best;
+  in.alpha0 = a0;
+  in.horizon = 1e9;
+  in.max_steps = static_cast<int>(60.0 / (cal.v_radial * cfg.h)) + 50;  // the front past 45 cells
+  build_gcm(lat, c, cal, in, ext, ws);
+  const Vec3 g0 = lat.to_grid(best, a0);
+  const double ge = lat.h3() ? cal.gamma_model : 0.0;
+  std::vector<double> D, B;
+  const size_t ps = lat.plane_size();
+  for (size_t idx = 0; idx < lat.size(); idx += 3) {  // a third of the cells is plenty for a line fit
+    if (!lat.open()[idx] || !std::isfinite(ws.b[idx]) || (ws.flag[idx] & kCellSource)) continue;
+    const Vec3 g(double(idx % lat.nx()), double((idx % ps) / lat.nx()), double(idx / ps));
+    const Vec3 dg = g - g0;
+    // Metric distance in x cells: one α level is 1/√γ cells of x travel (eq. 17 with eq. 20).
+    const double d = std::sqrt(dg.x() * dg.x() + dg.y() * dg.y() + (ge > 0 ? dg.z() * dg.z() / ge : 0.0));
+    if (d < 10 || d > 45) continue;
+    bool clear = true;
+    for (double s = 0.05; s < 1.0 && clear; s += 0.5 / d) {
+      const Vec3 p = g0 + s * dg;
+      const size_t n = (static_cast<size_t>(std::lround(p.z())) * lat.ny() + std::lround(p.y())) * lat.nx() + std::lround(p.x());
+      clear = lat.open()[n] != 0;
+    }
+    if (!clear) continue;
+    D.push_back(d);
+    B.push_back(ws.b[idx]);
+  }
+  std::pair<double, double> fit{cal.v_radial, cal.tau_offset};
+  if (D.size() > 100) {
+    double sd = 0, sb = 0, sdd = 0, sdb = 0;
+    const double n = static_cast<double>(D.size());
+    for (size_t i = 0; i < D.size(); ++i) {
+      sd += D[i];
+      sb += B[i];
+      sdd += D[i] * D[i];
+      sdb += D[i] * B[i];
+    }
+    const double slope = (n * sdb - sd * sb) / (n * sdd - sd * sd);
+    fit = {1.0 / slope, (sb - slope * sd) / n};
+  }
+  std::lock_guard<std::mutex> lock(mu);
+  return cache.emplace(key.str(), fit).first->second;
+}
+
 GcmPlanner::GcmPlanner(const LimbModel& model, const PlannerSettings& ps)
     : model_(model), ps_(ps), lat_(model, lattice_spec(ps)), cfg_(wave_config(ps, lat_)),
-      cal_(&calibrate_front(cfg_, lat_.h3(), lat_.gamma())), ws_(lat_, ps.threads) {}
+      cal_(&calibrate_front(cfg_, lat_.h3(), lat_.gamma())), ws_(lat_, ps.threads) {
+  if (lat_.h3()) std::tie(cfg_.map_v, cfg_.map_tau0) = fit_time_map(lat_, cfg_, *cal_);
+}
 
 Plan GcmPlanner::plan(const JointVec& q0, const std::vector<Object>& objects, double gravity, double horizon,
                       double ground_z, const GcmOptions& opt) {

@@ -167,6 +167,13 @@ class GcmPlanner {
   GcmWorkspace ws_;
 };
 
+/// The τ → t map of a lattice fitted on the lattice itself: a free-space wave from a reference
+/// start (mid wrist range, an open region), b against the eq.-17 metric distance over 10..45 cells
+/// of the cells whose straight line to the start stays open. An H3 front starts as a spheroid
+/// (mean curvature 2/R) and is slower early than the 2-D radial calibration says; this fit is what
+/// H3 plans use. Returns {v (cells/τ), τ0}.
+std::pair<double, double> fit_time_map(const Lattice& lat, const WaveConfig& cfg, const FrontCalibration& cal);
+
 /// WaveConfig of the planner settings for a lattice (γ from the corrected eq. 20).
 WaveConfig wave_config(const PlannerSettings& ps, const Lattice& lat);
 /// LatticeSpec of the planner settings (r = 0 → the space's default).

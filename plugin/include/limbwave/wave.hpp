@@ -31,6 +31,9 @@ struct WaveConfig {
   /// regions stop changing and the solver can skip them. The calibration uses the same rule; the
   /// effect on b is measured in tests/test_wave.cpp (0 = pure eq. 19).
   double snap = 1e-4;
+  /// When > 0, the map τ → t uses this front speed (cells/τ) and offset instead of the radial
+  /// calibration: H3 fits its own from a free-space run on its lattice (gcm.hpp, fit_time_map).
+  double map_v = 0, map_tau0 = 0;
 };
 
 /// The snap rule of WaveConfig::snap.
