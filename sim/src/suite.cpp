@@ -5,6 +5,8 @@
 // wrote override N.
 #include "limbwave/sim/suite.hpp"
 
+#include "limbwave/scenario_json.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -714,8 +716,20 @@ LoadSuiteResult load_suite_file(const std::string& path, const std::vector<std::
   if (p.out.empty())
     for (size_t i = 0; i < s.components.size(); ++i) check_format(p, s, s.components[i], base_nodes[i]);
 
-  uint64_t fp = fnv1a(*text);
-  for (const SuiteComponent& c : s.components) fp = fnv1a(c.base_text, mix(fp, 1));
+  // The fingerprint is of what the files mean, not of their bytes: the suite re-emitted from its
+  // parsed YAML (comments and layout dropped) and each base as its loaded scenario's canonical
+  // JSON (includes resolved), so editing a comment does not orphan a campaign's trials.
+  std::string canon = *text;
+  try {
+    canon = YAML::Dump(YAML::Load(*text));
+  } catch (const std::exception&) {
+  }
+  uint64_t fp = fnv1a(canon);
+  for (const SuiteComponent& c : s.components) {
+    const std::string bdir = fs::path(c.base).parent_path().string();
+    const LoadResult base = load_scenario_text(c.base_text, c.base, {}, bdir.empty() ? "." : bdir);
+    fp = fnv1a(base.ok() ? scenario_to_json_text(*base.scenario) : c.base_text, mix(fp, 1));
+  }
   for (const std::string& o : overrides) fp = fnv1a(o, mix(fp, 2));
   s.fingerprint = fp;
 
