@@ -54,3 +54,8 @@ if(LIMBWAVE_FUZZ)
   target_compile_definitions(fuzz_loader PRIVATE LIMBWAVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_link_options(fuzz_loader PRIVATE -fsanitize=fuzzer)
 endif()
+
+# Catch-rate regressions: a seeded subset of the evaluation suites against the full campaign.
+limbwave_test(test_regression SOURCES test_regression.cpp LIBS limbwave::sim LABELS regression)
+add_dependencies(test_regression limbwave)
+set_tests_properties(${test_regression_TESTS} PROPERTIES TIMEOUT 900)

@@ -1,0 +1,77 @@
+// Catch-rate regression tests (ctest label "regression"; run alone with `scripts/test.sh -L regression`).
+//
+// A fixed, seeded subset of the evaluation suites — trials 0..29 of seed 1, which are exactly the
+// first 30 trials of the full campaign below — runs through `limbwave bench`. For each suite ×
+// controller the subset's catch rate must stay at or above a threshold: the lower end of the 95%
+// Wilson interval that a subset of 30 trials would show at the full campaign's rate, i.e. the
+// full rate minus the spread a 30-trial sample has. Then the paper's claims as orderings.
+//
+// The full rates (caught of 200) come from the campaign in benchmarks/results/eval-seed1/ (README
+// "Campaigns": `limbwave bench --suite free-fall hidden-ball thrown moving-obstacle two-balls
+// --controllers gcm-h3,gcm-h2,pf-khatib,pf-intercept,pf-dynamic,oracle --trials 200 --seed 1`,
+// 2026-12-13, the 2-core AMD EPYC of this project), via tests/regression_rates.inc. Regenerate
+// both together.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "limbwave/sim/campaign.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int kSubset = 30;
+
+struct Full {
+  const char* suite;
+  const char* controller;
+  int caught;  // of 200 in the full campaign
+};
+
+// clang-format off
+const Full kFull[] = {
+#include "regression_rates.inc"  // {suite, controller, caught of 200}
+};
+// clang-format on
+
+}  // namespace
+
+TEST(CatchRates, SubsetStaysAboveTheFullCampaignLessItsSpread) {
+  const fs::path out = fs::path(LIMBWAVE_BINARY_DIR) / "regression-campaign";
+  fs::remove_all(out);
+  std::string suites, controllers;
+  std::map<std::string, int> seen_s, seen_c;
+  for (const Full& f : kFull) {
+    if (seen_s[f.suite]++ == 0) suites += std::string(" ") + f.suite;
+    if (seen_c[f.controller]++ == 0) controllers += std::string(controllers.empty() ? "" : ",") + f.controller;
+  }
+  const std::string cmd = std::string("cd ") + LIMBWAVE_SOURCE_DIR + " && " + LIMBWAVE_BINARY_DIR +
+                          "/bin/limbwave bench --no-progress --suite" + suites + " --controllers " + controllers +
+                          " --trials " + std::to_string(kSubset) + " --seed 1 --out " + out.string() + " > " +
+                          (out.string() + ".log") + " 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd << "\n(see " << out.string() << ".log)";
+  std::ifstream f(out / "summary.json");
+  ASSERT_TRUE(f) << "no summary.json";
+  const nlohmann::json j = nlohmann::json::parse(f);
+  std::map<std::pair<std::string, std::string>, int> caught;
+  for (const auto& g : j["groups"]) caught[{g["suite"], g["controller"]}] = g["outcomes"]["caught"].get<int>();
+  for (const Full& r : kFull) {
+    const int k = caught.at({r.suite, r.controller});
+    const double full = r.caught / 200.0;
+    const int k_at_full = static_cast<int>(std::lround(full * kSubset));
+    const double threshold = limbwave::sim::wilson_interval(k_at_full, kSubset).lo;
+    EXPECT_GE(k / double(kSubset), threshold - 1e-12)
+        << r.suite << " × " << r.controller << ": " << k << "/" << kSubset << " caught; the full campaign caught "
+        << r.caught << "/200, so at least " << threshold * 100 << "% was expected";
+  }
+  // The paper's claims, as orderings on the same trials.
+  auto at = [&](const char* s, const char* c) { return caught.at({s, c}); };
+  EXPECT_GE(at("hidden-ball", "gcm-h3"), at("hidden-ball", "gcm-h2")) << "a bending wrist reaches what a rigid one reaches";
+  EXPECT_GT(at("hidden-ball", "gcm-h3"), at("hidden-ball", "pf-khatib"));
+  EXPECT_GT(at("moving-obstacle", "gcm-h3"), at("moving-obstacle", "pf-khatib"));
+}
