@@ -468,8 +468,7 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
     ext.set_time(treal);
     ws.frozen_now.clear();
     const size_t nfront = ws.front.size();
-    auto query_part = [&](int t, ThreadPart& tp) {
-      const size_t f0 = nfront * t / T, f1 = nfront * (t + 1) / T;
+    auto query_range = [&](size_t f0, size_t f1, int t, ThreadPart& tp) {
       uint32_t* pstamp = ws.plane_stamp.data() + static_cast<size_t>(t) * ps;
       int16_t* parm = ws.plane_arm.data() + static_cast<size_t>(t) * ps;
       for (size_t fi = f0; fi < f1; ++fi) {
@@ -504,8 +503,10 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
         tp.frozen.push_back(idx);
       }
     };
+    auto query_part = [&](int t, ThreadPart& tp) { query_range(nfront * t / T, nfront * (t + 1) / T, t, tp); };
     info.queries += nfront;
-    team.run(query_part);
+    if (T > 1 && nfront > 4096) team.run(query_part);  // small fronts: splitting costs more than it saves
+    else query_range(0, nfront, 0, parts[0]);
     ws.frozen_now.clear();
     for (ThreadPart& tp : parts) {
       unreached -= tp.reached;
