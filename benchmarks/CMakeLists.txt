@@ -9,3 +9,7 @@ add_executable(bench_gcm bench_gcm.cpp)
 target_link_libraries(bench_gcm PRIVATE limbwave::sim benchmark::benchmark limbwave_flags)
 target_compile_definitions(bench_gcm PRIVATE LIMBWAVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(bench_gcm limbwave)  # whole trials load the controller plugins
+
+# Catch rate against observation noise (benchmarks/noise_sweep.sh draws it).
+add_executable(noise_chart noise_chart.cpp)
+target_link_libraries(noise_chart PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs limbwave_flags)

@@ -63,6 +63,8 @@ void BM_WaveKernelFullSweep(benchmark::State& st) {
   for (auto _ : st) updates += build_gcm(lat, cfg, cal, in, none, ws, opt).cell_updates;
   st.counters["updates_per_s"] = benchmark::Counter(static_cast<double>(updates), benchmark::Counter::kIsRate);
   st.counters["ns_per_update"] = benchmark::Counter(static_cast<double>(updates), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  // One wave step of the whole H3 lattice (every tile), ms: the time / 50 steps.
+  st.counters["ms_per_step"] = benchmark::Counter(50.0 * st.iterations() / 1000.0, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_WaveKernelFullSweep)->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -122,6 +124,10 @@ void BM_Trial(benchmark::State& st, const char* scenario, const char* controller
 BENCHMARK_CAPTURE(BM_Trial, fig2_gcm_h2, "fig2_falling_ball.yaml", "gcm-h2")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_Trial, fig2_gcm_h3, "fig2_falling_ball.yaml", "gcm-h3")->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_Trial, fig4_gcm_h3, "fig4_hidden_ball.yaml", "gcm-h3")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Trial, fig2_pf_khatib, "fig2_falling_ball.yaml", "pf-khatib")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Trial, fig2_pf_intercept, "fig2_falling_ball.yaml", "pf-intercept")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Trial, fig2_pf_dynamic, "fig2_falling_ball.yaml", "pf-dynamic")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Trial, fig2_oracle, "fig2_falling_ball.yaml", "oracle")->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

@@ -342,14 +342,23 @@ TEST(Bench, CrashingAndHangingControllersBecomeRowsAndTheCampaignGoesOn) {
   const std::string suite = (temp_dir() / "tiny.yaml").string();
   tiny_suites();
   const BenchRun r = bench("--suite " + suite +
-                      " --controllers test-hold,test-faulty@crash,test-faulty@hang --trials 2 --jobs 2 --timeout 2"
+                      " --controllers test-hold,test-faulty@crash,test-faulty@hang,test-faulty@nan,test-faulty@error"
+                      " --trials 2 --jobs 2 --timeout 2"
                       " --config-test-faulty@crash '{\"mode\": \"crash\", \"at\": 0.05}'"
-                      " --config 'test-faulty@hang={\"mode\": \"hang\", \"at\": 0.05}' --out " + dir.string());
+                      " --config 'test-faulty@hang={\"mode\": \"hang\", \"at\": 0.05}'"
+                      " --config 'test-faulty@nan={\"mode\": \"nan\", \"at\": 0.05}'"
+                      " --config 'test-faulty@error={\"mode\": \"error\", \"at\": 0.05}' --out " + dir.string());
   ASSERT_EQ(r.status, 0) << r.out;
   const TrialsFile t = read_trials_csv((dir / "trials.csv").string(), false);
-  ASSERT_EQ(t.rows.size(), 6u);
+  ASSERT_EQ(t.rows.size(), 10u);
   for (const TrialRow& row : t.rows) {
-    if (row.controller == "test-faulty@crash") {
+    if (row.controller == "test-faulty@nan") {
+      EXPECT_EQ(row.outcome, "controller-error");
+      EXPECT_NE(row.reason.find("non-finite"), std::string::npos) << row.reason;
+    } else if (row.controller == "test-faulty@error") {
+      EXPECT_EQ(row.outcome, "controller-error");
+      EXPECT_NE(row.reason.find("failing on purpose"), std::string::npos) << row.reason;
+    } else if (row.controller == "test-faulty@crash") {
       EXPECT_EQ(row.outcome, "controller-error");
       EXPECT_NE(row.reason.find("SIGSEGV"), std::string::npos) << row.reason;
     } else if (row.controller == "test-faulty@hang") {

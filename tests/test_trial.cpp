@@ -8,7 +8,9 @@
 #include <opencv2/videoio.hpp>
 
 #include "limbwave/sim/scenario_io.hpp"
+#include "limbwave/motion.hpp"
 #include "limbwave/sim/trial.hpp"
+#include "limbwave/sim/world.hpp"
 
 using namespace limbwave;
 using namespace limbwave::sim;
@@ -176,4 +178,51 @@ TEST(Trial, RunCommandExitCodes) {
   EXPECT_EQ(rc(bin + " run --scenario " + sc + " --controller test-hold --expect caught"), 1);
   EXPECT_EQ(rc(bin + " run --scenario " + sc + " --controller nope"), 2);
   EXPECT_EQ(rc(bin + " run --scenario " + sc + " --controller gcm-h2 --set planner.r=1"), 2);
+}
+
+TEST(Trial, PlannerPredictionMatchesBulletsFreeFall) {
+  // limbwave::predict (the continuous closed form the planner uses) against Bullet's ball: the
+  // semi-implicit Euler of Bullet leads the continuous parabola by exactly g·t·dt/2 (test_world),
+  // so the planner's prediction is within that bound (1.5 mm at 0.3 s) of the simulated ball.
+  const Scenario s = load("fig2_falling_ball.yaml", {"objects.ball.motion.position=[-0.6, 0.6]"});
+  sim::World w(s);
+  const double dt = 1.0 / s.world.physics_rate;
+  for (int n = 1; n <= 300; ++n) {
+    w.step();
+    const double t = n * dt;
+    const ObjectState p = predict(s.objects[0], t, s.world.gravity);
+    const double bound = s.world.gravity * t * dt / 2 + 1e-12;
+    ASSERT_NEAR(w.object(0).position.y(), p.position.y(), bound) << "t = " << t;
+    ASSERT_NEAR(w.object(0).position.x(), p.position.x(), 1e-12);
+  }
+}
+
+TEST(Trial, NoisyObservationsAreSeededAndDeterministic) {
+  const Scenario s = load("fig2_falling_ball.yaml", {"observation.position_sigma=0.005", "observation.velocity_sigma=0.05",
+                                                      "observation.drop_probability=0.2", "observation.latency=0.01"});
+  TrialOptions a, b;
+  a.seed = b.seed = 42;
+  const auto ra = result_json(run_trial(s, "gcm-h2", a), false).dump();
+  EXPECT_EQ(ra, result_json(run_trial(s, "gcm-h2", b), false).dump());
+  b.seed = 43;  // another seed, other noise: the trial differs
+  EXPECT_NE(ra, result_json(run_trial(s, "gcm-h2", b), false).dump());
+}
+
+TEST(Trial, AJointDrivenPastItsLimitIsHeldAtTheLimit) {
+  // test-faulty "limit" commands the elbow 1 rad past its upper limit from t = 0.05 s: the joint
+  // limit constraint holds it (within 1e-3 rad) and the trial ends with an ordinary outcome.
+  TrialOptions o;
+  o.config = R"({"mode": "limit", "at": 0.05})";
+  Scenario s = load("fig2_falling_ball.yaml", {"limb.elbow_limits=[20, 150]"});
+  const TrialResult r = run_trial(s, "test-faulty", o);
+  EXPECT_TRUE(r.outcome == Outcome::caught || r.outcome == Outcome::collided || r.outcome == Outcome::missed)
+      << outcome_name(r.outcome) << ": " << r.reason;
+  sim::World w(s);
+  w.set_joint_targets(JointVec(s.initial[0], deg2rad(150) + 1.0, 0.0), JointVec::Zero());
+  double worst = 0;
+  for (int n = 0; n < 500; ++n) {
+    w.step();
+    worst = std::max(worst, w.q()[1] - deg2rad(150));
+  }
+  EXPECT_LT(worst, 1e-3) << "the elbow went " << worst << " rad past its limit";
 }
