@@ -177,8 +177,8 @@ int run_map(const MapArgs& a) {
       for (const PathPoint& p : plan.trajectory.points) tips.push_back(forward_kinematics(sc.limb, p.q).tip);
       plan.trajectory.sample(tc, q, qd);
     }
-    const std::string cap = sc.name + " " + space_name(sc.planner.space) + ": " +
-                            (plan.ok() ? "contact at t = " + fmt(tc) + " s, hand angle " +
+    const std::string cap = sc.name + " " + space_name(sc.planner.space) + (a.at > 0 ? " (map of t = " + fmt(a.at, 2) + " s)" : "") + ": " +
+                            (plan.ok() ? "contact at t = " + fmt(tc + a.at) + " s, hand angle " +
                                              fmt(rad2deg(plan.trajectory.hand_angle), 1) + " deg"
                                        : std::string(plan_status_name(plan.status)));
     save_png(out / "workspace.png", sim::render_workspace(sc, at, q, ghosts, tips, {}, cap), written);
@@ -271,7 +271,7 @@ int run_map(const MapArgs& a) {
   std::cout << sc.name << " " << space_name(sc.planner.space) << " r=" << lat.r() << (lat.h3() ? " K=" + std::to_string(lat.levels()) : "")
             << ": " << plan_status_name(plan.status);
   if (plan.ok())
-    std::cout << ", contact at t = " << fmt(plan.trajectory.contact_time) << " s, hand angle "
+    std::cout << ", contact at t = " << fmt(plan.trajectory.contact_time + a.at) << " s, hand angle "
               << fmt(rad2deg(plan.trajectory.hand_angle), 1) << " deg";
   else
     std::cout << " (" << plan.reason << ")";

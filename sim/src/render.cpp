@@ -108,19 +108,23 @@ cv::Mat render_oblique(const Lattice& lat, const GcmWorkspace& ws, const Traject
     cv::addWeighted(layer, 0.35, img, 0.65, 0, img);
   }
   const int levels = lat.levels();
-  for (int k = levels - 1; k >= 0; --k) {
-    const double a = lat.alpha_of_level(k);
-    for (int j = lat.r(); j >= -lat.r(); --j)
-      for (int i = -lat.r(); i <= lat.r(); ++i) {
-        const size_t idx = lat.index(i, j, k);
-        if (!(ws.flag[idx] & kCellFrozen)) continue;
-        const bool tgt = ws.cls[idx] == static_cast<uint8_t>(CellClass::target);
-        cv::Scalar c = tgt ? colour::target : colour::obstacle;
-        const double shade = 0.55 + 0.45 * (levels - k) / levels;  // nearer levels brighter
-        c = cv::Scalar(c[0] * shade, c[1] * shade, c[2] * shade);
-        cv::circle(img, P(lat.xh(idx), a), 2, c, -1);
-      }
-  }
+  // Obstacles first (far levels to near), then the targets on top and larger: an effective target
+  // is often a few cells inside a large obstacle cloud.
+  for (int pass = 0; pass < 2; ++pass)
+    for (int k = levels - 1; k >= 0; --k) {
+      const double a = lat.alpha_of_level(k);
+      for (int j = lat.r(); j >= -lat.r(); --j)
+        for (int i = -lat.r(); i <= lat.r(); ++i) {
+          const size_t idx = lat.index(i, j, k);
+          if (!(ws.flag[idx] & kCellFrozen)) continue;
+          const bool tgt = ws.cls[idx] == static_cast<uint8_t>(CellClass::target);
+          if (tgt != (pass == 1)) continue;
+          cv::Scalar c = tgt ? colour::target : colour::obstacle;
+          const double shade = 0.55 + 0.45 * (levels - k) / levels;  // nearer levels brighter
+          if (!tgt) c = cv::Scalar(c[0] * shade, c[1] * shade, c[2] * shade);
+          cv::circle(img, P(lat.xh(idx), a), tgt ? 4 : 2, c, -1, cv::LINE_AA);
+        }
+    }
   if (tr && !tr->points.empty()) {
     for (size_t i = 1; i < tr->points.size(); ++i)
       cv::line(img, P(tr->points[i - 1].xh, tr->points[i - 1].alpha), P(tr->points[i].xh, tr->points[i].alpha),
