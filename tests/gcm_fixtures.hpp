@@ -2,6 +2,8 @@
 // are tested separately) so the core tests need no loader.
 #pragma once
 
+#include <cmath>
+
 #include "limbwave/gcm.hpp"
 
 namespace limbwave::fixtures {
@@ -49,5 +51,39 @@ struct Fig4 {
     return o;
   }
 };
+
+/// A trajectory executed in time against the predicted objects every 0.25 ms with the true limb
+/// radius and no margins: the first hand–target instant, the number of forbidden samples before
+/// it, and the peak compound speed of eq. (17) (the kinematic validation of plans).
+struct Execution {
+  double first_target = -1;  ///< s, −1 if the hand never touched a target
+  int forbidden = 0;
+  double vmax = 0;  ///< m/s
+};
+
+inline Execution execute(const LimbModel& m, const Trajectory& tr, const std::vector<Object>& objs, double until) {
+  Execution e;
+  ExtendedObjects ext(m, objs, 9.81, {});
+  JointVec qp, qd;
+  tr.sample(0, qp, qd);
+  const double dt = 2.5e-4;
+  for (int n = 0; n * dt <= until; ++n) {  // integer steps: no drift of the sample times
+    const double t = n * dt;
+    JointVec q;
+    tr.sample(t, q, qd);
+    ext.set_time(t);
+    const Touch tc = ext.classify(forward_kinematics(m, q));
+    if (tc.cls == CellClass::obstacle) ++e.forbidden;
+    if (tc.cls == CellClass::target && e.first_target < 0) e.first_target = t;
+    if (n > 0) {
+      const LimbPose a = forward_kinematics(m, qp), b = forward_kinematics(m, q);
+      const double da = q[2] - qp[2];
+      e.vmax = std::max(e.vmax, std::sqrt((b.wrist - a.wrist).squaredNorm() + m.gamma0 * da * da) / dt);
+    }
+    if (e.first_target >= 0) break;
+    qp = q;
+  }
+  return e;
+}
 
 }  // namespace limbwave::fixtures

@@ -336,44 +336,6 @@ TEST(Gcm, EffectiveObjectsOnlyFormOnTheFront) {
   EXPECT_GT(pl.plan(q0, {still, never}, 0.0, 0.8).info.n_obstacle, 0u);
 }
 
-namespace {
-
-// Executes a trajectory in time against the predicted objects, at 0.25 ms, with the true limb
-// radius (no margins): returns the first hand–target time, forbidden-contact samples, and the
-// peak compound speed of eq. (17).
-struct Execution {
-  double first_target = -1;
-  int forbidden = 0;
-  double vmax = 0;
-};
-
-Execution execute(const LimbModel& m, const Trajectory& tr, const std::vector<Object>& objs, double until) {
-  Execution e;
-  ExtendedObjects ext(m, objs, 9.81, {});
-  JointVec qp;
-  JointVec qd;
-  tr.sample(0, qp, qd);
-  const double dt = 2.5e-4;
-  for (double t = 0; t <= until; t += dt) {
-    JointVec q;
-    tr.sample(t, q, qd);
-    ext.set_time(t);
-    const Touch tc = ext.classify(forward_kinematics(m, q));
-    if (tc.cls == CellClass::obstacle) ++e.forbidden;
-    if (tc.cls == CellClass::target && e.first_target < 0) e.first_target = t;
-    if (t > 0) {
-      const LimbPose a = forward_kinematics(m, qp), b = forward_kinematics(m, q);
-      const double da = q[2] - qp[2];
-      e.vmax = std::max(e.vmax, std::sqrt((b.wrist - a.wrist).squaredNorm() + m.gamma0 * da * da) / dt);
-    }
-    if (e.first_target >= 0) break;
-    qp = q;
-  }
-  return e;
-}
-
-}  // namespace
-
 TEST(Gcm, TrajectoriesPassKinematicValidation) {
   const LimbModel m;
   const Fig2 f2;

@@ -18,40 +18,6 @@ using namespace limbwave::fixtures;
 
 namespace {
 
-// Executes a trajectory in time against the predicted objects at 0.25 ms with the true limb radius
-// and no margin (as tests/test_gcm.cpp does): the first hand–target time, the forbidden-contact
-// samples before it, and the peak compound speed of eq. (17).
-struct Execution {
-  double first_target = -1;
-  int forbidden = 0;
-  double vmax = 0;
-};
-
-Execution execute(const LimbModel& m, const Trajectory& tr, const std::vector<Object>& objs, double until) {
-  Execution e;
-  ExtendedObjects ext(m, objs, 9.81, {});
-  JointVec qp, qd;
-  tr.sample(0, qp, qd);
-  const double dt = 2.5e-4;
-  for (int n = 0; n * dt <= until; ++n) {
-    const double t = n * dt;
-    JointVec q;
-    tr.sample(t, q, qd);
-    ext.set_time(t);
-    const Touch tc = ext.classify(forward_kinematics(m, q));
-    if (tc.cls == CellClass::obstacle) ++e.forbidden;
-    if (tc.cls == CellClass::target && e.first_target < 0) e.first_target = t;
-    if (n > 0) {
-      const LimbPose a = forward_kinematics(m, qp), b = forward_kinematics(m, q);
-      const double da = q[2] - qp[2];
-      e.vmax = std::max(e.vmax, std::sqrt((b.wrist - a.wrist).squaredNorm() + m.gamma0 * da * da) / dt);
-    }
-    if (e.first_target >= 0) break;
-    qp = q;
-  }
-  return e;
-}
-
 // One oracle cell of travel at the wrist speed bound, s.
 double cell_s(const LimbModel& m, const OracleParams& p) { return (m.upper_arm + m.forearm) / p.r / m.c; }
 
