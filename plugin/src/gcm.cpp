@@ -13,6 +13,9 @@
 #include <stdexcept>
 #include <atomic>
 #include <thread>
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#endif
 
 namespace limbwave {
 
@@ -38,8 +41,13 @@ class SpinBarrier {
       gen_.fetch_add(1, std::memory_order_acq_rel);
       return;
     }
-    for (int spins = 0; gen_.load(std::memory_order_acquire) == g; ++spins)
+    for (int spins = 0; gen_.load(std::memory_order_acquire) == g; ++spins) {
+      // pause: a spinning vCPU may share its core with the thread it waits for.
+#if defined(__x86_64__) || defined(__i386__)
+      _mm_pause();
+#endif
       if (spins > 4000) std::this_thread::yield();
+    }
   }
 
  private:
@@ -202,6 +210,47 @@ float conduction_sum(const Lattice& lat, const std::vector<uint8_t>& conducts, s
   return s;
 }
 
+// Rows to step next (row_active, rows_next): the changed masks (row_changed) ORed over j−1..j+1
+// into row_tmp for the planes klo−1..khi+1, then over k−1..k+1; clears row_tmp and row_changed.
+// kW: the number of mask words per row when known at compile time (1 for r ≤ 256), else 0.
+namespace {
+
+template <int kW>
+void dilate_rows(GcmWorkspace& ws, int ny, int nz, int jlo, int jhi, int klo, int khi, int Wrt) {
+  const int W = kW > 0 ? kW : Wrt;
+  const int k0 = std::max(0, klo - 1), k1 = std::min(nz - 1, khi + 1);
+  uint64_t* tmp = ws.row_tmp.data();
+  uint64_t* chg = ws.row_changed.data();
+  uint64_t* act = ws.row_active.data();
+  for (int k = k0; k <= k1; ++k)
+    for (int j = jlo; j <= jhi; ++j) {
+      const size_t r = static_cast<size_t>(k) * ny + j;
+      for (int w = 0; w < W; ++w) tmp[r * W + w] = chg[(r - 1) * W + w] | chg[r * W + w] | chg[(r + 1) * W + w];
+    }
+  for (int k = klo; k <= khi; ++k)
+    for (int j = jlo; j <= jhi; ++j) {
+      const size_t r = static_cast<size_t>(k) * ny + j;
+      uint64_t any = 0;
+      for (int w = 0; w < W; ++w) {
+        uint64_t m = tmp[r * W + w];
+        if (k > k0) m |= tmp[(r - ny) * W + w];
+        if (k < k1) m |= tmp[(r + ny) * W + w];
+        act[r * W + w] = m;
+        any |= m;
+      }
+      if (any) ws.rows_next.push_back(static_cast<uint32_t>(r));
+    }
+  for (int k = k0; k <= k1; ++k)
+    for (int j = jlo; j <= jhi; ++j) {
+      const size_t r = static_cast<size_t>(k) * ny + j;
+      for (int w = 0; w < W; ++w) tmp[r * W + w] = 0;
+    }
+  for (uint32_t r : ws.rows_changed)
+    for (int w = 0; w < W; ++w) chg[static_cast<size_t>(r) * W + w] = 0;
+}
+
+}  // namespace
+
 #ifdef LIMBWAVE_PROFILE
 double g_prof[8];
 uint64_t g_kernel_cycles = 0;
@@ -290,34 +339,8 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
     jhi = std::min(ny - 2, jhi + 1);
     klo = std::max(kp_lo, klo - 1);
     khi = std::min(kp_hi, khi + 1);
-    const int k0 = std::max(0, klo - 1), k1 = std::min(nz - 1, khi + 1);
-    // tmp (row_tmp) = OR over j−1, j, j+1 for the planes k0..k1; then active = OR over k−1, k, k+1.
-    for (int k = k0; k <= k1; ++k)
-      for (int j = jlo; j <= jhi; ++j) {
-        const size_t r = static_cast<size_t>(k) * ny + j;
-        for (int w = 0; w < W; ++w)
-          ws.row_tmp[r * W + w] = ws.row_changed[(r - 1) * W + w] | ws.row_changed[r * W + w] | ws.row_changed[(r + 1) * W + w];
-      }
-    for (int k = klo; k <= khi; ++k)
-      for (int j = jlo; j <= jhi; ++j) {
-        const size_t r = static_cast<size_t>(k) * ny + j;
-        bool any = false;
-        for (int w = 0; w < W; ++w) {
-          uint64_t m = ws.row_tmp[r * W + w];
-          if (k > k0) m |= ws.row_tmp[(r - ny) * W + w];
-          if (k < k1) m |= ws.row_tmp[(r + ny) * W + w];
-          ws.row_active[r * W + w] = m;
-          any |= m != 0;
-        }
-        if (any) ws.rows_next.push_back(static_cast<uint32_t>(r));
-      }
-    for (int k = k0; k <= k1; ++k)
-      for (int j = jlo; j <= jhi; ++j) {
-        const size_t r = static_cast<size_t>(k) * ny + j;
-        for (int w = 0; w < W; ++w) ws.row_tmp[r * W + w] = 0;
-      }
-    for (uint32_t r : ws.rows_changed)
-      for (int w = 0; w < W; ++w) ws.row_changed[static_cast<size_t>(r) * W + w] = 0;
+    if (W == 1) dilate_rows<1>(ws, ny, nz, jlo, jhi, klo, khi, 1);
+    else dilate_rows<0>(ws, ny, nz, jlo, jhi, klo, khi, W);
     ws.rows_changed.clear();
   };
   auto sweep_all = [&]() {
@@ -407,7 +430,7 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
           if (!m) continue;
           const size_t base = static_cast<size_t>(r) * nx + static_cast<size_t>(w) * 64 * kTile;
           const RowScan sc = step_fn(cur, nxt, ws.cs.data(), base, m, sy, sz, kp, lanes);
-          tp.cell_updates += static_cast<size_t>(__builtin_popcountll(m)) * kTile;
+          tp.cell_updates += static_cast<size_t>(sc.tiles) * kTile;
           if (sc.changed) {
             tp.any_change = true;
             mark_row(r, w, sc.changed | (sc.edge_lo >> 1) | (sc.edge_hi << 1), tp.rows_changed);
@@ -422,11 +445,14 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
             for (unsigned l = lanes[tt]; l; l &= l - 1) {
               const size_t idx = t0 + static_cast<size_t>(__builtin_ctz(l));
               const float pa = cur[idx], c = nxt[idx];
-              if (ws.b[idx] == kInf && c >= th && pa < th) {  // eq. (21), interpolated within the step
+              // b is only read for a crossing (it is far from the cache lines the kernel touched).
+              if (c >= th && pa < th && ws.b[idx] == kInf) {  // eq. (21), interpolated within the step
                 ws.b[idx] = tau_prev + h * (th - pa) / (c - pa);
                 ++tp.reached;
               }
-              if (c >= flo && c <= fhi && ws.stamp[idx] != st) {
+              // Each tile is stepped once per step, so no cell can be listed twice here; the stamp
+              // tells the carry-over below which front cells were stepped.
+              if (c >= flo && c <= fhi) {
                 ws.stamp[idx] = st;
                 tp.front.push_back(static_cast<uint32_t>(idx));
               }

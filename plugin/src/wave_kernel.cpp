@@ -17,6 +17,7 @@ RowScan step_portable(const float* __restrict u, float* __restrict un, const flo
   while (mask) {
     const int t = __builtin_ctzll(mask);
     mask &= mask - 1;
+    ++out.tiles;
     const size_t b0 = base + static_cast<size_t>(t) * kTile;
     int changed = 0, attention = 0;
     for (int n = 0; n < kTile; ++n) {
@@ -54,6 +55,7 @@ __attribute__((target("avx2"))) RowScan step_avx2(const float* u, float* un, con
   while (mask) {
     const int t = __builtin_ctzll(mask);
     mask &= mask - 1;
+    ++out.tiles;
     const float* c0 = u + base + static_cast<size_t>(t) * kTile;
     const __m256 ui = _mm256_loadu_ps(c0);
     // Left to right, exactly as the portable expression associates.

@@ -20,6 +20,7 @@ struct KernelParams {
 /// after the step and every cell that crossed u_th upwards (u_th lies inside the band).
 struct RowScan {
   uint64_t changed = 0, edge_lo = 0, edge_hi = 0, attention = 0;
+  int tiles = 0;  ///< tiles stepped (the bits of the mask)
 };
 
 /// Steps every tile whose bit is set in `mask`; tile t covers cells [base + 8t, base + 8t + 8)
