@@ -397,7 +397,7 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
   const float h = static_cast<float>(cfg.h), d0 = static_cast<float>(cfg.d0), th = static_cast<float>(cfg.u_th);
   const float flo = static_cast<float>(cfg.front_lo), fhi = static_cast<float>(cfg.front_hi);
   const float snap = static_cast<float>(cfg.snap);
-  const KernelParams kp{h, d0, wa, wd, wz, snap, flo, fhi, th};
+  KernelParams kp{h, d0, wa, wd, wz, snap, flo, fhi, th, 0.f};
   // The thread team: T threads (this one and T − 1 workers) split the rows of each step and then
   // the front's queries; every per-cell result is independent of the split, so G is bit-identical
   // for any T.
@@ -405,6 +405,7 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
   std::vector<ThreadPart>& parts = ws.parts;
   Team team(T, parts);
   const size_t ps = lat.plane_size();
+  const uint32_t ps32 = static_cast<uint32_t>(ps);
   size_t unreached = updatable;
   ws.front.clear();
   float* cur = ws.u.data();
@@ -412,7 +413,7 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
   int step = 0;
   for (step = 1; step <= in.max_steps; ++step) {
     const uint32_t st = static_cast<uint32_t>(step);
-    const float tau_prev = h * static_cast<float>(step - 1);
+    kp.tau_prev = h * static_cast<float>(step - 1);  // read by the team after the barrier
     bool any_change = false;
     ws.front_next.clear();
     // Eq. (19) on every active tile, then, per tile while it is in cache: did it change, which
@@ -420,7 +421,7 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
     const size_t nrows_step = ws.rows.size();
     auto kernel_part = [&](int t, ThreadPart& tp) {
       const size_t r0 = nrows_step * t / T, r1 = nrows_step * (t + 1) / T;
-          uint8_t lanes[64];  // attention bits per tile of one mask word
+      uint8_t lanes[64];  // front-band bits per tile of one mask word
       for (size_t ri = r0; ri < r1; ++ri) {
         const uint32_t r = ws.rows[ri];
         for (int w = 0; w < W; ++w) {
@@ -429,7 +430,10 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
           am = 0;
           if (!m) continue;
           const size_t base = static_cast<size_t>(r) * nx + static_cast<size_t>(w) * 64 * kTile;
-          const RowScan sc = step_fn(cur, nxt, ws.cs.data(), base, m, sy, sz, kp, lanes);
+#ifdef LIMBWAVE_PROFILE
+          g_prof[6] += 1;
+#endif
+          const RowScan sc = step_fn(cur, nxt, ws.cs.data(), ws.b.data(), base, m, sy, sz, kp, lanes);
           tp.cell_updates += static_cast<size_t>(sc.tiles) * kTile;
           if (sc.changed) {
             tp.any_change = true;
@@ -437,25 +441,16 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
             if ((sc.edge_lo & 1) && w > 0) mark_row(r, w - 1, 1ull << 63, tp.rows_changed);
             if ((sc.edge_hi >> 63) && w + 1 < W) mark_row(r, w + 1, 1ull, tp.rows_changed);
           }
-          // Scalar work only for the cells that crossed u_th or sit on the front (cells that do
-          // not evolve hold 0 or 1 and never qualify).
-          for (uint64_t a = sc.attention; a; a &= a - 1) {
+          // The front band's cells into the front list; the stamp tells the carry-over below
+          // which front cells were stepped (each tile is stepped once per step).
+          tp.reached += static_cast<size_t>(sc.reached);
+          for (uint64_t a = sc.front; a; a &= a - 1) {
             const int tt = __builtin_ctzll(a);
             const size_t t0 = base + static_cast<size_t>(tt) * kTile;
             for (unsigned l = lanes[tt]; l; l &= l - 1) {
               const size_t idx = t0 + static_cast<size_t>(__builtin_ctz(l));
-              const float pa = cur[idx], c = nxt[idx];
-              // b is only read for a crossing (it is far from the cache lines the kernel touched).
-              if (c >= th && pa < th && ws.b[idx] == kInf) {  // eq. (21), interpolated within the step
-                ws.b[idx] = tau_prev + h * (th - pa) / (c - pa);
-                ++tp.reached;
-              }
-              // Each tile is stepped once per step, so no cell can be listed twice here; the stamp
-              // tells the carry-over below which front cells were stepped.
-              if (c >= flo && c <= fhi) {
-                ws.stamp[idx] = st;
-                tp.front.push_back(static_cast<uint32_t>(idx));
-              }
+              ws.stamp[idx] = st;
+              tp.front.push_back(static_cast<uint32_t>(idx));
             }
           }
         }
@@ -499,13 +494,13 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
       int16_t* parm = ws.plane_arm.data() + static_cast<size_t>(t) * ps;
       for (size_t fi = f0; fi < f1; ++fi) {
         const uint32_t idx = ws.front[fi];
-        const size_t p = idx % ps;
+        const uint32_t kp = idx / ps32, p = idx - kp * ps32;  // 32-bit: the lattice has < 2^32 cells
         if (pstamp[p] != st) {  // the arm does not depend on α: one query per wrist position
           pstamp[p] = st;
-          const LimbPose lp = lat.pose(idx);
-          const int arm = ext.arm_touch(lp.elbow, lp.wrist);
+          const Vec2& wrist = lat.wrist_at(p);
+          const int arm = ext.arm_touch(lat.elbow_at(p), wrist);
           // −1: free arm, hand may touch; kHandClear: free arm and nothing within a hand's reach.
-          parm[p] = static_cast<int16_t>(arm != -1 ? arm : (ext.hand_may_touch(lp.wrist) ? -1 : kHandClear));
+          parm[p] = static_cast<int16_t>(arm != -1 ? arm : (ext.hand_may_touch(wrist) ? -1 : kHandClear));
         }
         const int16_t pa = parm[p];
         if (pa == kHandClear) continue;
@@ -513,8 +508,7 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
         if (pa != -1) {
           tc = {CellClass::obstacle, pa};
         } else {
-          const LimbPose lp = lat.pose(idx);
-          tc = ext.hand_touch(lp.wrist, lp.tip);
+          tc = ext.hand_touch(lat.wrist_at(p), lat.tip_at(p, kp));
           if (tc.cls == CellClass::free) continue;
         }
         ws.flag[idx] |= kCellFrozen;

@@ -139,10 +139,14 @@ LimbPose Lattice::pose(size_t idx) const {
   lp.forearm_angle = q0_[p] + kPi - q1_[p];
   lp.hand_angle = lp.forearm_angle + (h3() ? model_.wrist.lo + (static_cast<double>(kp) - kpad() + 0.5) * dalpha_
                                              : spec_.alpha_star);
+  lp.tip = tip_at(p, kp);
+  return lp;
+}
+
+Vec2 Lattice::tip_at(size_t p, size_t kp) const {
   const Vec2& f = fdir_[p];
   const Vec2 hd(cos_a_[kp] * f.x() - sin_a_[kp] * f.y(), sin_a_[kp] * f.x() + cos_a_[kp] * f.y());
-  lp.tip = lp.wrist + model_.hand * hd;
-  return lp;
+  return wrist_[p] + model_.hand * hd;
 }
 
 Vec3 Lattice::to_grid(const Vec2& x, double a) const {

@@ -9,17 +9,19 @@ namespace {
 
 // ---- portable: one cell at a time -------------------------------------------------------------
 template <bool kIso, bool kH3>
-RowScan step_portable(const float* __restrict u, float* __restrict un, const float* __restrict cs, size_t base,
-                      uint64_t mask, long sy, long sz, const KernelParams& p, uint8_t* lanes) {
+RowScan step_portable(const float* __restrict u, float* __restrict un, const float* __restrict cs,
+                      float* __restrict b, size_t base, uint64_t mask, long sy, long sz, const KernelParams& p,
+                      uint8_t* lanes) {
   const float h = p.h, d0 = p.d0, wa = p.wa, wd = p.wd, wz = p.wz, snap = p.snap, flo = p.front_lo,
-              fhi = p.front_hi;
+              fhi = p.front_hi, th = p.u_th, tau_prev = p.tau_prev;
+  constexpr float kInf = __builtin_inff();
   RowScan out;
   while (mask) {
     const int t = __builtin_ctzll(mask);
     mask &= mask - 1;
     ++out.tiles;
     const size_t b0 = base + static_cast<size_t>(t) * kTile;
-    int changed = 0, attention = 0;
+    int changed = 0, front = 0;
     for (int n = 0; n < kTile; ++n) {
       const size_t i = b0 + n;
       const float ui = u[i];
@@ -31,26 +33,32 @@ RowScan step_portable(const float* __restrict u, float* __restrict un, const flo
       const float c = v < snap ? 0.f : (v > 1.f - snap ? 1.f : v);
       un[i] = c;
       changed |= static_cast<int>(c != ui) << n;
-      attention |= static_cast<int>((c >= flo) & ((c < ui ? c : ui) <= fhi)) << n;
+      front |= static_cast<int>((c >= flo) & (c <= fhi)) << n;
+      if (c >= th && ui < th && b[i] == kInf) {
+        b[i] = tau_prev + h * (th - ui) / (c - ui);
+        ++out.reached;
+      }
     }
-    lanes[t] = static_cast<uint8_t>(attention);
+    lanes[t] = static_cast<uint8_t>(front);
     out.changed |= static_cast<uint64_t>(changed != 0) << t;
     out.edge_lo |= static_cast<uint64_t>(changed & 1) << t;
     out.edge_hi |= static_cast<uint64_t>((changed >> (kTile - 1)) & 1) << t;
-    out.attention |= static_cast<uint64_t>(attention != 0) << t;
+    out.front |= static_cast<uint64_t>(front != 0) << t;
   }
   return out;
 }
 
 // ---- AVX2: one tile (8 cells) per iteration, the same operations lane by lane -----------------
 template <bool kIso, bool kH3>
-__attribute__((target("avx2"))) RowScan step_avx2(const float* u, float* un, const float* cs, size_t base,
-                                                  uint64_t mask, long sy, long sz, const KernelParams& p, uint8_t* lanes) {
+__attribute__((target("avx2"))) RowScan step_avx2(const float* u, float* un, const float* cs, float* b, size_t base,
+                                                  uint64_t mask, long sy, long sz, const KernelParams& p,
+                                                  uint8_t* lanes) {
   const __m256 h = _mm256_set1_ps(p.h), d0 = _mm256_set1_ps(p.d0), wa = _mm256_set1_ps(p.wa),
                wd = _mm256_set1_ps(p.wd), wz = _mm256_set1_ps(p.wz), snap = _mm256_set1_ps(p.snap),
                snap_hi = _mm256_set1_ps(1.f - p.snap), flo = _mm256_set1_ps(p.front_lo),
                fhi = _mm256_set1_ps(p.front_hi), tenth = _mm256_set1_ps(0.1f), one = _mm256_set1_ps(1.f),
-               zero = _mm256_setzero_ps();
+               zero = _mm256_setzero_ps(), th = _mm256_set1_ps(p.u_th), tau_prev = _mm256_set1_ps(p.tau_prev),
+               inf = _mm256_set1_ps(__builtin_inff());
   RowScan out;
   while (mask) {
     const int t = __builtin_ctzll(mask);
@@ -79,13 +87,22 @@ __attribute__((target("avx2"))) RowScan step_avx2(const float* u, float* un, con
     c = _mm256_blendv_ps(c, zero, _mm256_cmp_ps(v, snap, _CMP_LT_OQ));
     _mm256_storeu_ps(un + (c0 - u), c);
     const int chg = _mm256_movemask_ps(_mm256_cmp_ps(c, ui, _CMP_NEQ_OQ));
-    const int att = _mm256_movemask_ps(
-        _mm256_and_ps(_mm256_cmp_ps(c, flo, _CMP_GE_OQ), _mm256_cmp_ps(_mm256_min_ps(c, ui), fhi, _CMP_LE_OQ)));
+    const int fr = _mm256_movemask_ps(_mm256_and_ps(_mm256_cmp_ps(c, flo, _CMP_GE_OQ), _mm256_cmp_ps(c, fhi, _CMP_LE_OQ)));
+    const __m256 cross = _mm256_and_ps(_mm256_cmp_ps(c, th, _CMP_GE_OQ), _mm256_cmp_ps(ui, th, _CMP_LT_OQ));
+    if (_mm256_movemask_ps(cross)) {  // rare: a few percent of the tiles
+      float* bt = b + (c0 - u);
+      const __m256 bo = _mm256_loadu_ps(bt);
+      const __m256 take = _mm256_and_ps(cross, _mm256_cmp_ps(bo, inf, _CMP_EQ_OQ));
+      // The portable expression's order: τ_prev + ((h·(u_th − u)) / (c − u)).
+      const __m256 bn = _mm256_add_ps(tau_prev, _mm256_div_ps(_mm256_mul_ps(h, _mm256_sub_ps(th, ui)), _mm256_sub_ps(c, ui)));
+      _mm256_storeu_ps(bt, _mm256_blendv_ps(bo, bn, take));
+      out.reached += __builtin_popcount(static_cast<unsigned>(_mm256_movemask_ps(take)));
+    }
     out.changed |= static_cast<uint64_t>(chg != 0) << t;
     out.edge_lo |= static_cast<uint64_t>(chg & 1) << t;
     out.edge_hi |= static_cast<uint64_t>((chg >> (kTile - 1)) & 1) << t;
-    out.attention |= static_cast<uint64_t>(att != 0) << t;
-    lanes[t] = static_cast<uint8_t>(att);
+    out.front |= static_cast<uint64_t>(fr != 0) << t;
+    lanes[t] = static_cast<uint8_t>(fr);
   }
   return out;
 }

@@ -12,15 +12,16 @@ inline constexpr int kTile = 8;  ///< cells per tile (rows are padded to a multi
 
 struct KernelParams {
   float h, d0, wa, wd, wz, snap, front_lo, front_hi, u_th;
+  float tau_prev;  ///< τ at the start of the step (for eq. 21)
 };
 
 /// What stepping the tiles of one 64-tile mask word did, one bit per tile: a value changed; its
-/// first / last cell changed (so the tile to the left / right must be stepped next); a cell needs
-/// attention: c ≥ front_lo and min(c, u) ≤ front_hi, which holds for every cell on the front band
-/// after the step and every cell that crossed u_th upwards (u_th lies inside the band).
+/// first / last cell changed (so the tile to the left / right must be stepped next); a cell lies on
+/// the front band after the step (front_lo ≤ c ≤ front_hi).
 struct RowScan {
-  uint64_t changed = 0, edge_lo = 0, edge_hi = 0, attention = 0;
-  int tiles = 0;  ///< tiles stepped (the bits of the mask)
+  uint64_t changed = 0, edge_lo = 0, edge_hi = 0, front = 0;
+  int tiles = 0;    ///< tiles stepped (the bits of the mask)
+  int reached = 0;  ///< cells that received their b (eq. 21) in this call
 };
 
 /// Steps every tile whose bit is set in `mask`; tile t covers cells [base + 8t, base + 8t + 8)
@@ -30,9 +31,11 @@ struct RowScan {
 ///   un  = u                                   where cs_I < 0 (q_I = 0: closed, L, or Ω)
 /// Frozen and closed cells hold u = 0 and cs_I sums the weights of the conducting neighbours, so
 /// Ω, the lattice edge, the hole and the cuts are zero-flux (Neumann) boundaries.
-/// `lanes[t]` receives the attention bits of tile t's 8 cells (only for tiles with attention).
-using StepFn = RowScan (*)(const float* u, float* un, const float* cs, size_t base, uint64_t mask, long sy, long sz,
-                           const KernelParams& p, uint8_t* lanes);
+/// A cell whose u crosses u_th upwards (u < u_th ≤ un) and has no b yet gets
+///   b = τ_prev + h·(u_th − u) / (un − u)      (eq. 21, interpolated within the step).
+/// `lanes[t]` receives the front-band bits of tile t's 8 cells (only for tiles with a front bit).
+using StepFn = RowScan (*)(const float* u, float* un, const float* cs, float* b, size_t base, uint64_t mask, long sy,
+                           long sz, const KernelParams& p, uint8_t* lanes);
 
 /// The kernel for the stencil and space; `allow_simd` false forces the portable one (tests).
 StepFn wave_step_fn(bool isotropic, bool h3, bool allow_simd = true);

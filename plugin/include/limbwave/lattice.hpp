@@ -58,6 +58,11 @@ class Lattice {
   double alpha(size_t idx) const;
   JointVec joints(size_t idx) const;
   LimbPose pose(size_t idx) const;
+  /// Parts of pose() for the wave's front queries, from the plane position p = idx % plane_size()
+  /// and the level kp = idx / plane_size(): the elbow and wrist (independent of α) and the tip.
+  const Vec2& elbow_at(size_t p) const { return elbow_[p]; }
+  const Vec2& wrist_at(size_t p) const { return wrist_[p]; }
+  Vec2 tip_at(size_t p, size_t kp) const;
 
   /// Continuous padded-grid coordinates (cell centres at integers) of a handspace point, and back.
   Vec3 to_grid(const Vec2& xh, double alpha) const;
