@@ -21,9 +21,9 @@ namespace limbwave {
 
 void ThreadPart::clear_step() {
   front.clear();
-  rows_changed.clear();
   frozen.clear();
-  any_change = false;
+  chg_lo = std::numeric_limits<long>::max();
+  chg_hi = -1;
   cell_updates = reached = n_target = n_obstacle = 0;
 }
 
@@ -146,19 +146,30 @@ GcmWorkspace::GcmWorkspace(const Lattice& lat, int threads) {
   for (ThreadPart& tp : parts) {
     tp.front.reserve(lat.count_open() / threads + 64);
     tp.frozen.reserve(lat.count_open() / threads + 64);
-    tp.rows_changed.reserve(static_cast<size_t>(lat.ny()) * lat.nz());
   }
   ntx = lat.nx() / kTile;  // rows are padded to a multiple of kTile
-  words = (ntx + 63) / 64;
-  if (words > 64) throw std::invalid_argument("lattice too wide for the wave solver (r > 16000)");
-  const size_t nrows = static_cast<size_t>(lat.ny()) * lat.nz();
-  row_active.assign(nrows * words, 0);
-  row_changed.assign(nrows * words, 0);
-  row_stamp.assign(nrows, 0);
-  row_tmp.assign(nrows * words, 0);
-  rows.reserve(nrows);
-  rows_next.reserve(nrows);
-  rows_changed.reserve(nrows);
+  if (lat.nx() % kTile != 0) throw std::logic_error("lattice rows are not padded to whole tiles");
+  if (n >= (size_t{1} << 32)) throw std::invalid_argument("lattice too large for the wave solver (2^32 cells)");
+  const size_t ntiles = n / kTile;
+  tile_words = (ntiles + 63) / 64;
+  const long dy = ntx / 64 + 1, dz = static_cast<long>(ntx) * lat.ny() / 64 + 1;
+  tile_guard = 2 * dy + dz + 4;
+  const size_t guarded = tile_words + 2 * static_cast<size_t>(tile_guard);
+  for (auto* v : {&tile_chg, &tile_elo, &tile_ehi, &tile_tmp1, &tile_tmp2}) v->assign(guarded, 0);
+  tile_active.assign(tile_words, 0);
+  tile_steppable.assign(tile_words, 0);
+  const auto& open = lat.open();
+  const int ny = lat.ny(), nz = lat.nz();
+  const int kp_lo = lat.h3() ? 1 : 0, kp_hi = lat.h3() ? nz - 2 : 0;
+  for (size_t T = 0; T < ntiles; ++T) {
+    const size_t row = T / ntx;
+    const int j = static_cast<int>(row % ny), k = static_cast<int>(row / ny);
+    if (j < 1 || j > ny - 2 || k < kp_lo || k > kp_hi) continue;  // the stencil must stay inside the box
+    bool any = false;
+    for (int l = 0; l < kTile; ++l) any |= open[T * kTile + l] != 0;
+    if (any) tile_steppable[T / 64] |= 1ull << (T % 64);
+  }
+  active_words.reserve(tile_words);
   front.reserve(lat.count_open());
   front_next.reserve(lat.count_open());
   frozen_now.reserve(lat.count_open());
@@ -167,14 +178,15 @@ GcmWorkspace::GcmWorkspace(const Lattice& lat, int threads) {
 size_t GcmWorkspace::bytes() const {
   return (u.capacity() + un.capacity() + b.capacity() + cs.capacity() + cs_open.capacity() + ufreeze.capacity()) * 4 +
          flag.capacity() + cls.capacity() + obj.capacity() * 2 + freeze_step.capacity() * 4 + stamp.capacity() * 4 +
-         plane_stamp.capacity() * 4 + plane_arm.capacity() * 2 + (row_active.capacity() + row_changed.capacity() + row_tmp.capacity()) * 8 +
-         (row_stamp.capacity() + rows.capacity() + rows_next.capacity() + rows_changed.capacity()) * 4 +
+         plane_stamp.capacity() * 4 + plane_arm.capacity() * 2 +
+         (tile_chg.capacity() + tile_elo.capacity() + tile_ehi.capacity() + tile_tmp1.capacity() + tile_tmp2.capacity() +
+          tile_active.capacity() + tile_steppable.capacity()) * 8 + active_words.capacity() * 4 +
          (front.capacity() + front_next.capacity() + frozen_now.capacity()) * 4 + parts_bytes();
 }
 
 size_t GcmWorkspace::parts_bytes() const {
   size_t b = 0;
-  for (const ThreadPart& tp : parts) b += (tp.front.capacity() + tp.frozen.capacity() + tp.rows_changed.capacity()) * 4;
+  for (const ThreadPart& tp : parts) b += (tp.front.capacity() + tp.frozen.capacity()) * 4;
   return b;
 }
 
@@ -210,43 +222,17 @@ float conduction_sum(const Lattice& lat, const std::vector<uint8_t>& conducts, s
   return s;
 }
 
-// Rows to step next (row_active, rows_next): the changed masks (row_changed) ORed over j−1..j+1
-// into row_tmp for the planes klo−1..khi+1, then over k−1..k+1; clears row_tmp and row_changed.
-// kW: the number of mask words per row when known at compile time (1 for r ≤ 256), else 0.
 namespace {
 
-template <int kW>
-void dilate_rows(GcmWorkspace& ws, int ny, int nz, int jlo, int jhi, int klo, int khi, int Wrt) {
-  const int W = kW > 0 ? kW : Wrt;
-  const int k0 = std::max(0, klo - 1), k1 = std::min(nz - 1, khi + 1);
-  uint64_t* tmp = ws.row_tmp.data();
-  uint64_t* chg = ws.row_changed.data();
-  uint64_t* act = ws.row_active.data();
-  for (int k = k0; k <= k1; ++k)
-    for (int j = jlo; j <= jhi; ++j) {
-      const size_t r = static_cast<size_t>(k) * ny + j;
-      for (int w = 0; w < W; ++w) tmp[r * W + w] = chg[(r - 1) * W + w] | chg[r * W + w] | chg[(r + 1) * W + w];
-    }
-  for (int k = klo; k <= khi; ++k)
-    for (int j = jlo; j <= jhi; ++j) {
-      const size_t r = static_cast<size_t>(k) * ny + j;
-      uint64_t any = 0;
-      for (int w = 0; w < W; ++w) {
-        uint64_t m = tmp[r * W + w];
-        if (k > k0) m |= tmp[(r - ny) * W + w];
-        if (k < k1) m |= tmp[(r + ny) * W + w];
-        act[r * W + w] = m;
-        any |= m;
-      }
-      if (any) ws.rows_next.push_back(static_cast<uint32_t>(r));
-    }
-  for (int k = k0; k <= k1; ++k)
-    for (int j = jlo; j <= jhi; ++j) {
-      const size_t r = static_cast<size_t>(k) * ny + j;
-      for (int w = 0; w < W; ++w) tmp[r * W + w] = 0;
-    }
-  for (uint32_t r : ws.rows_changed)
-    for (int w = 0; w < W; ++w) chg[static_cast<size_t>(r) * W + w] = 0;
+// Multi-word bit shifts of a flat tile bitset (guard words on both sides keep every read in
+// bounds): word q of (X << s) and of (X >> s), s > 0.
+inline uint64_t shl_word(const uint64_t* X, long q, long s) {
+  const long w = s / 64, r = s % 64;
+  return r ? (X[q - w] << r) | (X[q - w - 1] >> (64 - r)) : X[q - w];
+}
+inline uint64_t shr_word(const uint64_t* X, long q, long s) {
+  const long w = s / 64, r = s % 64;
+  return r ? (X[q + w] >> r) | (X[q + w + 1] << (64 - r)) : X[q + w];
 }
 
 }  // namespace
@@ -272,7 +258,7 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
   info.h = cfg.h;
   const auto& open = lat.open();
   const size_t n = lat.size();
-  const int nx = lat.nx(), ny = lat.ny(), nz = lat.nz(), ntx = ws.ntx, W = ws.words;
+  const int nx = lat.nx(), ny = lat.ny(), nz = lat.nz(), ntx = ws.ntx;
   const long sy = static_cast<long>(lat.stride_y()), sz = static_cast<long>(lat.stride_z());
   const bool iso = cfg.stencil == StencilKind::isotropic;
   const float wz = static_cast<float>(info.gamma_eff);
@@ -289,68 +275,71 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
   std::fill(ws.stamp.begin(), ws.stamp.end(), 0);
   std::fill(ws.plane_stamp.begin(), ws.plane_stamp.end(), 0);
   for (ThreadPart& tp : ws.parts) tp.clear_step();
-  std::fill(ws.row_active.begin(), ws.row_active.end(), 0);
-  std::fill(ws.row_changed.begin(), ws.row_changed.end(), 0);
-  std::fill(ws.row_tmp.begin(), ws.row_tmp.end(), 0);
+  for (auto* v : {&ws.tile_chg, &ws.tile_elo, &ws.tile_ehi, &ws.tile_tmp1, &ws.tile_tmp2, &ws.tile_active})
+    std::fill(v->begin(), v->end(), 0ull);
   for (size_t i = 0; i < n; ++i) ws.flag[i] = open[i] ? kCellOpen : 0;
 
   // Tile bookkeeping: a tile is stepped when it or one of its 26 neighbour tiles changed in the
-  // previous step; otherwise its update would reproduce its values exactly (all inputs equal).
-  const int kp_lo = lat.h3() ? 1 : 0, kp_hi = lat.h3() ? nz - 2 : 0;
-  // Bits of the last mask word that are real tiles.
-  const uint64_t last_word = (ntx % 64) ? ((1ull << (ntx % 64)) - 1) : ~0ull;
-  auto row_of = [&](size_t idx) { return static_cast<uint32_t>(idx / nx); };
-  // A changed cell makes its tile, and the tile beside it when it is the tile's first/last cell,
-  // steppable next time, in its row and the 8 rows around (row_changed holds that x-spread mask).
-  auto mark_row = [&](uint32_t r, int w, uint64_t spread, std::vector<uint32_t>& list) {
-    uint64_t* rc = &ws.row_changed[static_cast<size_t>(r) * W];
-    bool any = false;
-    for (int x = 0; x < W; ++x) any |= rc[x] != 0;
-    if (!any) list.push_back(r);
-    rc[w] |= spread;
-  };
+  // previous step; otherwise its update would reproduce its values exactly (all inputs equal), so
+  // stepping a tile that need not be stepped is harmless too. Rows are padded to a multiple of
+  // kTile cells, so tile T holds the cells [8T, 8T + 8) and one flat bitset over all tiles holds
+  // a tile per bit: the neighbour along x is the next bit, along j the bit ntx on, along α the
+  // bit ntx·ny on. ws.tile_chg / tile_elo / tile_ehi: tiles that changed, whose first / last cell
+  // changed (so the tile before / after must be stepped); chg_lo..chg_hi bounds their words.
+  uint64_t* const chg = ws.tile_chg.data() + ws.tile_guard;
+  uint64_t* const elo = ws.tile_elo.data() + ws.tile_guard;
+  uint64_t* const ehi = ws.tile_ehi.data() + ws.tile_guard;
+  uint64_t* const tmc = ws.tile_tmp1.data() + ws.tile_guard;
+  uint64_t* const tmy = ws.tile_tmp2.data() + ws.tile_guard;
+  uint64_t* const act = ws.tile_active.data();
+  const uint64_t* const steppable = ws.tile_steppable.data();
+  const long nw = static_cast<long>(ws.tile_words);
+  const long sy_bits = ntx, sz_bits = static_cast<long>(ntx) * ny;
+  long chg_lo = nw, chg_hi = -1;
   auto changed_at = [&](size_t idx) {
-    const size_t t = (idx % nx) / kTile, lane = (idx % nx) % kTile;
-    const int w = static_cast<int>(t / 64);
-    const uint64_t bit = 1ull << (t % 64);
-    uint64_t spread = bit;
-    if (lane == 0 && t % 64 != 0) spread |= bit >> 1;
-    if (lane == kTile - 1 && t % 64 != 63) spread |= bit << 1;
-    mark_row(row_of(idx), w, spread, ws.rows_changed);
-    if (lane == 0 && t % 64 == 0 && w > 0) mark_row(row_of(idx), w - 1, 1ull << 63, ws.rows_changed);
-    if (lane == kTile - 1 && t % 64 == 63 && w + 1 < W) mark_row(row_of(idx), w + 1, 1ull, ws.rows_changed);
+    const size_t T = idx / kTile, lane = idx % kTile;
+    const long q = static_cast<long>(T / 64);
+    const uint64_t bit = 1ull << (T % 64);
+    chg[q] |= bit;
+    if (lane == 0) elo[q] |= bit;
+    if (lane == kTile - 1) ehi[q] |= bit;
+    chg_lo = std::min(chg_lo, q);
+    chg_hi = std::max(chg_hi, q);
   };
-  // Rows to step next: the changed tile masks dilated by one row in j and one plane in k (the
-  // x-spread is already in the masks). Dense and separable over the bounding box of the changed
-  // rows, which is far cheaper than visiting 9 neighbours per changed row.
+  // Tiles to step next (act, ws.active_words): the changed tiles spread along x at their edges,
+  // then dilated by one row in j and one level in α (the 3 × 3 rows around each), restricted to
+  // tiles with an open cell. Clears the changed sets and the scratch.
   auto spread_changes = [&]() {
-    ws.rows_next.clear();
-    if (ws.rows_changed.empty()) return;
-    int jlo = ny, jhi = -1, klo = nz, khi = -1;
-    for (uint32_t r : ws.rows_changed) {
-      const int jp = static_cast<int>(r % ny), kp = static_cast<int>(r / ny);
-      jlo = std::min(jlo, jp);
-      jhi = std::max(jhi, jp);
-      klo = std::min(klo, kp);
-      khi = std::max(khi, kp);
-      ws.row_changed[static_cast<size_t>(r) * W + W - 1] &= last_word;
+    ws.active_words.clear();
+    if (chg_hi < 0) return;
+    const long dy = sy_bits / 64 + 1, dz = lat.h3() ? sz_bits / 64 + 1 : 0;
+    const long clo = chg_lo - 1, chi = chg_hi + 1;
+    for (long q = clo; q <= chi; ++q)
+      tmc[q] = chg[q] | (elo[q] >> 1) | (elo[q + 1] << 63) | (ehi[q] << 1) | (ehi[q - 1] >> 63);
+    const long ylo = clo - dy, yhi = chi + dy;
+    for (long q = ylo; q <= yhi; ++q) tmy[q] = tmc[q] | shl_word(tmc, q, sy_bits) | shr_word(tmc, q, sy_bits);
+    const long alo = std::max(0L, ylo - dz), ahi = std::min(nw - 1, yhi + dz);
+    for (long q = alo; q <= ahi; ++q) {
+      uint64_t m = tmy[q];
+      if (dz) m |= shl_word(tmy, q, sz_bits) | shr_word(tmy, q, sz_bits);
+      m &= steppable[q];
+      act[q] = m;
+      if (m) ws.active_words.push_back(static_cast<uint32_t>(q));
     }
-    jlo = std::max(1, jlo - 1);
-    jhi = std::min(ny - 2, jhi + 1);
-    klo = std::max(kp_lo, klo - 1);
-    khi = std::min(kp_hi, khi + 1);
-    if (W == 1) dilate_rows<1>(ws, ny, nz, jlo, jhi, klo, khi, 1);
-    else dilate_rows<0>(ws, ny, nz, jlo, jhi, klo, khi, W);
-    ws.rows_changed.clear();
+    std::fill(tmc + clo, tmc + chi + 1, 0ull);
+    std::fill(tmy + ylo, tmy + yhi + 1, 0ull);
+    std::fill(chg + chg_lo, chg + chg_hi + 1, 0ull);
+    std::fill(elo + chg_lo, elo + chg_hi + 1, 0ull);
+    std::fill(ehi + chg_lo, ehi + chg_hi + 1, 0ull);
+    chg_lo = nw;
+    chg_hi = -1;
   };
   auto sweep_all = [&]() {
-    ws.rows.clear();
-    for (int k = kp_lo; k <= kp_hi; ++k)
-      for (int j = 1; j <= ny - 2; ++j) {
-        const uint32_t rr = static_cast<uint32_t>(k) * ny + j;
-        ws.rows.push_back(rr);
-        for (int w = 0; w < W; ++w) ws.row_active[static_cast<size_t>(rr) * W + w] = w + 1 < W ? ~0ull : last_word;
-      }
+    ws.active_words.clear();
+    for (long q = 0; q < nw; ++q) {
+      act[q] = steppable[q];
+      if (act[q]) ws.active_words.push_back(static_cast<uint32_t>(q));
+    }
   };
 
   // The start spheroid L: radius R0 cells in x, R0·√γ levels in α (the ellipsoid of eq. 17).
@@ -389,7 +378,6 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
   std::copy(ws.u.begin(), ws.u.end(), ws.un.begin());
   PROF(0);
   spread_changes();
-  std::swap(ws.rows, ws.rows_next);
   if (opt.full_sweep) sweep_all();
 
   const StepFn step_fn = wave_step_fn(iso, lat.h3(), opt.simd);
@@ -418,40 +406,38 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
     ws.front_next.clear();
     // Eq. (19) on every active tile, then, per tile while it is in cache: did it change, which
     // cells crossed u_th (eq. 21) and which lie on the front.
-    const size_t nrows_step = ws.rows.size();
+    const size_t nwords_step = ws.active_words.size();
     auto kernel_part = [&](int t, ThreadPart& tp) {
-      const size_t r0 = nrows_step * t / T, r1 = nrows_step * (t + 1) / T;
+      const size_t w0 = nwords_step * t / T, w1 = nwords_step * (t + 1) / T;
       uint8_t lanes[64];  // front-band bits per tile of one mask word
-      for (size_t ri = r0; ri < r1; ++ri) {
-        const uint32_t r = ws.rows[ri];
-        for (int w = 0; w < W; ++w) {
-          uint64_t& am = ws.row_active[static_cast<size_t>(r) * W + w];
-          const uint64_t m = am;
-          am = 0;
-          if (!m) continue;
-          const size_t base = static_cast<size_t>(r) * nx + static_cast<size_t>(w) * 64 * kTile;
+      for (size_t wi = w0; wi < w1; ++wi) {
+        const uint32_t q = ws.active_words[wi];
+        const uint64_t m = act[q];
+        act[q] = 0;
+        const size_t base = static_cast<size_t>(q) * 64 * kTile;
 #ifdef LIMBWAVE_PROFILE
-          g_prof[6] += 1;
+        g_prof[6] += 1;
 #endif
-          const RowScan sc = step_fn(cur, nxt, ws.cs.data(), ws.b.data(), base, m, sy, sz, kp, lanes);
-          tp.cell_updates += static_cast<size_t>(sc.tiles) * kTile;
-          if (sc.changed) {
-            tp.any_change = true;
-            mark_row(r, w, sc.changed | (sc.edge_lo >> 1) | (sc.edge_hi << 1), tp.rows_changed);
-            if ((sc.edge_lo & 1) && w > 0) mark_row(r, w - 1, 1ull << 63, tp.rows_changed);
-            if ((sc.edge_hi >> 63) && w + 1 < W) mark_row(r, w + 1, 1ull, tp.rows_changed);
-          }
-          // The front band's cells into the front list; the stamp tells the carry-over below
-          // which front cells were stepped (each tile is stepped once per step).
-          tp.reached += static_cast<size_t>(sc.reached);
-          for (uint64_t a = sc.front; a; a &= a - 1) {
-            const int tt = __builtin_ctzll(a);
-            const size_t t0 = base + static_cast<size_t>(tt) * kTile;
-            for (unsigned l = lanes[tt]; l; l &= l - 1) {
-              const size_t idx = t0 + static_cast<size_t>(__builtin_ctz(l));
-              ws.stamp[idx] = st;
-              tp.front.push_back(static_cast<uint32_t>(idx));
-            }
+        const RowScan sc = step_fn(cur, nxt, ws.cs.data(), ws.b.data(), base, m, sy, sz, kp, lanes);
+        tp.cell_updates += static_cast<size_t>(sc.tiles) * kTile;
+        // Each word belongs to one thread: plain stores (the sets are zero before the kernel).
+        if (sc.changed) {
+          chg[q] = sc.changed;
+          elo[q] = sc.edge_lo;
+          ehi[q] = sc.edge_hi;
+          tp.chg_lo = std::min(tp.chg_lo, static_cast<long>(q));
+          tp.chg_hi = std::max(tp.chg_hi, static_cast<long>(q));
+        }
+        // The front band's cells into the front list; the stamp tells the carry-over below
+        // which front cells were stepped (each tile is stepped once per step).
+        tp.reached += static_cast<size_t>(sc.reached);
+        for (uint64_t a = sc.front; a; a &= a - 1) {
+          const int tt = __builtin_ctzll(a);
+          const size_t t0 = base + static_cast<size_t>(tt) * kTile;
+          for (unsigned l = lanes[tt]; l; l &= l - 1) {
+            const size_t idx = t0 + static_cast<size_t>(__builtin_ctz(l));
+            ws.stamp[idx] = st;
+            tp.front.push_back(static_cast<uint32_t>(idx));
           }
         }
       }
@@ -459,11 +445,12 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
     team.run(kernel_part);
     ws.front_next.clear();
     for (ThreadPart& tp : parts) {
-      any_change |= tp.any_change;
+      any_change |= tp.chg_hi >= 0;
+      chg_lo = std::min(chg_lo, tp.chg_lo);
+      chg_hi = std::max(chg_hi, tp.chg_hi);
       info.cell_updates += tp.cell_updates;
       unreached -= tp.reached;
       ws.front_next.insert(ws.front_next.end(), tp.front.begin(), tp.front.end());
-      ws.rows_changed.insert(ws.rows_changed.end(), tp.rows_changed.begin(), tp.rows_changed.end());
       tp.clear_step();
     }
     PROF(1);
@@ -559,7 +546,6 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
     }
     PROF(4);
     spread_changes();
-    std::swap(ws.rows, ws.rows_next);
     if (opt.full_sweep) sweep_all();
     PROF(5);
     info.steps = step;

@@ -25,8 +25,8 @@ enum : uint8_t { kCellOpen = 1, kCellFrozen = 2, kCellSource = 4 };
 
 /// What one thread of the solver collects during a step (merged by the calling thread).
 struct ThreadPart {
-  std::vector<uint32_t> front, rows_changed, frozen;
-  bool any_change = false;
+  std::vector<uint32_t> front, frozen;
+  long chg_lo = 0, chg_hi = -1;  ///< range of tile-mask words with a changed tile (empty: hi < 0)
   size_t cell_updates = 0, reached = 0, n_target = 0, n_obstacle = 0;
   void clear_step();
 };
@@ -53,13 +53,16 @@ struct GcmWorkspace {
   std::vector<uint32_t> plane_stamp;   ///< per thread × plane cell (ny × nx): step of the cached arm query
   std::vector<int16_t> plane_arm;      ///< cached arm touch: object, −1 (hand may touch) or −3 (nothing near)
   std::vector<ThreadPart> parts;       ///< per thread
-  // Tiles: 8 cells along x (one AVX2 register); each (j, k) row keeps `words` 64-bit masks of
-  // its tiles.
-  int ntx = 0, words = 1;
-  std::vector<uint64_t> row_active, row_changed;  ///< (nz × ny × words) tile masks
-  std::vector<uint32_t> row_stamp;
-  std::vector<uint64_t> row_tmp;  ///< scratch of the row dilation (nz × ny × words), kept zero
-  std::vector<uint32_t> rows, rows_next, rows_changed;  ///< row lists
+  // Tiles: 8 cells along x (one AVX2 register); rows are padded to a multiple of 8 cells, so
+  // tile T holds cells [8T, 8T + 8) and flat bitsets hold one bit per tile (64 per word).
+  int ntx = 0;                  ///< tiles per row
+  size_t tile_words = 0;        ///< words of a tile bitset
+  long tile_guard = 0;          ///< zero words before and after the guarded bitsets (shifts stay in bounds)
+  std::vector<uint64_t> tile_chg, tile_elo, tile_ehi;   ///< guarded: changed tiles, changed first / last cell
+  std::vector<uint64_t> tile_tmp1, tile_tmp2;           ///< guarded scratch of the dilation, kept zero
+  std::vector<uint64_t> tile_active;                    ///< tiles to step in this step
+  std::vector<uint64_t> tile_steppable;                 ///< tiles with an open cell, off the padding rows
+  std::vector<uint32_t> active_words;                   ///< words of tile_active that are not zero
   std::vector<uint32_t> front, front_next;    ///< cells on the front (u ∈ [0.4, 0.7], not frozen)
   std::vector<uint32_t> frozen_now;           ///< cells frozen in the current step
   size_t bytes() const;
