@@ -32,8 +32,10 @@ install(TARGETS limbwave_scenario_json EXPORT limbwaveTargets ARCHIVE DESTINATIO
 install(DIRECTORY include/limbwave DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 # The wave kernel: -O3 and -fno-trapping-math let the portable loop vectorise its selects; neither
-# changes a computed value (tests/test_gcm.cpp checks bit-identity of both kernels).
-set_source_files_properties(src/wave_kernel.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-trapping-math")
+# changes a computed value. -ffp-contract=off: with a target that has FMA (an AVX-512 kernel was
+# tried) GCC fuses the intrinsics' multiply and add, which rounds once where the reference rounds
+# twice (tests/test_gcm.cpp checks that every kernel gives the reference's bits).
+set_source_files_properties(src/wave_kernel.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-trapping-math;-ffp-contract=off")
 
 # ---- controller plugins: shared libraries named limbwave-<name>.so in <build>/plugins ----
 function(limbwave_controller name)

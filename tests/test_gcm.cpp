@@ -174,14 +174,19 @@ void expect_same_as_reference(const Case& c) {
   in.horizon = c.horizon;
   const GcmInfo info = build_gcm(lat, cfg, cal, in, e1, ws);
   const Reference ref = reference_gcm(lat, cfg, cal, p0.wrist, c.q0[2], e2, c.horizon);
-  // The portable kernel (no AVX2) must agree bit for bit too.
-  GcmOptions portable;
-  portable.simd = false;
-  GcmWorkspace ws2(lat);
-  ExtendedObjects e3(m, c.objects, 9.81, eo);
-  const GcmInfo info2 = build_gcm(lat, cfg, cal, in, e3, ws2, portable);
-  EXPECT_EQ(info2.steps, info.steps) << c.name;
-  EXPECT_EQ(std::memcmp(ws.b.data(), ws2.b.data(), ws.b.size() * sizeof(float)), 0) << c.name << ": AVX2 vs portable";
+  // Every kernel this CPU runs (AVX2, portable) must agree bit for bit with the best one.
+  for (WaveKernel k : {WaveKernel::avx2, WaveKernel::portable}) {
+    if (!wave_kernel_available(k) || k == wave_kernel_chosen(WaveKernel::best)) continue;
+    GcmOptions o;
+    o.kernel = k;
+    GcmWorkspace ws2(lat);
+    ExtendedObjects e3(m, c.objects, 9.81, eo);
+    const GcmInfo info2 = build_gcm(lat, cfg, cal, in, e3, ws2, o);
+    EXPECT_EQ(info2.steps, info.steps) << c.name << ", " << wave_kernel_name(k);
+    EXPECT_EQ(std::memcmp(ws.b.data(), ws2.b.data(), ws.b.size() * sizeof(float)), 0)
+        << c.name << ": " << wave_kernel_name(wave_kernel_chosen(WaveKernel::best)) << " vs " << wave_kernel_name(k);
+    EXPECT_EQ(ws.cls, ws2.cls) << c.name << ", " << wave_kernel_name(k);
+  }
   ASSERT_EQ(info.steps, ref.steps) << c.name;
   size_t bad_b = 0, bad_cls = 0;
   for (size_t i = 0; i < lat.size(); ++i) {

@@ -380,7 +380,7 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
   spread_changes();
   if (opt.full_sweep) sweep_all();
 
-  const StepFn step_fn = wave_step_fn(iso, lat.h3(), opt.simd);
+  const StepFn step_fn = wave_step_fn(iso, lat.h3(), opt.kernel);
   const float wa = iso ? 2.f / 3.f : 1.f, wd = iso ? 1.f / 6.f : 0.f;
   const float h = static_cast<float>(cfg.h), d0 = static_cast<float>(cfg.d0), th = static_cast<float>(cfg.u_th);
   const float flo = static_cast<float>(cfg.front_lo), fhi = static_cast<float>(cfg.front_hi);

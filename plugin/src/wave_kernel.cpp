@@ -2,6 +2,9 @@
 
 #include <immintrin.h>
 
+#include <stdexcept>
+#include <string>
+
 #include "limbwave/wave.hpp"
 
 namespace limbwave {
@@ -109,13 +112,41 @@ __attribute__((target("avx2"))) RowScan step_avx2(const float* u, float* un, con
 
 }  // namespace
 
-StepFn wave_step_fn(bool isotropic, bool h3, bool allow_simd) {
-  if (allow_simd && __builtin_cpu_supports("avx2")) {
-    if (isotropic) return h3 ? step_avx2<true, true> : step_avx2<true, false>;
-    return h3 ? step_avx2<false, true> : step_avx2<false, false>;
+bool wave_kernel_available(WaveKernel k) {
+  switch (k) {
+    case WaveKernel::best:
+    case WaveKernel::portable: return true;
+    case WaveKernel::avx2: return __builtin_cpu_supports("avx2");
   }
-  if (isotropic) return h3 ? step_portable<true, true> : step_portable<true, false>;
-  return h3 ? step_portable<false, true> : step_portable<false, false>;
+  return false;
+}
+
+WaveKernel wave_kernel_chosen(WaveKernel k) {
+  if (k == WaveKernel::best)
+    return wave_kernel_available(WaveKernel::avx2) ? WaveKernel::avx2 : WaveKernel::portable;
+  if (!wave_kernel_available(k))
+    throw std::invalid_argument(std::string("this CPU cannot run the ") + wave_kernel_name(k) + " wave kernel");
+  return k;
+}
+
+const char* wave_kernel_name(WaveKernel k) {
+  switch (k) {
+    case WaveKernel::best: return "best";
+    case WaveKernel::avx2: return "avx2";
+    case WaveKernel::portable: return "portable";
+  }
+  return "?";
+}
+
+StepFn wave_step_fn(bool isotropic, bool h3, WaveKernel kernel) {
+  switch (wave_kernel_chosen(kernel)) {
+    case WaveKernel::avx2:
+      if (isotropic) return h3 ? step_avx2<true, true> : step_avx2<true, false>;
+      return h3 ? step_avx2<false, true> : step_avx2<false, false>;
+    default:
+      if (isotropic) return h3 ? step_portable<true, true> : step_portable<true, false>;
+      return h3 ? step_portable<false, true> : step_portable<false, false>;
+  }
 }
 
 }  // namespace limbwave

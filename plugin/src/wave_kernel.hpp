@@ -6,6 +6,8 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "limbwave/gcm.hpp"
+
 namespace limbwave {
 
 inline constexpr int kTile = 8;  ///< cells per tile (rows are padded to a multiple of it)
@@ -37,7 +39,7 @@ struct RowScan {
 using StepFn = RowScan (*)(const float* u, float* un, const float* cs, float* b, size_t base, uint64_t mask, long sy,
                            long sz, const KernelParams& p, uint8_t* lanes);
 
-/// The kernel for the stencil and space; `allow_simd` false forces the portable one (tests).
-StepFn wave_step_fn(bool isotropic, bool h3, bool allow_simd = true);
+/// The kernel for the stencil and space (WaveKernel in gcm.hpp: best = the widest the CPU has).
+StepFn wave_step_fn(bool isotropic, bool h3, WaveKernel kernel);
 
 }  // namespace limbwave

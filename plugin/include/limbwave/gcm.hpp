@@ -69,10 +69,21 @@ struct GcmWorkspace {
   size_t parts_bytes() const;
 };
 
+/// The wave kernel's instruction set: every kernel computes the same bits (the same IEEE
+/// operations per cell in the same order); `best` is the widest the CPU runs. (An AVX-512 kernel
+/// doing two tiles per iteration was 25–30% slower than AVX2 on this project's machine, see
+/// benchmarks/README.md, so there is none.)
+enum class WaveKernel { best, avx2, portable };
+const char* wave_kernel_name(WaveKernel k);
+bool wave_kernel_available(WaveKernel k);
+/// The kernel `k` resolves to on this CPU (best → avx2 or portable); throws
+/// std::invalid_argument for a kernel this CPU cannot run.
+WaveKernel wave_kernel_chosen(WaveKernel k);
+
 /// How build_gcm runs (results never depend on these).
 struct GcmOptions {
   bool full_sweep = false;  ///< step every tile every step (the banded solver's own cross-check)
-  bool simd = true;         ///< use the AVX2 kernel when the CPU has it (false: the portable one)
+  WaveKernel kernel = WaveKernel::best;  ///< the wave kernel (tests compare them all)
   int threads = 1;          ///< threads of the build (at most the workspace's); G is the same for any
   /// Called after every step with the step, its mental and real time, the current u (flat, like
   /// every workspace array) and the extended objects posed at that time (pictures, analysis).
