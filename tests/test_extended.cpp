@@ -1342,3 +1342,62 @@ TEST(ExtendedPresence, ObstaclesAreNeverLost) {
   const Vec2 c = predict(rock, t + 0.05, kG).position;
   EXPECT_EQ(ext.hand_touch(c - Vec2(0.06, 0), c + Vec2(0.06, 0)).cls, CellClass::obstacle);
 }
+
+TEST(ExtendedClearUntil, NothingComesNearBeforeThePromisedTime) {
+  // clear_until() lets the wave skip front cells whose arm and hand are clear for certain. The
+  // independent check is the queries themselves: at every later time before the promise, on the
+  // lattice's own wrist positions, arm_touch() must be −1 and hand_may_touch() false. Objects: a
+  // thrown ball, a spinning kinematic bar, a box on a waypoint path and a fixed capsule; with and
+  // without a speed allowance and a ground plane. The promise must also be useful (not always now).
+  const LimbModel m;
+  LatticeSpec spec;
+  spec.space = Space::H2;
+  spec.r = 40;
+  const Lattice lat(m, spec);
+  Object ball = moving(MotionType::dynamic, Vec2(0.1, 0.7), Vec2(1.5, 0.5));
+  ball.role = Role::target;
+  Object bar = moving(MotionType::kinematic, Vec2(-0.3, 0.2), Vec2(0.8, 0.0), 0.3, 4.0);
+  bar.shape = box(0.02, 0.3);
+  Object path = fixed_object(Role::obstacle, box(0.05, 0.05), Vec2(0, 0));
+  path.motion.type = MotionType::kinematic;
+  path.motion.waypoints = {{0.0, Vec2(0.5, -0.3), 0.0}, {0.2, Vec2(0.2, -0.2), 1.0}, {0.5, Vec2(0.4, 0.1), 0.0}};
+  const Object cap = fixed_object(Role::obstacle, capsule(0.02, 0.2), Vec2(-0.2, -0.4), 0.7);
+  std::mt19937_64 rng(11);
+  size_t promised = 0, checked = 0, cases = 0;
+  for (const double slack : {0.0, 0.02})
+    for (const double ground : {-std::numeric_limits<double>::infinity(), -0.35}) {
+      ExtendedOptions opt;
+      opt.time_slack = slack;
+      opt.ground_z = ground;
+      opt.obstacle_margin = 0.01;
+      opt.target_margin = 0.005;
+      ExtendedObjects ext(m, {ball, bar, path, cap}, kG, opt), probe(m, {ball, bar, path, cap}, kG, opt);
+      std::uniform_real_distribution<double> T(0.0, 0.45), F(0.0, 1.0);
+      for (int n = 0; n < 40; ++n) {
+        const double t = T(rng);
+        ext.set_time(t);
+        for (size_t idx = 0; idx < lat.plane_size(); idx += 7) {
+          if (!lat.open()[idx]) continue;
+          const Vec2& e = lat.elbow_at(idx);
+          const Vec2& w = lat.wrist_at(idx);
+          const Aabb2 armbox{Vec2(0, 0).cwiseMin(e).cwiseMin(w), Vec2(0, 0).cwiseMax(e).cwiseMax(w)};
+          const double until = ext.clear_until(armbox);
+          ++cases;
+          ASSERT_GE(until, t);
+          EXPECT_LE(until, t + ExtendedObjects::kClearAhead + 1e-12);
+          if (until <= t) continue;
+          ++promised;
+          for (double f : {0.0, F(rng), F(rng), 0.999}) {
+            probe.set_time(t + f * (until - t));
+            ++checked;
+            ASSERT_EQ(probe.arm_touch(e, w), -1) << "t " << t << " until " << until << " f " << f;
+            ASSERT_FALSE(probe.hand_may_touch(w)) << "t " << t << " until " << until << " f " << f;
+          }
+        }
+      }
+    }
+  // Four objects around the limb, two of them fast (the ball up to ≈ 6 m/s), leave few arms far
+  // from all of them: ≈ 3.4% of the cases here get a promise.
+  EXPECT_GT(promised, cases / 100) << "the bound should clear the arms far from every object";
+  EXPECT_GT(checked, 1000u);
+}

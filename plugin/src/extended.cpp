@@ -75,7 +75,8 @@ std::shared_ptr<fcl::CollisionGeometryd> make_geometry(const Shape& s) {
 
 struct ExtendedObjects::Posed {
   bool present = false;
-  double slack = 0;  // speed × time_slack, m
+  double slack = 0;   // speed × time_slack, m
+  double vbound = 0;  // bound on the speed of every point of the object over [t, t + kClearAhead], m/s
   PlacedShape shape;
   Aabb2 cull;  // shape bounds inflated by the largest limb radius used against it
   std::shared_ptr<fcl::CollisionGeometryd> geom;
@@ -96,6 +97,24 @@ ExtendedObjects::ExtendedObjects(const LimbModel& model, std::vector<Object> obj
     posed_[i].geom = make_geometry(objects_[i].shape);
     // Only targets are lost (Object::lost_below); an obstacle stays an obstacle wherever it falls.
     lost_[i] = objects_[i].role == Role::target ? lost_time(objects_[i], g_) : std::numeric_limits<double>::infinity();
+  }
+  // Speed bounds of kinematic paths (|v| + |ω|·r of the fastest waypoint leg); ballistic bodies get
+  // theirs in set_time (their speed grows with time); fixed ones do not move.
+  vconst_.assign(objects_.size(), 0.0);
+  for (size_t i = 0; i < objects_.size(); ++i) {
+    const Motion& m = objects_[i].motion;
+    const double R = objects_[i].shape.bounding_radius();
+    if (m.type != MotionType::kinematic) continue;
+    if (m.waypoints.empty()) {
+      vconst_[i] = m.velocity.norm() + std::abs(m.angular_velocity) * R;
+      continue;
+    }
+    for (size_t k = 1; k < m.waypoints.size(); ++k) {
+      const double dt = m.waypoints[k].t - m.waypoints[k - 1].t;
+      const double d = (m.waypoints[k].position - m.waypoints[k - 1].position).norm() +
+                       std::abs(m.waypoints[k].angle - m.waypoints[k - 1].angle) * R;
+      vconst_[i] = std::max(vconst_[i], dt > 0 ? d / dt : (d > 0 ? std::numeric_limits<double>::infinity() : 0.0));
+    }
   }
   fcl_limb_ = std::make_unique<FclLimb>();
   const double len[3] = {model_.upper_arm, model_.forearm, model_.hand};
@@ -128,7 +147,31 @@ void ExtendedObjects::set_time(double t) {
     p.slack = opt_.time_slack * (st.velocity.norm() + std::abs(st.angular_velocity) * objects_[i].shape.bounding_radius());
     p.cull = p.shape.box.inflated(pad + p.slack);
     p.tf = pose3(st.position, st.angle);
+    p.vbound = objects_[i].motion.type == MotionType::dynamic
+                   ? objects_[i].motion.velocity.norm() + std::abs(g_) * (std::max(t, 0.0) + kClearAhead)
+                   : vconst_[i];
   }
+}
+
+double ExtendedObjects::clear_until(const Aabb2& arm_box) const {
+  // Every point of object i moves at most vb·Δ in Δ ≤ kClearAhead, so its bounds at t + Δ lie
+  // within its bounds now inflated by vb·Δ, and its speed allowance is at most time_slack·vb. With
+  // the box-to-box distance d now, the condition of hand_may_touch() and the bounds cull of
+  // arm_touch() both fail while d − vb·Δ > pad + time_slack·vb (pad: the hand's reach plus the
+  // largest inflated radius, which also covers the upper arm and forearm).
+  constexpr double kEps = 1e-9;  // m: keeps the bound strict under rounding
+  const double pad = model_.hand + model_.radius + std::max(opt_.obstacle_margin, opt_.target_margin) + kEps;
+  if (opt_.ground_z > -std::numeric_limits<double>::infinity() && arm_box.lo.y() - pad <= opt_.ground_z) return t_;
+  double ahead = kClearAhead;
+  for (size_t i = 0; i < posed_.size(); ++i) {
+    const Posed& p = posed_[i];
+    if (!p.present) continue;
+    const Vec2 gap = (p.shape.box.lo - arm_box.hi).cwiseMax(arm_box.lo - p.shape.box.hi).cwiseMax(Vec2::Zero());
+    const double room = gap.norm() - pad - opt_.time_slack * p.vbound;
+    if (room <= 0) return t_;
+    if (p.vbound > 0) ahead = std::min(ahead, room / p.vbound);
+  }
+  return t_ + ahead;
 }
 
 bool ExtendedObjects::present(int i) const { return posed_[i].present; }

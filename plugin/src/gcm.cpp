@@ -142,6 +142,7 @@ GcmWorkspace::GcmWorkspace(const Lattice& lat, int threads) {
   threads = std::max(1, threads);
   plane_stamp.assign(lat.plane_size() * threads, 0);
   plane_arm.assign(lat.plane_size() * threads, -1);
+  plane_clear.assign(lat.plane_size() * threads, -kInf);
   parts.resize(threads);
   for (ThreadPart& tp : parts) {
     tp.front.reserve(lat.count_open() / threads + 64);
@@ -178,7 +179,7 @@ GcmWorkspace::GcmWorkspace(const Lattice& lat, int threads) {
 size_t GcmWorkspace::bytes() const {
   return (u.capacity() + un.capacity() + b.capacity() + cs.capacity() + cs_open.capacity() + ufreeze.capacity()) * 4 +
          flag.capacity() + cls.capacity() + obj.capacity() * 2 + freeze_step.capacity() * 4 + stamp.capacity() * 4 +
-         plane_stamp.capacity() * 4 + plane_arm.capacity() * 2 +
+         plane_stamp.capacity() * 4 + plane_arm.capacity() * 2 + plane_clear.capacity() * 8 +
          (tile_chg.capacity() + tile_elo.capacity() + tile_ehi.capacity() + tile_tmp1.capacity() + tile_tmp2.capacity() +
           tile_active.capacity() + tile_steppable.capacity()) * 8 + active_words.capacity() * 4 +
          (front.capacity() + front_next.capacity() + frozen_now.capacity()) * 4 + parts_bytes();
@@ -274,6 +275,7 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
   std::fill(ws.freeze_step.begin(), ws.freeze_step.end(), -1);
   std::fill(ws.stamp.begin(), ws.stamp.end(), 0);
   std::fill(ws.plane_stamp.begin(), ws.plane_stamp.end(), 0);
+  std::fill(ws.plane_clear.begin(), ws.plane_clear.end(), -static_cast<double>(kInf));
   for (ThreadPart& tp : ws.parts) tp.clear_step();
   for (auto* v : {&ws.tile_chg, &ws.tile_elo, &ws.tile_ehi, &ws.tile_tmp1, &ws.tile_tmp2, &ws.tile_active})
     std::fill(v->begin(), v->end(), 0ull);
@@ -479,15 +481,28 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
     auto query_range = [&](size_t f0, size_t f1, int t, ThreadPart& tp) {
       uint32_t* pstamp = ws.plane_stamp.data() + static_cast<size_t>(t) * ps;
       int16_t* parm = ws.plane_arm.data() + static_cast<size_t>(t) * ps;
+      // Per wrist position: a real time before which the arm and the hand of any angle are clear
+      // of every object for certain (ExtendedObjects::clear_until); skipping those cells gives
+      // exactly what querying them would (tests/test_extended.cpp checks the bound).
+      double* pclear = ws.plane_clear.data() + static_cast<size_t>(t) * ps;
       for (size_t fi = f0; fi < f1; ++fi) {
         const uint32_t idx = ws.front[fi];
         const uint32_t kp = idx / ps32, p = idx - kp * ps32;  // 32-bit: the lattice has < 2^32 cells
+        if (treal < pclear[p]) continue;  // arm and hand clear of everything for a while yet
         if (pstamp[p] != st) {  // the arm does not depend on α: one query per wrist position
           pstamp[p] = st;
+#ifdef LIMBWAVE_PROFILE
+          g_prof[7] += 1;
+#endif
           const Vec2& wrist = lat.wrist_at(p);
           const int arm = ext.arm_touch(lat.elbow_at(p), wrist);
           // −1: free arm, hand may touch; kHandClear: free arm and nothing within a hand's reach.
           parm[p] = static_cast<int16_t>(arm != -1 ? arm : (ext.hand_may_touch(wrist) ? -1 : kHandClear));
+          if (parm[p] == kHandClear) {
+            const Vec2& e = lat.elbow_at(p);
+            const Aabb2 box{Vec2(0, 0).cwiseMin(e).cwiseMin(wrist), Vec2(0, 0).cwiseMax(e).cwiseMax(wrist)};
+            pclear[p] = ext.clear_until(box);
+          }
         }
         const int16_t pa = parm[p];
         if (pa == kHandClear) continue;

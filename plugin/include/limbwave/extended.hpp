@@ -76,6 +76,13 @@ class ExtendedObjects {
   /// False when no present object (nor the ground) can touch a hand of any angle at this wrist:
   /// every object is farther than hand length + its bounding radius + the inflated limb radius.
   bool hand_may_touch(const Vec2& wrist) const;
+  /// How long the arm and hand stay clear, for the wave's front queries: a time until which a limb
+  /// whose shoulder, elbow and wrist lie in `arm_box` has arm_touch() = −1 and hand_may_touch()
+  /// = false for certain (from the objects' speed bounds, at most kClearAhead ahead); time() when
+  /// that cannot be promised now.
+  double clear_until(const Aabb2& arm_box) const;
+  static constexpr double kClearAhead = 0.05;  ///< s
+
   /// Every (object, segment) pair in contact, in object then segment order (tests, pictures).
   std::vector<SegmentTouch> touches(const LimbPose& p) const;
   /// Smallest distance between the limb surface and any present obstacle (and, for the upper arm
@@ -94,6 +101,7 @@ class ExtendedObjects {
   LimbModel model_;
   std::vector<Object> objects_;
   std::vector<double> lost_;
+  std::vector<double> vconst_;  // speed bounds of fixed and kinematic objects, m/s
   double g_;
   ExtendedOptions opt_;
   double t_ = 0;

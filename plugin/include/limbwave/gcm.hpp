@@ -52,6 +52,7 @@ struct GcmWorkspace {
   int threads = 1;
   std::vector<uint32_t> plane_stamp;   ///< per thread × plane cell (ny × nx): step of the cached arm query
   std::vector<int16_t> plane_arm;      ///< cached arm touch: object, −1 (hand may touch) or −3 (nothing near)
+  std::vector<double> plane_clear;     ///< per thread × plane cell: real time until which nothing can be near
   std::vector<ThreadPart> parts;       ///< per thread
   // Tiles: 8 cells along x (one AVX2 register); rows are padded to a multiple of 8 cells, so
   // tile T holds cells [8T, 8T + 8) and flat bitsets hold one bit per tile (64 per word).
