@@ -138,7 +138,6 @@ GcmWorkspace::GcmWorkspace(const Lattice& lat, int threads) {
   cls.assign(n, 0);
   obj.assign(n, -1);
   freeze_step.assign(n, -1);
-  stamp.assign(n, 0);
   threads = std::max(1, threads);
   plane_stamp.assign(lat.plane_size() * threads, 0);
   plane_arm.assign(lat.plane_size() * threads, -1);
@@ -156,7 +155,7 @@ GcmWorkspace::GcmWorkspace(const Lattice& lat, int threads) {
   const long dy = ntx / 64 + 1, dz = static_cast<long>(ntx) * lat.ny() / 64 + 1;
   tile_guard = 2 * dy + dz + 4;
   const size_t guarded = tile_words + 2 * static_cast<size_t>(tile_guard);
-  for (auto* v : {&tile_chg, &tile_elo, &tile_ehi, &tile_tmp1, &tile_tmp2}) v->assign(guarded, 0);
+  for (auto* v : {&tile_chg, &tile_elo, &tile_ehi, &tile_keep, &tile_tmp1, &tile_tmp2}) v->assign(guarded, 0);
   tile_active.assign(tile_words, 0);
   tile_steppable.assign(tile_words, 0);
   const auto& open = lat.open();
@@ -178,9 +177,9 @@ GcmWorkspace::GcmWorkspace(const Lattice& lat, int threads) {
 
 size_t GcmWorkspace::bytes() const {
   return (u.capacity() + un.capacity() + b.capacity() + cs.capacity() + cs_open.capacity() + ufreeze.capacity()) * 4 +
-         flag.capacity() + cls.capacity() + obj.capacity() * 2 + freeze_step.capacity() * 4 + stamp.capacity() * 4 +
+         flag.capacity() + cls.capacity() + obj.capacity() * 2 + freeze_step.capacity() * 4 +
          plane_stamp.capacity() * 4 + plane_arm.capacity() * 2 + plane_clear.capacity() * 8 +
-         (tile_chg.capacity() + tile_elo.capacity() + tile_ehi.capacity() + tile_tmp1.capacity() + tile_tmp2.capacity() +
+         (tile_chg.capacity() + tile_elo.capacity() + tile_ehi.capacity() + tile_keep.capacity() + tile_tmp1.capacity() + tile_tmp2.capacity() +
           tile_active.capacity() + tile_steppable.capacity()) * 8 + active_words.capacity() * 4 +
          (front.capacity() + front_next.capacity() + frozen_now.capacity()) * 4 + parts_bytes();
 }
@@ -273,11 +272,10 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
   std::fill(ws.cls.begin(), ws.cls.end(), 0);
   std::fill(ws.obj.begin(), ws.obj.end(), -1);
   std::fill(ws.freeze_step.begin(), ws.freeze_step.end(), -1);
-  std::fill(ws.stamp.begin(), ws.stamp.end(), 0);
   std::fill(ws.plane_stamp.begin(), ws.plane_stamp.end(), 0);
   std::fill(ws.plane_clear.begin(), ws.plane_clear.end(), -static_cast<double>(kInf));
   for (ThreadPart& tp : ws.parts) tp.clear_step();
-  for (auto* v : {&ws.tile_chg, &ws.tile_elo, &ws.tile_ehi, &ws.tile_tmp1, &ws.tile_tmp2, &ws.tile_active})
+  for (auto* v : {&ws.tile_chg, &ws.tile_elo, &ws.tile_ehi, &ws.tile_keep, &ws.tile_tmp1, &ws.tile_tmp2, &ws.tile_active})
     std::fill(v->begin(), v->end(), 0ull);
   for (size_t i = 0; i < n; ++i) ws.flag[i] = open[i] ? kCellOpen : 0;
 
@@ -297,7 +295,12 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
   const uint64_t* const steppable = ws.tile_steppable.data();
   const long nw = static_cast<long>(ws.tile_words);
   const long sy_bits = ntx, sz_bits = static_cast<long>(ntx) * ny;
-  long chg_lo = nw, chg_hi = -1;
+  // ws.tile_keep: tiles with a front cell after their step; they are stepped again next step even
+  // if nothing around them changed (that reproduces their values), so every front cell is in a
+  // stepped tile and the kernel lists the whole front (the objects move, so a resting front cell
+  // must still be queried every step).
+  uint64_t* const keep = ws.tile_keep.data() + ws.tile_guard;
+  long chg_lo = nw, chg_hi = -1, keep_lo = nw, keep_hi = -1;
   auto changed_at = [&](size_t idx) {
     const size_t T = idx / kTile, lane = idx % kTile;
     const long q = static_cast<long>(T / 64);
@@ -313,18 +316,23 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
   // tiles with an open cell. Clears the changed sets and the scratch.
   auto spread_changes = [&]() {
     ws.active_words.clear();
-    if (chg_hi < 0) return;
+    if (chg_hi < 0 && keep_hi < 0) return;
     const long dy = sy_bits / 64 + 1, dz = lat.h3() ? sz_bits / 64 + 1 : 0;
+    if (chg_hi < 0) chg_lo = chg_hi = keep_lo;  // only kept tiles: an empty changed range there
     const long clo = chg_lo - 1, chi = chg_hi + 1;
     for (long q = clo; q <= chi; ++q)
       tmc[q] = chg[q] | (elo[q] >> 1) | (elo[q + 1] << 63) | (ehi[q] << 1) | (ehi[q - 1] >> 63);
     const long ylo = clo - dy, yhi = chi + dy;
     for (long q = ylo; q <= yhi; ++q) tmy[q] = tmc[q] | shl_word(tmc, q, sy_bits) | shr_word(tmc, q, sy_bits);
-    const long alo = std::max(0L, ylo - dz), ahi = std::min(nw - 1, yhi + dz);
+    long alo = std::max(0L, ylo - dz), ahi = std::min(nw - 1, yhi + dz);
+    if (keep_hi >= 0) {
+      alo = std::min(alo, keep_lo);
+      ahi = std::max(ahi, keep_hi);
+    }
     for (long q = alo; q <= ahi; ++q) {
       uint64_t m = tmy[q];
       if (dz) m |= shl_word(tmy, q, sz_bits) | shr_word(tmy, q, sz_bits);
-      m &= steppable[q];
+      m = (m | keep[q]) & steppable[q];
       act[q] = m;
       if (m) ws.active_words.push_back(static_cast<uint32_t>(q));
     }
@@ -333,8 +341,9 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
     std::fill(chg + chg_lo, chg + chg_hi + 1, 0ull);
     std::fill(elo + chg_lo, elo + chg_hi + 1, 0ull);
     std::fill(ehi + chg_lo, ehi + chg_hi + 1, 0ull);
-    chg_lo = nw;
-    chg_hi = -1;
+    if (keep_hi >= 0) std::fill(keep + keep_lo, keep + keep_hi + 1, 0ull);
+    chg_lo = keep_lo = nw;
+    chg_hi = keep_hi = -1;
   };
   auto sweep_all = [&]() {
     ws.active_words.clear();
@@ -417,9 +426,6 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
         const uint64_t m = act[q];
         act[q] = 0;
         const size_t base = static_cast<size_t>(q) * 64 * kTile;
-#ifdef LIMBWAVE_PROFILE
-        g_prof[6] += 1;
-#endif
         const RowScan sc = step_fn(cur, nxt, ws.cs.data(), ws.b.data(), base, m, sy, sz, kp, lanes);
         tp.cell_updates += static_cast<size_t>(sc.tiles) * kTile;
         // Each word belongs to one thread: plain stores (the sets are zero before the kernel).
@@ -430,17 +436,19 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
           tp.chg_lo = std::min(tp.chg_lo, static_cast<long>(q));
           tp.chg_hi = std::max(tp.chg_hi, static_cast<long>(q));
         }
-        // The front band's cells into the front list; the stamp tells the carry-over below
-        // which front cells were stepped (each tile is stepped once per step).
+        // The front band's cells into the front list (each tile is stepped once per step, and a
+        // tile with a front cell is stepped again next step, so this is the whole front).
         tp.reached += static_cast<size_t>(sc.reached);
+        if (sc.front) {
+          keep[q] = sc.front;
+          tp.keep_lo = std::min(tp.keep_lo, static_cast<long>(q));
+          tp.keep_hi = std::max(tp.keep_hi, static_cast<long>(q));
+        }
         for (uint64_t a = sc.front; a; a &= a - 1) {
           const int tt = __builtin_ctzll(a);
           const size_t t0 = base + static_cast<size_t>(tt) * kTile;
-          for (unsigned l = lanes[tt]; l; l &= l - 1) {
-            const size_t idx = t0 + static_cast<size_t>(__builtin_ctz(l));
-            ws.stamp[idx] = st;
-            tp.front.push_back(static_cast<uint32_t>(idx));
-          }
+          for (unsigned l = lanes[tt]; l; l &= l - 1)
+            tp.front.push_back(static_cast<uint32_t>(t0 + static_cast<size_t>(__builtin_ctz(l))));
         }
       }
     };
@@ -450,6 +458,8 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
       any_change |= tp.chg_hi >= 0;
       chg_lo = std::min(chg_lo, tp.chg_lo);
       chg_hi = std::max(chg_hi, tp.chg_hi);
+      keep_lo = std::min(keep_lo, tp.keep_lo);
+      keep_hi = std::max(keep_hi, tp.keep_hi);
       info.cell_updates += tp.cell_updates;
       unreached -= tp.reached;
       ws.front_next.insert(ws.front_next.end(), tp.front.begin(), tp.front.end());
@@ -457,15 +467,6 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
     }
     PROF(1);
     std::swap(cur, nxt);
-    // Front cells in tiles that were not stepped this step are still on the front.
-    for (uint32_t idx : ws.front) {
-      if (ws.stamp[idx] == st || ws.cs[idx] < 0.f) continue;
-      const float c = cur[idx];
-      if (c >= flo && c <= fhi) {
-        ws.stamp[idx] = st;
-        ws.front_next.push_back(idx);
-      }
-    }
     std::swap(ws.front, ws.front_next);
     // The front has died out when no cell changed at all (with the snap rule a settled wave is
     // exactly stationary); the lattice is covered when every evolving cell has its b.

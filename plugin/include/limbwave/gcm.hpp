@@ -23,10 +23,13 @@ const char* plan_status_name(PlanStatus s);
 /// Cell flags (GcmWorkspace::flag).
 enum : uint8_t { kCellOpen = 1, kCellFrozen = 2, kCellSource = 4 };
 
-/// What one thread of the solver collects during a step (merged by the calling thread).
-struct ThreadPart {
+/// What one thread of the solver collects during a step (merged by the calling thread). Aligned to
+/// a cache line: the threads update their parts tile word by tile word, and parts sharing a line
+/// made two threads slower than one.
+struct alignas(64) ThreadPart {
   std::vector<uint32_t> front, frozen;
-  long chg_lo = 0, chg_hi = -1;  ///< range of tile-mask words with a changed tile (empty: hi < 0)
+  long chg_lo = 0, chg_hi = -1;    ///< range of tile-mask words with a changed tile (empty: hi < 0)
+  long keep_lo = 0, keep_hi = -1;  ///< range of tile-mask words with a front tile (empty: hi < 0)
   size_t cell_updates = 0, reached = 0, n_target = 0, n_obstacle = 0;
   void clear_step();
 };
@@ -48,7 +51,6 @@ struct GcmWorkspace {
   std::vector<uint8_t> cls;            ///< CellClass of frozen cells (free elsewhere)
   std::vector<int16_t> obj;            ///< object that froze the cell (kGroundObject, or −1)
   std::vector<int32_t> freeze_step;    ///< step n at which the cell joined Ω, −1 if never
-  std::vector<uint32_t> stamp;         ///< per cell: last step it was put on the front list
   int threads = 1;
   std::vector<uint32_t> plane_stamp;   ///< per thread × plane cell (ny × nx): step of the cached arm query
   std::vector<int16_t> plane_arm;      ///< cached arm touch: object, −1 (hand may touch) or −3 (nothing near)
@@ -60,6 +62,7 @@ struct GcmWorkspace {
   size_t tile_words = 0;        ///< words of a tile bitset
   long tile_guard = 0;          ///< zero words before and after the guarded bitsets (shifts stay in bounds)
   std::vector<uint64_t> tile_chg, tile_elo, tile_ehi;   ///< guarded: changed tiles, changed first / last cell
+  std::vector<uint64_t> tile_keep;                      ///< guarded: tiles with a front cell (stepped again)
   std::vector<uint64_t> tile_tmp1, tile_tmp2;           ///< guarded scratch of the dilation, kept zero
   std::vector<uint64_t> tile_active;                    ///< tiles to step in this step
   std::vector<uint64_t> tile_steppable;                 ///< tiles with an open cell, off the padding rows
