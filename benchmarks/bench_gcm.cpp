@@ -3,6 +3,7 @@
 // Run: build/benchmarks/bench_gcm --benchmark_min_time=0.5   (see benchmarks/README.md)
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -42,7 +43,11 @@ void BM_GcmBuild(benchmark::State& st) {
   st.counters["wave_ms"] = ms;
   if (!ok) st.SkipWithError("the plan failed");
 }
-BENCHMARK(BM_GcmBuild)->ArgNames({"H", "threads"})->Args({2, 1})->Args({3, 1})->Args({3, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
+// The shared 2-core VM this project runs on has slow phases (everything ≈ 1.4× slower for minutes)
+// and phases where its two vCPUs do not run in parallel: with --benchmark_repetitions the "min" row
+// is the machine's undisturbed speed, the median what a run usually sees (benchmarks/README.md).
+double min_of(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }
+BENCHMARK(BM_GcmBuild)->ArgNames({"H", "threads"})->Args({2, 1})->Args({3, 1})->Args({3, 2})->Unit(benchmark::kMillisecond)->UseRealTime()->ComputeStatistics("min", min_of);
 
 // The kernel alone: every tile of the H3 lattice stepped (full sweep), cell updates per second.
 void BM_WaveKernelFullSweep(benchmark::State& st) {
@@ -66,7 +71,7 @@ void BM_WaveKernelFullSweep(benchmark::State& st) {
   // One wave step of the whole H3 lattice (every tile), ms: the time / 50 steps.
   st.counters["ms_per_step"] = benchmark::Counter(50.0 * st.iterations() / 1000.0, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
-BENCHMARK(BM_WaveKernelFullSweep)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_WaveKernelFullSweep)->Unit(benchmark::kMillisecond)->UseRealTime()->ComputeStatistics("min", min_of);
 
 // The bandwidth bound: a plain streaming update touching the same arrays per cell as the kernel
 // (u read, cs and q read, un written), over the same number of cells, 50 times.
@@ -92,7 +97,7 @@ void BM_StreamingUpdate(benchmark::State& st) {
   st.counters["updates_per_s"] = benchmark::Counter(static_cast<double>(updates), benchmark::Counter::kIsRate);
   st.counters["ns_per_update"] = benchmark::Counter(static_cast<double>(updates), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
-BENCHMARK(BM_StreamingUpdate)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StreamingUpdate)->Unit(benchmark::kMillisecond)->UseRealTime()->ComputeStatistics("min", min_of);
 
 sim::LoadResult fig(const char* name) {
   return sim::load_scenario_file(std::string(LIMBWAVE_SOURCE_DIR) + "/assets/scenarios/" + name);
