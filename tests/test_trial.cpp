@@ -226,3 +226,30 @@ TEST(Trial, AJointDrivenPastItsLimitIsHeldAtTheLimit) {
   }
   EXPECT_LT(worst, 1e-3) << "the elbow went " << worst << " rad past its limit";
 }
+
+TEST(Trial, ModelledPlanLatencyDelaysEveryPlan) {
+  // gcm-h3 with plan_latency L follows a plan asked for at t only from t + L (the world does not
+  // wait for the planner). Independent checks: the trial stays deterministic; on fig2 the catch
+  // comes later than without latency (0.238 s) but still comes with L = 0.1 s; with L = 0.4 s the
+  // first plan would start after the ball is out of play (lost at ≈ 0.31 s), so it is missed;
+  // a negative latency is refused before the trial starts.
+  const Scenario s = load("fig2_falling_ball.yaml");
+  TrialOptions zero, late, too_late, bad;
+  late.config = R"({"plan_latency": 0.1})";
+  too_late.config = R"({"plan_latency": 0.4})";
+  bad.config = R"({"plan_latency": -0.1})";
+  const TrialResult r0 = run_trial(s, "gcm-h3", zero), r1 = run_trial(s, "gcm-h3", late);
+  EXPECT_EQ(result_json(r1, false).dump(), result_json(run_trial(s, "gcm-h3", late), false).dump());
+  ASSERT_EQ(r0.outcome, Outcome::caught) << r0.reason;
+  ASSERT_EQ(r1.outcome, Outcome::caught) << r1.reason;
+  EXPECT_GT(r1.contact_time, r0.contact_time + 0.01);
+  const TrialResult r2 = run_trial(s, "gcm-h3", too_late);
+  EXPECT_EQ(r2.outcome, Outcome::missed) << r2.reason;
+  EXPECT_GE(r2.plans, 1);
+  try {
+    run_trial(s, "gcm-h3", bad);
+    ADD_FAILURE() << "a negative plan_latency was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("plan_latency must be >= 0"), std::string::npos) << e.what();
+  }
+}

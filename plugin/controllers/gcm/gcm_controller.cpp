@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <string>
+#include <utility>
 
 #include "limbwave/controller_sdk.hpp"
 #include "limbwave/gcm.hpp"
@@ -17,7 +19,8 @@ namespace limbwave {
 namespace {
 
 constexpr bool kH3 = LIMBWAVE_GCM_SPACE == 3;
-const char* const kConfigKeys[] = {"replan_period", "retry_period", "replan_tolerance", "commit_time", nullptr};
+const char* const kConfigKeys[] = {"replan_period", "retry_period", "replan_tolerance", "commit_time", "plan_latency",
+                                   nullptr};
 
 class GcmController : public sdk::Controller {
  public:
@@ -34,8 +37,18 @@ class GcmController : public sdk::Controller {
     // enter the region it has not reached yet (the causality principle), so a target that becomes
     // reachable "behind" the front of one map is found by a later map started from rest.
     retry_ = sdk::config_number(cfg, "retry_period", 0.02);
-    if (replan_period_ < 0 || replan_tol_ <= 0 || commit_ < 0 || retry_ <= 0)
-      throw sdk::BadInput("replan_period and commit_time must be >= 0, replan_tolerance and retry_period > 0");
+    // Modelled planning time (s of simulated time): a plan asked for at t starts from the state the
+    // limb will be in at t + plan_latency (the plan it follows, or holding), with the objects
+    // predicted to then, and is followed from then on. The world does not wait for the planner, as
+    // with a planner running beside a real limb, and the trial stays deterministic (the wall-clock
+    // planning time only decides whether a real machine would keep up: plan_ms ≤ latency).
+    latency_ = sdk::config_number(cfg, "plan_latency", 0.0);
+    const std::pair<const char*, double> nonneg[] = {{"replan_period", replan_period_}, {"commit_time", commit_}, {"plan_latency", latency_}};
+    for (const auto& [k, v] : nonneg)
+      if (!(v >= 0)) throw sdk::BadInput(std::string(k) + " must be >= 0 (s), got " + std::to_string(v));
+    const std::pair<const char*, double> pos[] = {{"replan_tolerance", replan_tol_}, {"retry_period", retry_}};
+    for (const auto& [k, v] : pos)
+      if (!(v > 0)) throw sdk::BadInput(std::string(k) + " must be > 0, got " + std::to_string(v));
     target_ = s.first_target();
     if (target_ < 0) throw sdk::BadInput("the scene has no target");
     planner_ = std::make_unique<GcmPlanner>(s.limb, ps);
@@ -47,12 +60,13 @@ class GcmController : public sdk::Controller {
     tracker_.observe(obs);
     const double t = obs.t;
     const JointVec q(obs.q[0], obs.q[1], obs.q[2]);
+    if (pending_ && t + 1e-9 >= pending_.t0) adopt();
     bool want = !has_plan_ ? t + 1e-9 >= next_try_ : false;
     if (has_plan_ && t < plan_t0_ + plan_.trajectory.contact_time - commit_) {
       want |= replan_period_ > 0 && t + 1e-9 >= next_try_;
       want |= target_deviation(obs) > replan_tol_;
     }
-    if (want) replan(obs, q, cmd);
+    if (want && !pending_) replan(obs, q, cmd);
     if (has_plan_) {
       JointVec qt, qdt;
       plan_.trajectory.sample(t - plan_t0_, qt, qdt);
@@ -78,10 +92,22 @@ class GcmController : public sdk::Controller {
   }
 
   void replan(const lw_observation& obs, const JointVec& q, lw_command& cmd) {
+    // The plan starts at t0 = now + latency: from where the limb will be then, objects predicted to then.
+    const double t0 = obs.t + latency_;
     std::vector<Object> objs = tracker_.objects(obs.t);
-    const double horizon = std::max(0.0, (scene_.planner.horizon > 0 ? std::min(scene_.planner.horizon, scene_.world.duration - obs.t)
-                                                                    : scene_.world.duration - obs.t));
+    if (latency_ > 0)
+      for (Object& o : objs) o = advance(o, latency_, scene_.world.gravity);
+    const double horizon = std::max(0.0, (scene_.planner.horizon > 0 ? std::min(scene_.planner.horizon, scene_.world.duration - t0)
+                                                                    : scene_.world.duration - t0));
     JointVec q0 = q;
+    if (latency_ > 0) {
+      if (has_plan_) {
+        JointVec qd;
+        plan_.trajectory.sample(t0 - plan_t0_, q0, qd);
+      } else {
+        q0 = hold_;
+      }
+    }
     if (!kH3) q0[2] = scene_.planner.alpha_star;
     const auto w0 = std::chrono::steady_clock::now();
     Plan p = planner_->plan(q0, objs, scene_.world.gravity, horizon, scene_.world.ground_z);
@@ -93,13 +119,21 @@ class GcmController : public sdk::Controller {
       return;
     }
     next_try_ = obs.t + (replan_period_ > 0 ? replan_period_ : 1e9);
-    // A limb in motion cannot jump onto a new path at full speed: keep the current plan while it is
-    // still valid under the new predictions (no forbidden contact along the rest of it, the hand
-    // still meets the target at its end), and switch only when it is not.
-    if (has_plan_ && still_valid(objs, obs.t)) return;
-    plan_ = std::move(p);
-    plan_objects_ = std::move(objs);
-    plan_t0_ = obs.t;
+    pending_ = Pending{true, t0, std::move(p), std::move(objs)};
+    if (latency_ <= 0) adopt();
+  }
+
+  // Takes the pending plan at its start time. A limb in motion cannot jump onto a new path at full
+  // speed: keep the current plan while it is still valid under the new predictions (no forbidden
+  // contact along the rest of it, the hand still meets the target at its end), and switch only
+  // when it is not.
+  void adopt() {
+    Pending pd = std::move(pending_);
+    pending_ = Pending{};
+    if (has_plan_ && still_valid(pd.objects, pd.t0)) return;
+    plan_ = std::move(pd.plan);
+    plan_objects_ = std::move(pd.objects);
+    plan_t0_ = pd.t0;
     has_plan_ = true;
     path_.clear();
     for (const PathPoint& pt : plan_.trajectory.points) {
@@ -135,7 +169,15 @@ class GcmController : public sdk::Controller {
   Scenario scene_;
   sdk::ObservationTracker tracker_;
   int target_ = -1;
-  double replan_period_ = 0.1, replan_tol_ = 0.02, commit_ = 0.05, retry_ = 0.02;
+  double replan_period_ = 0.1, replan_tol_ = 0.02, commit_ = 0.05, retry_ = 0.02, latency_ = 0.0;
+  struct Pending {
+    bool set = false;
+    double t0 = 0;  // when it starts (its time 0), s
+    Plan plan;
+    std::vector<Object> objects;  // anchored at t0
+    explicit operator bool() const { return set; }
+  };
+  Pending pending_;
   std::unique_ptr<GcmPlanner> planner_;
   bool has_plan_ = false;
   Plan plan_;
