@@ -118,7 +118,7 @@ void BM_BulletStep(benchmark::State& st) {
   }
   st.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_BulletStep)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_BulletStep)->Unit(benchmark::kMicrosecond)->ComputeStatistics("min", min_of);
 
 void BM_Trial(benchmark::State& st, const char* scenario, const char* controller) {
   const sim::LoadResult r = fig(scenario);
@@ -126,13 +126,13 @@ void BM_Trial(benchmark::State& st, const char* scenario, const char* controller
   for (auto _ : st) outcome = sim::outcome_name(sim::run_trial(*r.scenario, controller).outcome);
   st.SetLabel(outcome);
 }
-BENCHMARK_CAPTURE(BM_Trial, fig2_gcm_h2, "fig2_falling_ball.yaml", "gcm-h2")->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Trial, fig2_gcm_h3, "fig2_falling_ball.yaml", "gcm-h3")->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Trial, fig4_gcm_h3, "fig4_hidden_ball.yaml", "gcm-h3")->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Trial, fig2_pf_khatib, "fig2_falling_ball.yaml", "pf-khatib")->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Trial, fig2_pf_intercept, "fig2_falling_ball.yaml", "pf-intercept")->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Trial, fig2_pf_dynamic, "fig2_falling_ball.yaml", "pf-dynamic")->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Trial, fig2_oracle, "fig2_falling_ball.yaml", "oracle")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Trial, fig2_gcm_h2, "fig2_falling_ball.yaml", "gcm-h2")->Unit(benchmark::kMillisecond)->UseRealTime()->ComputeStatistics("min", min_of);
+BENCHMARK_CAPTURE(BM_Trial, fig2_gcm_h3, "fig2_falling_ball.yaml", "gcm-h3")->Unit(benchmark::kMillisecond)->UseRealTime()->ComputeStatistics("min", min_of);
+BENCHMARK_CAPTURE(BM_Trial, fig4_gcm_h3, "fig4_hidden_ball.yaml", "gcm-h3")->Unit(benchmark::kMillisecond)->UseRealTime()->ComputeStatistics("min", min_of);
+BENCHMARK_CAPTURE(BM_Trial, fig2_pf_khatib, "fig2_falling_ball.yaml", "pf-khatib")->Unit(benchmark::kMillisecond)->UseRealTime()->ComputeStatistics("min", min_of);
+BENCHMARK_CAPTURE(BM_Trial, fig2_pf_intercept, "fig2_falling_ball.yaml", "pf-intercept")->Unit(benchmark::kMillisecond)->UseRealTime()->ComputeStatistics("min", min_of);
+BENCHMARK_CAPTURE(BM_Trial, fig2_pf_dynamic, "fig2_falling_ball.yaml", "pf-dynamic")->Unit(benchmark::kMillisecond)->UseRealTime()->ComputeStatistics("min", min_of);
+BENCHMARK_CAPTURE(BM_Trial, fig2_oracle, "fig2_falling_ball.yaml", "oracle")->Unit(benchmark::kMillisecond)->UseRealTime()->ComputeStatistics("min", min_of);
 
 }  // namespace
 

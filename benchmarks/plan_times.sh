@@ -3,6 +3,8 @@
 # two_balls, seeds 1–3, 2 mm position / 20 mm/s velocity observation noise so that every trial
 # re-plans), then p50 / p95 / max over every plan of every trial.
 #   benchmarks/plan_times.sh [CONTROLLER] [OUT_DIR]
+# CONFIG='{"plan_latency": 0.1}' benchmarks/plan_times.sh: the same with a modelled planning time
+# (the world does not wait for the planner; a plan is in time when its plan_ms ≤ the latency).
 set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 BIN="${BIN:-$ROOT/build/bin/limbwave}"
@@ -14,7 +16,7 @@ for sc in fig2_falling_ball fig4_hidden_ball moving_bar two_balls; do
   for seed in 1 2 3; do
     "$BIN" run --scenario "assets/scenarios/$sc.yaml" --controller "$CTRL" --seed "$seed" \
       --set observation.position_sigma=0.002 --set observation.velocity_sigma=0.02 \
-      --out "$OUT/$sc-$seed.json" | head -1
+      --config "${CONFIG:-{\}}" --out "$OUT/$sc-$seed.json" | head -1
   done
 done
 # Every element of every "plan_ms" array (result_json writes one number per line).

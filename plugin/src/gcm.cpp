@@ -238,6 +238,9 @@ inline uint64_t shr_word(const uint64_t* X, long q, long s) {
 }  // namespace
 
 #ifdef LIMBWAVE_PROFILE
+// Phase timers (benchmarks/README.md, "Profile history"): ms summed over builds for 0 set-up,
+// 1 kernel and front listing, 2 (empty), 3 front queries, 4 freezing, 5 dilation; [7] counts arm
+// queries. Single-threaded use only (the counters are plain doubles).
 double g_prof[8];
 uint64_t g_kernel_cycles = 0;
 #define PROF(k) g_prof[k] += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - _pt).count(), _pt = std::chrono::steady_clock::now()
