@@ -53,7 +53,7 @@ RowScan step_portable(const float* __restrict u, float* __restrict un, const flo
 
 // ---- AVX2: one tile (8 cells) per iteration, the same operations lane by lane -----------------
 template <bool kIso, bool kH3>
-__attribute__((target("avx2"))) RowScan step_avx2(const float* u, float* un, const float* cs, float* b, size_t base,
+__attribute__((target("avx2,popcnt"))) RowScan step_avx2(const float* u, float* un, const float* cs, float* b, size_t base,
                                                   uint64_t mask, long sy, long sz, const KernelParams& p,
                                                   uint8_t* lanes) {
   const __m256 h = _mm256_set1_ps(p.h), d0 = _mm256_set1_ps(p.d0), wa = _mm256_set1_ps(p.wa),
@@ -63,10 +63,15 @@ __attribute__((target("avx2"))) RowScan step_avx2(const float* u, float* un, con
                zero = _mm256_setzero_ps(), th = _mm256_set1_ps(p.u_th), tau_prev = _mm256_set1_ps(p.tau_prev),
                inf = _mm256_set1_ps(__builtin_inff());
   RowScan out;
+  const uint64_t stepped = mask;
+  out.tiles = __builtin_popcountll(mask);
+  // Per tile, its changed-lane byte here and its front-lane byte in `lanes`; the tile bit masks
+  // are made from both with four vector compares after the loop (bytes of tiles not in the mask
+  // are stale and masked off).
+  alignas(32) uint8_t chgb[64];
   while (mask) {
     const int t = __builtin_ctzll(mask);
     mask &= mask - 1;
-    ++out.tiles;
     const float* c0 = u + base + static_cast<size_t>(t) * kTile;
     const __m256 ui = _mm256_loadu_ps(c0);
     // Left to right, exactly as the portable expression associates.
@@ -101,12 +106,23 @@ __attribute__((target("avx2"))) RowScan step_avx2(const float* u, float* un, con
       _mm256_storeu_ps(bt, _mm256_blendv_ps(bo, bn, take));
       out.reached += __builtin_popcount(static_cast<unsigned>(_mm256_movemask_ps(take)));
     }
-    out.changed |= static_cast<uint64_t>(chg != 0) << t;
-    out.edge_lo |= static_cast<uint64_t>(chg & 1) << t;
-    out.edge_hi |= static_cast<uint64_t>((chg >> (kTile - 1)) & 1) << t;
-    out.front |= static_cast<uint64_t>(fr != 0) << t;
+    chgb[t] = static_cast<uint8_t>(chg);
     lanes[t] = static_cast<uint8_t>(fr);
   }
+  // (Written out: lambdas would not inherit the avx2 target.)
+  const __m256i z = _mm256_setzero_si256();
+  const __m256i c_lo = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(chgb)),
+                c_hi = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(chgb + 32)),
+                f_lo = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(lanes)),
+                f_hi = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(lanes + 32));
+#define LW_BITS(lo32, hi32) (static_cast<uint64_t>(static_cast<uint32_t>(lo32)) | static_cast<uint64_t>(static_cast<uint32_t>(hi32)) << 32)
+  // A byte that is not zero: the tile changed / has a front cell; its top bit is lane 7, and
+  // shifting each 16-bit pair left by 7 brings lane 0 of both bytes to their top bits.
+  out.changed = LW_BITS(~_mm256_movemask_epi8(_mm256_cmpeq_epi8(c_lo, z)), ~_mm256_movemask_epi8(_mm256_cmpeq_epi8(c_hi, z))) & stepped;
+  out.edge_hi = LW_BITS(_mm256_movemask_epi8(c_lo), _mm256_movemask_epi8(c_hi)) & stepped;
+  out.edge_lo = LW_BITS(_mm256_movemask_epi8(_mm256_slli_epi16(c_lo, 7)), _mm256_movemask_epi8(_mm256_slli_epi16(c_hi, 7))) & stepped;
+  out.front = LW_BITS(~_mm256_movemask_epi8(_mm256_cmpeq_epi8(f_lo, z)), ~_mm256_movemask_epi8(_mm256_cmpeq_epi8(f_hi, z))) & stepped;
+#undef LW_BITS
   return out;
 }
 
