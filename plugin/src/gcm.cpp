@@ -22,8 +22,8 @@ namespace limbwave {
 void ThreadPart::clear_step() {
   front.clear();
   frozen.clear();
-  chg_lo = std::numeric_limits<long>::max();
-  chg_hi = -1;
+  chg_lo = keep_lo = std::numeric_limits<long>::max();
+  chg_hi = keep_hi = -1;
   cell_updates = reached = n_target = n_obstacle = 0;
 }
 
@@ -242,7 +242,6 @@ inline uint64_t shr_word(const uint64_t* X, long q, long s) {
 // 1 kernel and front listing, 2 (empty), 3 front queries, 4 freezing, 5 dilation; [7] counts arm
 // queries. Single-threaded use only (the counters are plain doubles).
 double g_prof[8];
-uint64_t g_kernel_cycles = 0;
 #define PROF(k) g_prof[k] += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - _pt).count(), _pt = std::chrono::steady_clock::now()
 #else
 #define PROF(k)
@@ -417,13 +416,12 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
     const uint32_t st = static_cast<uint32_t>(step);
     kp.tau_prev = h * static_cast<float>(step - 1);  // read by the team after the barrier
     bool any_change = false;
-    ws.front_next.clear();
     // Eq. (19) on every active tile, then, per tile while it is in cache: did it change, which
     // cells crossed u_th (eq. 21) and which lie on the front.
     const size_t nwords_step = ws.active_words.size();
     auto kernel_part = [&](int t, ThreadPart& tp) {
       const size_t w0 = nwords_step * t / T, w1 = nwords_step * (t + 1) / T;
-      uint8_t lanes[64];  // front-band bits per tile of one mask word
+      uint8_t lanes[64] = {};  // front-band bits per tile of one mask word
       for (size_t wi = w0; wi < w1; ++wi) {
         const uint32_t q = ws.active_words[wi];
         const uint64_t m = act[q];

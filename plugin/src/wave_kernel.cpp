@@ -68,7 +68,7 @@ __attribute__((target("avx2,popcnt"))) RowScan step_avx2(const float* u, float* 
   // Per tile, its changed-lane byte here and its front-lane byte in `lanes`; the tile bit masks
   // are made from both with four vector compares after the loop (bytes of tiles not in the mask
   // are stale and masked off).
-  alignas(32) uint8_t chgb[64];
+  alignas(32) uint8_t chgb[64] = {};
   while (mask) {
     const int t = __builtin_ctzll(mask);
     mask &= mask - 1;

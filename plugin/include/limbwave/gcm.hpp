@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -28,8 +29,9 @@ enum : uint8_t { kCellOpen = 1, kCellFrozen = 2, kCellSource = 4 };
 /// made two threads slower than one.
 struct alignas(64) ThreadPart {
   std::vector<uint32_t> front, frozen;
-  long chg_lo = 0, chg_hi = -1;    ///< range of tile-mask words with a changed tile (empty: hi < 0)
-  long keep_lo = 0, keep_hi = -1;  ///< range of tile-mask words with a front tile (empty: hi < 0)
+  /// Ranges of tile-mask words with a changed tile / a front tile (empty: lo = max, hi = −1).
+  long chg_lo = std::numeric_limits<long>::max(), chg_hi = -1;
+  long keep_lo = std::numeric_limits<long>::max(), keep_hi = -1;
   size_t cell_updates = 0, reached = 0, n_target = 0, n_obstacle = 0;
   void clear_step();
 };
