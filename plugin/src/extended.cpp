@@ -160,7 +160,7 @@ double ExtendedObjects::clear_until(const Aabb2& arm_box) const {
   // arm_touch() both fail while d − vb·Δ > pad + time_slack·vb (pad: the hand's reach plus the
   // largest inflated radius, which also covers the upper arm and forearm).
   constexpr double kEps = 1e-9;  // m: keeps the bound strict under rounding
-  const double pad = model_.hand + model_.radius + std::max(opt_.obstacle_margin, opt_.target_margin) + kEps;
+  const double pad = hand_reach() + kEps;
   if (opt_.ground_z > -std::numeric_limits<double>::infinity() && arm_box.lo.y() - pad <= opt_.ground_z) return t_;
   double ahead = kClearAhead;
   for (size_t i = 0; i < posed_.size(); ++i) {
@@ -228,8 +228,12 @@ int ExtendedObjects::arm_touch(const Vec2& elbow, const Vec2& wrist) const {
   return -1;
 }
 
+double ExtendedObjects::hand_reach() const {
+  return model_.hand + model_.radius + std::max(opt_.obstacle_margin, opt_.target_margin);
+}
+
 bool ExtendedObjects::hand_may_touch(const Vec2& wrist) const {
-  const double pad = model_.hand + model_.radius + std::max(opt_.obstacle_margin, opt_.target_margin);
+  const double pad = hand_reach();
   if (opt_.ground_z > -std::numeric_limits<double>::infinity() && wrist.y() - pad <= opt_.ground_z) return true;
   for (size_t i = 0; i < posed_.size(); ++i) {
     const Posed& p = posed_[i];

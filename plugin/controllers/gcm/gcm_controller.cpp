@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <string>
+#include <optional>
 #include <utility>
 
 #include "limbwave/controller_sdk.hpp"
@@ -60,7 +61,7 @@ class GcmController : public sdk::Controller {
     tracker_.observe(obs);
     const double t = obs.t;
     const JointVec q(obs.q[0], obs.q[1], obs.q[2]);
-    if (pending_ && t + 1e-9 >= pending_.t0) adopt();
+    if (pending_ && t + 1e-9 >= pending_->t0) adopt();
     bool want = !has_plan_ ? t + 1e-9 >= next_try_ : false;
     if (has_plan_ && t < plan_t0_ + plan_.trajectory.contact_time - commit_) {
       want |= replan_period_ > 0 && t + 1e-9 >= next_try_;
@@ -119,7 +120,7 @@ class GcmController : public sdk::Controller {
       return;
     }
     next_try_ = obs.t + (replan_period_ > 0 ? replan_period_ : 1e9);
-    pending_ = Pending{true, t0, std::move(p), std::move(objs)};
+    pending_ = Pending{t0, std::move(p), std::move(objs)};
     if (latency_ <= 0) adopt();
   }
 
@@ -128,8 +129,8 @@ class GcmController : public sdk::Controller {
   // contact along the rest of it, the hand still meets the target at its end), and switch only
   // when it is not.
   void adopt() {
-    Pending pd = std::move(pending_);
-    pending_ = Pending{};
+    Pending pd = std::move(*pending_);
+    pending_.reset();
     if (has_plan_ && still_valid(pd.objects, pd.t0)) return;
     plan_ = std::move(pd.plan);
     plan_objects_ = std::move(pd.objects);
@@ -171,13 +172,11 @@ class GcmController : public sdk::Controller {
   int target_ = -1;
   double replan_period_ = 0.1, replan_tol_ = 0.02, commit_ = 0.05, retry_ = 0.02, latency_ = 0.0;
   struct Pending {
-    bool set = false;
     double t0 = 0;  // when it starts (its time 0), s
     Plan plan;
     std::vector<Object> objects;  // anchored at t0
-    explicit operator bool() const { return set; }
   };
-  Pending pending_;
+  std::optional<Pending> pending_;
   std::unique_ptr<GcmPlanner> planner_;
   bool has_plan_ = false;
   Plan plan_;

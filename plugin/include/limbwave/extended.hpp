@@ -96,6 +96,9 @@ class ExtendedObjects {
  private:
   struct Posed;
   bool touching(const Vec2& a, const Vec2& b, Segment s, int obj, double radius) const;
+  /// Hand length plus the largest inflated limb radius: the reach hand_may_touch() and
+  /// clear_until() test against (it covers the upper arm's and forearm's radius too).
+  double hand_reach() const;
   double limb_radius(Segment s, Role r) const;
 
   LimbModel model_;
