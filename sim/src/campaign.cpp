@@ -2,6 +2,8 @@
 // campaign.hpp).
 #include "limbwave/sim/campaign.hpp"
 
+#include "text.hpp"
+
 #include <fcntl.h>
 #include <poll.h>
 #include <sched.h>
@@ -187,13 +189,6 @@ bool write_atomic(const fs::path& path, const std::string& text) {
   return true;
 }
 
-std::optional<std::string> read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) return std::nullopt;
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 }  // namespace
 
@@ -275,7 +270,7 @@ void sort_rows(std::vector<TrialRow>& rows) {
 
 TrialsFile read_trials_csv(const std::string& path, bool repair) {
   TrialsFile t;
-  auto text = read_file(path);
+  auto text = text::read_file(path);
   if (!text) return t;
   t.exists = true;
   if (!text->empty() && text->back() != '\n') {
@@ -580,7 +575,7 @@ nlohmann::ordered_json manifest_json(const Manifest& m) {
 
 std::optional<Manifest> read_manifest(const fs::path& dir, std::string& why) {
   const fs::path p = dir / "campaign.json";
-  const auto text = read_file(p);
+  const auto text = text::read_file(p.string());
   if (!text) {
     why = p.string() + ": no campaign here (cannot read campaign.json)";
     return std::nullopt;

@@ -5,6 +5,8 @@
 // value text, decoder) drives both the decoding and the error messages, so they cannot drift.
 #include "limbwave/sim/scenario_io.hpp"
 
+#include "text.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -29,15 +31,18 @@ std::string Diagnostic::str() const {
   return s + ": " + message;
 }
 
-std::string LoadResult::report() const {
+std::string report(const std::vector<Diagnostic>& diagnostics) {
   std::string s;
   for (const Diagnostic& d : diagnostics) s += d.str() + "\n";
   return s;
 }
 
+std::string LoadResult::report() const { return sim::report(diagnostics); }
+
 namespace {
 
 namespace fs = std::filesystem;
+using text::join;
 
 // ---------------------------------------------------------------- located YAML tree
 
@@ -136,14 +141,6 @@ std::optional<Tree> parse_yaml(const std::string& text, const Origin& o, Sink& s
   }
 }
 
-std::optional<std::string> read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return std::nullopt;
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 // ---------------------------------------------------------------- scalar parsing
 
 std::string fmt(double x) {
@@ -153,11 +150,6 @@ std::string fmt(double x) {
 }
 std::string fmt_deg(double rad) { return fmt(rad2deg(rad)); }
 
-std::string join(const std::vector<std::string>& v, const char* sep = ", ") {
-  std::string s;
-  for (size_t i = 0; i < v.size(); ++i) s += (i ? sep : "") + v[i];
-  return s;
-}
 
 std::string describe(const Tree& t) {
   switch (t.kind) {
@@ -694,7 +686,7 @@ void resolve_include(Tree& section, const fs::path& base_dir, Sink& sink, int de
     return;
   }
   const fs::path file = (base_dir / inc.text).lexically_normal();
-  const auto text = read_text(file.string());
+  const auto text = text::read_file(file.string());
   if (!text) {
     sink.error(inc.at, "limb.include: cannot read limb file '" + file.string() + "'");
     return;
@@ -1112,7 +1104,7 @@ LoadResult load_scenario_text(const std::string& yaml, const std::string& displa
 }
 
 LoadResult load_scenario_file(const std::string& path, const std::vector<std::string>& overrides) {
-  const auto text = read_text(path);
+  const auto text = text::read_file(path);
   if (!text) {
     LoadResult r;
     r.diagnostics.push_back({path, 0, 0, "cannot read the file"});

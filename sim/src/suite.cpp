@@ -5,6 +5,8 @@
 // wrote override N.
 #include "limbwave/sim/suite.hpp"
 
+#include "text.hpp"
+
 #include "limbwave/scenario_json.hpp"
 
 #include <yaml-cpp/yaml.h>
@@ -20,12 +22,9 @@
 namespace limbwave::sim {
 
 namespace fs = std::filesystem;
+using text::join;
 
-std::string LoadSuiteResult::report() const {
-  std::string s;
-  for (const Diagnostic& d : diagnostics) s += d.str() + "\n";
-  return s;
-}
+std::string LoadSuiteResult::report() const { return sim::report(diagnostics); }
 
 namespace {
 
@@ -66,14 +65,6 @@ struct Rng {
 
 // ---------------------------------------------------------------- text helpers
 
-std::optional<std::string> read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return std::nullopt;
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 // Shortest text that parses back to the same double.
 std::string shortest(double x) {
   char buf[64];
@@ -90,14 +81,6 @@ double rounded(double x, double lo, double hi) {
   return std::clamp(y, lo, hi);
 }
 
-std::string join(const std::vector<std::string>& v, const char* sep) {
-  std::string s;
-  for (size_t i = 0; i < v.size(); ++i) {
-    if (i) s += sep;
-    s += v[i];
-  }
-  return s;
-}
 
 // A node back to YAML flow text that the scenario loader reads as the same value: plain scalars
 // stay plain (so numbers stay numbers), quoted ones and ones with flow indicators are re-quoted.
@@ -399,7 +382,7 @@ std::optional<std::string> resolve_base(Parser& p, const YAML::Node& b, const YA
     return std::nullopt;
   }
   const fs::path path = (dir / b.Scalar()).lexically_normal();
-  const auto t = read_text(path.string());
+  const auto t = text::read_file(path.string());
   if (!t) {
     p.error(b, "base: cannot read the scenario file '" + path.string() + "' (paths are relative to the suite file)");
     return std::nullopt;
@@ -570,7 +553,7 @@ uint64_t suite_stream_seed(const std::string& name, uint64_t seed, int trial, in
 }
 
 bool is_suite_file(const std::string& path) {
-  const auto text = read_text(path);
+  const auto text = text::read_file(path);
   if (!text) return false;
   try {
     const YAML::Node n = YAML::Load(*text);
@@ -583,7 +566,7 @@ bool is_suite_file(const std::string& path) {
 LoadSuiteResult load_suite_file(const std::string& path, const std::vector<std::string>& overrides) {
   LoadSuiteResult result;
   Parser p{path, {}};
-  const auto text = read_text(path);
+  const auto text = text::read_file(path);
   if (!text) {
     result.diagnostics.push_back({path, 0, 0, "cannot read the suite file"});
     return result;

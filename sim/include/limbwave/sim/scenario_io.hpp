@@ -47,6 +47,9 @@ struct Diagnostic {
   std::string str() const;
 };
 
+/// Every diagnostic's str(), one per line (empty for none).
+std::string report(const std::vector<Diagnostic>& diagnostics);
+
 /// A decoded scenario, present only when no problem was found.
 struct LoadResult {
   std::optional<Scenario> scenario;
