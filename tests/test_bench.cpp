@@ -19,46 +19,18 @@
 #include <sstream>
 #include <thread>
 
+#include "test_files.hpp"
 #include "limbwave/sim/campaign.hpp"
 
 using namespace limbwave::sim;
 namespace fs = std::filesystem;
+using limbwave::testing_files::slurp;
+using limbwave::testing_files::temp_dir;
 
 namespace {
 
 const std::string kBin = LIMBWAVE_BINARY_DIR "/bin/limbwave";
 const std::string kScenarios = LIMBWAVE_SOURCE_DIR "/assets/scenarios";
-
-fs::path temp_path() { return fs::temp_directory_path() / ("limbwave_test_bench_" + std::to_string(::getpid())); }
-
-fs::path temp_dir() {
-  static const fs::path d = [] {
-    const fs::path p = temp_path();
-    fs::remove_all(p);
-    fs::create_directories(p);
-    return p;
-  }();
-  return d;
-}
-
-// Removes this process's files when every test passed (they are kept for a look otherwise).
-class Cleanup : public ::testing::Environment {
- public:
-  void TearDown() override {
-    if (!::testing::UnitTest::GetInstance()->Failed()) {
-      std::error_code ec;
-      fs::remove_all(temp_path(), ec);
-    }
-  }
-};
-[[maybe_unused]] ::testing::Environment* const kCleanup = ::testing::AddGlobalTestEnvironment(new Cleanup);
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 // Two small suites (short trials; the limb held still by test-hold drops some balls on the hand,
 // some on the forearm, and misses others; gcm-h2 plans).

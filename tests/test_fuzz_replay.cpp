@@ -3,10 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "fuzz/fuzz_body.hpp"
+#include "test_files.hpp"
 
 namespace fs = std::filesystem;
 
@@ -17,11 +16,8 @@ TEST(FuzzReplay, RegressionsAndAssetsLoadOrAreRefused) {
     if (!fs::exists(d)) continue;
     for (const auto& e : fs::directory_iterator(d)) {
       if (!e.is_regular_file() || e.path().filename() == "README.md") continue;
-      std::ifstream f(e.path(), std::ios::binary);
-      std::stringstream ss;
-      ss << f.rdbuf();
       SCOPED_TRACE(e.path().string());
-      limbwave::fuzz::run_one(ss.str());
+      limbwave::fuzz::run_one(limbwave::testing_files::slurp(e.path()));
       ++n;
     }
   }

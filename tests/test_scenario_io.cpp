@@ -12,6 +12,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "test_files.hpp"
 #include "limbwave/sim/scenario_io.hpp"
 
 using namespace limbwave;
@@ -30,12 +31,7 @@ bool has(const LoadResult& r, int line, const std::string& fragment, const std::
   return false;
 }
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using limbwave::testing_files::slurp;
 
 }  // namespace
 

@@ -13,43 +13,21 @@
 #include <sstream>
 
 #include "limbwave/scenario_json.hpp"
+#include "test_files.hpp"
 #include "limbwave/sim/scenario_io.hpp"
 #include "limbwave/sim/suite.hpp"
 
 using namespace limbwave;
 using namespace limbwave::sim;
 namespace fs = std::filesystem;
+using limbwave::testing_files::slurp;
+using limbwave::testing_files::temp_dir;
 
 namespace {
 
 const std::string kSuites = LIMBWAVE_SOURCE_DIR "/assets/suites";
 const std::string kFig2 = LIMBWAVE_SOURCE_DIR "/assets/scenarios/fig2_falling_ball.yaml";
 const std::string kBin = LIMBWAVE_BINARY_DIR "/bin/limbwave";
-
-// A fresh folder for this test binary's files.
-fs::path temp_path() { return fs::temp_directory_path() / ("limbwave_test_suite_" + std::to_string(::getpid())); }
-
-fs::path temp_dir() {
-  static const fs::path d = [] {
-    const fs::path p = temp_path();
-    fs::remove_all(p);
-    fs::create_directories(p);
-    return p;
-  }();
-  return d;
-}
-
-// Removes this process's files when every test passed (they are kept for a look otherwise).
-class Cleanup : public ::testing::Environment {
- public:
-  void TearDown() override {
-    if (!::testing::UnitTest::GetInstance()->Failed()) {
-      std::error_code ec;
-      fs::remove_all(temp_path(), ec);
-    }
-  }
-};
-[[maybe_unused]] ::testing::Environment* const kCleanup = ::testing::AddGlobalTestEnvironment(new Cleanup);
 
 std::string write(const std::string& name, const std::string& text) {
   const fs::path p = temp_dir() / name;
@@ -68,12 +46,7 @@ std::string json_of(const Scenario& s) { return to_json(s).dump(); }
 int run(const std::string& cmd, std::string* output = nullptr) {
   const std::string out = (temp_dir() / "cmd.out").string();
   const int s = std::system((cmd + " > " + out + " 2>&1").c_str());
-  if (output) {
-    std::ifstream in(out);
-    std::ostringstream o;
-    o << in.rdbuf();
-    *output = o.str();
-  }
+  if (output) *output = slurp(out);
   return WIFEXITED(s) ? WEXITSTATUS(s) : -1;
 }
 
