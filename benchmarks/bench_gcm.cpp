@@ -71,7 +71,10 @@ void BM_WaveKernelFullSweep(benchmark::State& st) {
   // One wave step of the whole H3 lattice (every tile), ms: the time / 50 steps.
   st.counters["ms_per_step"] = benchmark::Counter(50.0 * st.iterations() / 1000.0, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
-BENCHMARK(BM_WaveKernelFullSweep)->Unit(benchmark::kMillisecond)->UseRealTime()->ComputeStatistics("min", min_of);
+// threads:2 runs two independent copies at once (each thread its own lattice and workspace, no
+// sharing, no barrier): the summed rate against threads:1 is what the machine's two cores give this
+// kernel, the ceiling of any two-thread build (benchmarks/README.md).
+BENCHMARK(BM_WaveKernelFullSweep)->Threads(1)->Threads(2)->Unit(benchmark::kMillisecond)->UseRealTime()->ComputeStatistics("min", min_of);
 
 // The bandwidth bound: a plain streaming update touching the same arrays per cell as the kernel
 // (u read, cs and q read, un written), over the same number of cells, 50 times.
@@ -97,7 +100,7 @@ void BM_StreamingUpdate(benchmark::State& st) {
   st.counters["updates_per_s"] = benchmark::Counter(static_cast<double>(updates), benchmark::Counter::kIsRate);
   st.counters["ns_per_update"] = benchmark::Counter(static_cast<double>(updates), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
-BENCHMARK(BM_StreamingUpdate)->Unit(benchmark::kMillisecond)->UseRealTime()->ComputeStatistics("min", min_of);
+BENCHMARK(BM_StreamingUpdate)->Threads(1)->Threads(2)->Unit(benchmark::kMillisecond)->UseRealTime()->ComputeStatistics("min", min_of);
 
 sim::LoadResult fig(const char* name) {
   return sim::load_scenario_file(std::string(LIMBWAVE_SOURCE_DIR) + "/assets/scenarios/" + name);

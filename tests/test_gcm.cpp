@@ -486,22 +486,28 @@ TEST(Gcm, StepLoopDoesNotAllocateAndWorkspaceFits64MB) {
 }
 
 TEST(Gcm, OneAndTwoThreadsGiveBitIdenticalMaps) {
+  // 2 and 3 threads: the tile words are split differently every step (by tile count), and each
+  // thread queries and freezes the front cells of its own words.
   const LimbModel m;
   const Fig2 f2;
   const Fig4 f4;
   for (Space sp : {Space::H2, Space::H3}) {
-    PlannerSettings p1, p2;
-    p1.space = p2.space = sp;
-    p2.threads = 2;
-    GcmPlanner a(m, p1), b(m, p2);
-    for (const auto& [objs, q0] : {std::pair{f2.objects, f2.q0}, std::pair{f4.at(0.06), f4.q0}}) {
-      const Plan pa = a.plan(q0, objs, 9.81, 0.5), pb = b.plan(q0, objs, 9.81, 0.5);
-      EXPECT_EQ(pa.info.steps, pb.info.steps);
-      EXPECT_EQ(std::memcmp(a.workspace().b.data(), b.workspace().b.data(), a.workspace().b.size() * 4), 0)
-          << space_name(sp) << ": G differs between 1 and 2 threads";
-      EXPECT_EQ(a.workspace().cls, b.workspace().cls);
-      EXPECT_EQ(a.workspace().freeze_step, b.workspace().freeze_step);
-      EXPECT_EQ(pa.trajectory.points.size(), pb.trajectory.points.size());
+    for (int threads : {2, 3}) {
+      PlannerSettings p1, p2;
+      p1.space = p2.space = sp;
+      p2.threads = threads;
+      GcmPlanner a(m, p1), b(m, p2);
+      for (const auto& [objs, q0] : {std::pair{f2.objects, f2.q0}, std::pair{f4.at(0.06), f4.q0}}) {
+        const Plan pa = a.plan(q0, objs, 9.81, 0.5), pb = b.plan(q0, objs, 9.81, 0.5);
+        EXPECT_EQ(pa.info.steps, pb.info.steps);
+        EXPECT_EQ(pa.info.queries, pb.info.queries);
+        EXPECT_EQ(pa.info.n_obstacle, pb.info.n_obstacle);
+        EXPECT_EQ(std::memcmp(a.workspace().b.data(), b.workspace().b.data(), a.workspace().b.size() * 4), 0)
+            << space_name(sp) << ": G differs between 1 and " << threads << " threads";
+        EXPECT_EQ(a.workspace().cls, b.workspace().cls);
+        EXPECT_EQ(a.workspace().freeze_step, b.workspace().freeze_step);
+        EXPECT_EQ(pa.trajectory.points.size(), pb.trajectory.points.size());
+      }
     }
   }
 }

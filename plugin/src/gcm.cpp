@@ -24,7 +24,7 @@ void ThreadPart::clear_step() {
   frozen.clear();
   chg_lo = keep_lo = std::numeric_limits<long>::max();
   chg_hi = keep_hi = -1;
-  cell_updates = reached = n_target = n_obstacle = 0;
+  cell_updates = reached = frozen_unreached = n_target = n_obstacle = 0;
 }
 
 namespace {
@@ -239,8 +239,9 @@ inline uint64_t shr_word(const uint64_t* X, long q, long s) {
 
 #ifdef LIMBWAVE_PROFILE
 // Phase timers (benchmarks/README.md, "Profile history"): ms summed over builds for 0 set-up,
-// 1 kernel and front listing, 2 (empty), 3 front queries, 4 freezing, 5 dilation; [7] counts arm
-// queries. Single-threaded use only (the counters are plain doubles).
+// 1 kernel, front listing and front queries (one team run), 2 (empty), 3 merging the threads'
+// lists, 4 freezing, 5 dilation; [7] counts arm queries. Single-threaded use only (the counters are
+// plain doubles).
 double g_prof[8];
 #define PROF(k) g_prof[k] += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - _pt).count(), _pt = std::chrono::steady_clock::now()
 #else
@@ -399,12 +400,13 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
   const float flo = static_cast<float>(cfg.front_lo), fhi = static_cast<float>(cfg.front_hi);
   const float snap = static_cast<float>(cfg.snap);
   KernelParams kp{h, d0, wa, wd, wz, snap, flo, fhi, th, 0.f};
-  // The thread team: T threads (this one and T − 1 workers) split the rows of each step and then
-  // the front's queries; every per-cell result is independent of the split, so G is bit-identical
-  // for any T.
+  // The thread team: T threads (this one and T − 1 workers) split the tile words of each step, and
+  // each queries the front cells of its own words; every per-cell result is independent of the
+  // split, so G is bit-identical for any T. One team run (two barriers) per step.
   const int T = std::max(1, std::min(opt.threads, static_cast<int>(ws.parts.size())));
   std::vector<ThreadPart>& parts = ws.parts;
   Team team(T, parts);
+  std::vector<size_t> split(static_cast<size_t>(T) + 1, 0);  // per step: thread t steps words [split[t], split[t+1])
   const size_t ps = lat.plane_size();
   const uint32_t ps32 = static_cast<uint32_t>(ps);
   size_t unreached = updatable;
@@ -417,10 +419,73 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
     kp.tau_prev = h * static_cast<float>(step - 1);  // read by the team after the barrier
     bool any_change = false;
     // Eq. (19) on every active tile, then, per tile while it is in cache: did it change, which
-    // cells crossed u_th (eq. 21) and which lie on the front.
+    // cells crossed u_th (eq. 21) and which lie on the front. Then effective objects (eq. 22):
+    // front cells occupied by an extended object at this step's real time join Ω and freeze; they
+    // stop evolving and stop conducting (zero flux).
+    const double tau = cfg.h * step, treal = info.map.t(tau);
+    ext.set_time(treal);  // before the team runs: the threads only read the objects
+    // The words split so that every thread steps about as many tiles (not words: a word holds 1 to
+    // 64 active tiles).
     const size_t nwords_step = ws.active_words.size();
+    if (T > 1) {
+      size_t total = 0;
+      for (const uint32_t q : ws.active_words) total += static_cast<size_t>(__builtin_popcountll(act[q]));
+      size_t acc = 0, wi = 0;
+      for (int t = 1; t < T; ++t) {
+        const size_t want = total * static_cast<size_t>(t) / static_cast<size_t>(T);
+        while (wi < nwords_step && acc < want) acc += static_cast<size_t>(__builtin_popcountll(act[ws.active_words[wi++]]));
+        split[static_cast<size_t>(t)] = wi;
+      }
+    }
+    split[static_cast<size_t>(T)] = nwords_step;
+    auto query_front = [&](float* state, int t, ThreadPart& tp) {
+      uint32_t* pstamp = ws.plane_stamp.data() + static_cast<size_t>(t) * ps;
+      int16_t* parm = ws.plane_arm.data() + static_cast<size_t>(t) * ps;
+      // Per wrist position: a real time before which the arm and the hand of any angle are clear
+      // of every object for certain (ExtendedObjects::clear_until); skipping those cells gives
+      // exactly what querying them would (tests/test_extended.cpp checks the bound).
+      double* pclear = ws.plane_clear.data() + static_cast<size_t>(t) * ps;
+      for (const uint32_t idx : tp.front) {
+        const uint32_t kp = idx / ps32, p = idx - kp * ps32;  // 32-bit: the lattice has < 2^32 cells
+        if (treal < pclear[p]) continue;  // arm and hand clear of everything for a while yet
+        if (pstamp[p] != st) {  // the arm does not depend on α: one query per wrist position
+          pstamp[p] = st;
+#ifdef LIMBWAVE_PROFILE
+          g_prof[7] += 1;
+#endif
+          const Vec2& wrist = lat.wrist_at(p);
+          const int arm = ext.arm_touch(lat.elbow_at(p), wrist);
+          // −1: free arm, hand may touch; kHandClear: free arm and nothing within a hand's reach.
+          parm[p] = static_cast<int16_t>(arm != -1 ? arm : (ext.hand_may_touch(wrist) ? -1 : kHandClear));
+          if (parm[p] == kHandClear) {
+            const Vec2& e = lat.elbow_at(p);
+            const Aabb2 box{Vec2(0, 0).cwiseMin(e).cwiseMin(wrist), Vec2(0, 0).cwiseMax(e).cwiseMax(wrist)};
+            pclear[p] = ext.clear_until(box);
+          }
+        }
+        const int16_t pa = parm[p];
+        if (pa == kHandClear) continue;
+        Touch tc;
+        if (pa != -1) {
+          tc = {CellClass::obstacle, pa};
+        } else {
+          tc = ext.hand_touch(lat.wrist_at(p), lat.tip_at(p, kp));
+          if (tc.cls == CellClass::free) continue;
+        }
+        ws.flag[idx] |= kCellFrozen;
+        ws.ufreeze[idx] = state[idx];
+        state[idx] = 0.f;
+        ws.cs[idx] = -1.f;
+        ws.cls[idx] = static_cast<uint8_t>(tc.cls);
+        ws.obj[idx] = static_cast<int16_t>(tc.object);
+        ws.freeze_step[idx] = step;
+        if (ws.b[idx] == kInf) ++tp.frozen_unreached;  // leaves the evolving cells without a b
+        (tc.cls == CellClass::target ? tp.n_target : tp.n_obstacle)++;
+        tp.frozen.push_back(idx);
+      }
+    };
     auto kernel_part = [&](int t, ThreadPart& tp) {
-      const size_t w0 = nwords_step * t / T, w1 = nwords_step * (t + 1) / T;
+      const size_t w0 = split[static_cast<size_t>(t)], w1 = split[static_cast<size_t>(t) + 1];
       uint8_t lanes[64] = {};  // front-band bits per tile of one mask word
       for (size_t wi = w0; wi < w1; ++wi) {
         const uint32_t q = ws.active_words[wi];
@@ -452,9 +517,16 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
             tp.front.push_back(static_cast<uint32_t>(t0 + static_cast<size_t>(__builtin_ctz(l))));
         }
       }
+      // Then this thread's front cells against the objects at this step's time: they lie in its
+      // own tiles, which no other thread writes or reads in the new state this step.
+      query_front(nxt, t, tp);
     };
     team.run(kernel_part);
+    PROF(1);
+    // Merged in thread order, which is the order of the tile words: the same lists for any T.
     ws.front_next.clear();
+    ws.frozen_now.clear();
+    size_t frozen_unreached = 0;
     for (ThreadPart& tp : parts) {
       any_change |= tp.chg_hi >= 0;
       chg_lo = std::min(chg_lo, tp.chg_lo);
@@ -463,82 +535,21 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
       keep_hi = std::max(keep_hi, tp.keep_hi);
       info.cell_updates += tp.cell_updates;
       unreached -= tp.reached;
-      ws.front_next.insert(ws.front_next.end(), tp.front.begin(), tp.front.end());
-      tp.clear_step();
-    }
-    PROF(1);
-    std::swap(cur, nxt);
-    std::swap(ws.front, ws.front_next);
-    // The front has died out when no cell changed at all (with the snap rule a settled wave is
-    // exactly stationary); the lattice is covered when every evolving cell has its b.
-    const bool alive = any_change, covered = unreached == 0;
-
-    // Effective objects (eq. 22): front cells occupied by an extended object at this step's real
-    // time join Ω and freeze; they stop evolving and stop conducting (zero flux).
-    PROF(2);
-    const double tau = cfg.h * step, treal = info.map.t(tau);
-    ext.set_time(treal);
-    ws.frozen_now.clear();
-    const size_t nfront = ws.front.size();
-    auto query_range = [&](size_t f0, size_t f1, int t, ThreadPart& tp) {
-      uint32_t* pstamp = ws.plane_stamp.data() + static_cast<size_t>(t) * ps;
-      int16_t* parm = ws.plane_arm.data() + static_cast<size_t>(t) * ps;
-      // Per wrist position: a real time before which the arm and the hand of any angle are clear
-      // of every object for certain (ExtendedObjects::clear_until); skipping those cells gives
-      // exactly what querying them would (tests/test_extended.cpp checks the bound).
-      double* pclear = ws.plane_clear.data() + static_cast<size_t>(t) * ps;
-      for (size_t fi = f0; fi < f1; ++fi) {
-        const uint32_t idx = ws.front[fi];
-        const uint32_t kp = idx / ps32, p = idx - kp * ps32;  // 32-bit: the lattice has < 2^32 cells
-        if (treal < pclear[p]) continue;  // arm and hand clear of everything for a while yet
-        if (pstamp[p] != st) {  // the arm does not depend on α: one query per wrist position
-          pstamp[p] = st;
-#ifdef LIMBWAVE_PROFILE
-          g_prof[7] += 1;
-#endif
-          const Vec2& wrist = lat.wrist_at(p);
-          const int arm = ext.arm_touch(lat.elbow_at(p), wrist);
-          // −1: free arm, hand may touch; kHandClear: free arm and nothing within a hand's reach.
-          parm[p] = static_cast<int16_t>(arm != -1 ? arm : (ext.hand_may_touch(wrist) ? -1 : kHandClear));
-          if (parm[p] == kHandClear) {
-            const Vec2& e = lat.elbow_at(p);
-            const Aabb2 box{Vec2(0, 0).cwiseMin(e).cwiseMin(wrist), Vec2(0, 0).cwiseMax(e).cwiseMax(wrist)};
-            pclear[p] = ext.clear_until(box);
-          }
-        }
-        const int16_t pa = parm[p];
-        if (pa == kHandClear) continue;
-        Touch tc;
-        if (pa != -1) {
-          tc = {CellClass::obstacle, pa};
-        } else {
-          tc = ext.hand_touch(lat.wrist_at(p), lat.tip_at(p, kp));
-          if (tc.cls == CellClass::free) continue;
-        }
-        ws.flag[idx] |= kCellFrozen;
-        ws.ufreeze[idx] = cur[idx];
-        cur[idx] = 0.f;
-        ws.cs[idx] = -1.f;
-        ws.cls[idx] = static_cast<uint8_t>(tc.cls);
-        ws.obj[idx] = static_cast<int16_t>(tc.object);
-        ws.freeze_step[idx] = step;
-        if (ws.b[idx] == kInf) ++tp.reached;  // leaves the set of evolving cells without a b
-        (tc.cls == CellClass::target ? tp.n_target : tp.n_obstacle)++;
-        tp.frozen.push_back(idx);
-      }
-    };
-    auto query_part = [&](int t, ThreadPart& tp) { query_range(nfront * t / T, nfront * (t + 1) / T, t, tp); };
-    info.queries += nfront;
-    if (T > 1 && nfront > 4096) team.run(query_part);  // small fronts: splitting costs more than it saves
-    else query_range(0, nfront, 0, parts[0]);
-    ws.frozen_now.clear();
-    for (ThreadPart& tp : parts) {
-      unreached -= tp.reached;
+      frozen_unreached += tp.frozen_unreached;
       info.n_target += tp.n_target;
       info.n_obstacle += tp.n_obstacle;
+      ws.front_next.insert(ws.front_next.end(), tp.front.begin(), tp.front.end());
       ws.frozen_now.insert(ws.frozen_now.end(), tp.frozen.begin(), tp.frozen.end());
       tp.clear_step();
     }
+    std::swap(cur, nxt);
+    std::swap(ws.front, ws.front_next);
+    info.queries += ws.front.size();
+    // The front has died out when no cell changed at all (with the snap rule a settled wave is
+    // exactly stationary); the lattice is covered when every evolving cell has its b (counted
+    // before this step's freezing, as the step is defined).
+    const bool alive = any_change, covered = unreached == 0;
+    unreached -= frozen_unreached;
     PROF(3);
     if (!ws.frozen_now.empty()) {
       // The neighbours of new Ω cells lose a conducting neighbour: recompute their weight sums

@@ -32,7 +32,8 @@ struct alignas(64) ThreadPart {
   /// Ranges of tile-mask words with a changed tile / a front tile (empty: lo = max, hi = −1).
   long chg_lo = std::numeric_limits<long>::max(), chg_hi = -1;
   long keep_lo = std::numeric_limits<long>::max(), keep_hi = -1;
-  size_t cell_updates = 0, reached = 0, n_target = 0, n_obstacle = 0;
+  /// `reached`: cells that crossed u_th; `frozen_unreached`: cells frozen before they did.
+  size_t cell_updates = 0, reached = 0, frozen_unreached = 0, n_target = 0, n_obstacle = 0;
   void clear_step();
 };
 
