@@ -20,11 +20,10 @@
 namespace limbwave {
 
 void ThreadPart::clear_step() {
-  front.clear();
   frozen.clear();
   chg_lo = keep_lo = std::numeric_limits<long>::max();
   chg_hi = keep_hi = -1;
-  cell_updates = reached = frozen_unreached = n_target = n_obstacle = 0;
+  cell_updates = reached = frozen_unreached = n_target = n_obstacle = queries = 0;
 }
 
 namespace {
@@ -103,6 +102,14 @@ class Team {
 
 namespace {
 constexpr float kInf = std::numeric_limits<float>::infinity();
+// Set bits of a word. Inline: without -mpopcnt (not in the x86-64 baseline) __builtin_popcountll
+// is a call into libgcc.
+inline size_t popcount64(uint64_t x) {
+  x -= (x >> 1) & 0x5555555555555555ull;
+  x = (x & 0x3333333333333333ull) + ((x >> 2) & 0x3333333333333333ull);
+  x = (x + (x >> 4)) & 0x0f0f0f0f0f0f0f0full;
+  return static_cast<size_t>((x * 0x0101010101010101ull) >> 56);
+}
 constexpr int16_t kHandClear = -3;  // plane_arm: arm free and no object within the hand's reach
 }
 
@@ -143,10 +150,7 @@ GcmWorkspace::GcmWorkspace(const Lattice& lat, int threads) {
   plane_arm.assign(lat.plane_size() * threads, -1);
   plane_clear.assign(lat.plane_size() * threads, -kInf);
   parts.resize(threads);
-  for (ThreadPart& tp : parts) {
-    tp.front.reserve(lat.count_open() / threads + 64);
-    tp.frozen.reserve(lat.count_open() / threads + 64);
-  }
+  for (ThreadPart& tp : parts) tp.frozen.reserve(lat.count_open() / threads + 64);
   ntx = lat.nx() / kTile;  // rows are padded to a multiple of kTile
   if (lat.nx() % kTile != 0) throw std::logic_error("lattice rows are not padded to whole tiles");
   if (n >= (size_t{1} << 32)) throw std::invalid_argument("lattice too large for the wave solver (2^32 cells)");
@@ -170,8 +174,6 @@ GcmWorkspace::GcmWorkspace(const Lattice& lat, int threads) {
     if (any) tile_steppable[T / 64] |= 1ull << (T % 64);
   }
   active_words.reserve(tile_words);
-  front.reserve(lat.count_open());
-  front_next.reserve(lat.count_open());
   frozen_now.reserve(lat.count_open());
 }
 
@@ -181,12 +183,12 @@ size_t GcmWorkspace::bytes() const {
          plane_stamp.capacity() * 4 + plane_arm.capacity() * 2 + plane_clear.capacity() * 8 +
          (tile_chg.capacity() + tile_elo.capacity() + tile_ehi.capacity() + tile_keep.capacity() + tile_tmp1.capacity() + tile_tmp2.capacity() +
           tile_active.capacity() + tile_steppable.capacity()) * 8 + active_words.capacity() * 4 +
-         (front.capacity() + front_next.capacity() + frozen_now.capacity()) * 4 + parts_bytes();
+         frozen_now.capacity() * 4 + parts_bytes();
 }
 
 size_t GcmWorkspace::parts_bytes() const {
   size_t b = 0;
-  for (const ThreadPart& tp : parts) b += (tp.front.capacity() + tp.frozen.capacity()) * 4;
+  for (const ThreadPart& tp : parts) b += tp.frozen.capacity() * 4;
   return b;
 }
 
@@ -410,7 +412,6 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
   const size_t ps = lat.plane_size();
   const uint32_t ps32 = static_cast<uint32_t>(ps);
   size_t unreached = updatable;
-  ws.front.clear();
   float* cur = ws.u.data();
   float* nxt = ws.un.data();
   int step = 0;
@@ -429,63 +430,63 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
     const size_t nwords_step = ws.active_words.size();
     if (T > 1) {
       size_t total = 0;
-      for (const uint32_t q : ws.active_words) total += static_cast<size_t>(__builtin_popcountll(act[q]));
+      for (const uint32_t q : ws.active_words) total += popcount64(act[q]);
       size_t acc = 0, wi = 0;
       for (int t = 1; t < T; ++t) {
         const size_t want = total * static_cast<size_t>(t) / static_cast<size_t>(T);
-        while (wi < nwords_step && acc < want) acc += static_cast<size_t>(__builtin_popcountll(act[ws.active_words[wi++]]));
+        while (wi < nwords_step && acc < want) acc += popcount64(act[ws.active_words[wi++]]);
         split[static_cast<size_t>(t)] = wi;
       }
     }
     split[static_cast<size_t>(T)] = nwords_step;
-    auto query_front = [&](float* state, int t, ThreadPart& tp) {
-      uint32_t* pstamp = ws.plane_stamp.data() + static_cast<size_t>(t) * ps;
-      int16_t* parm = ws.plane_arm.data() + static_cast<size_t>(t) * ps;
-      // Per wrist position: a real time before which the arm and the hand of any angle are clear
-      // of every object for certain (ExtendedObjects::clear_until); skipping those cells gives
-      // exactly what querying them would (tests/test_extended.cpp checks the bound).
-      double* pclear = ws.plane_clear.data() + static_cast<size_t>(t) * ps;
-      for (const uint32_t idx : tp.front) {
-        const uint32_t kp = idx / ps32, p = idx - kp * ps32;  // 32-bit: the lattice has < 2^32 cells
-        if (treal < pclear[p]) continue;  // arm and hand clear of everything for a while yet
-        if (pstamp[p] != st) {  // the arm does not depend on α: one query per wrist position
-          pstamp[p] = st;
+    // One front cell of thread t against the objects at this step's real time, in the new state
+    // (`state`). pstamp, parm, pclear: the thread's caches per wrist position (plane cell): the
+    // step of its arm query, its result, and a real time before which the arm and the hand of any
+    // angle are clear of every object for certain (ExtendedObjects::clear_until); skipping those
+    // cells gives exactly what querying them would (tests/test_extended.cpp checks the bound).
+    auto query_cell = [&](uint32_t idx, float* state, uint32_t* pstamp, int16_t* parm, double* pclear, ThreadPart& tp) {
+      const uint32_t kp = idx / ps32, p = idx - kp * ps32;  // 32-bit: the lattice has < 2^32 cells
+      if (treal < pclear[p]) return;  // arm and hand clear of everything for a while yet
+      if (pstamp[p] != st) {  // the arm does not depend on α: one query per wrist position
+        pstamp[p] = st;
 #ifdef LIMBWAVE_PROFILE
-          g_prof[7] += 1;
+        g_prof[7] += 1;
 #endif
-          const Vec2& wrist = lat.wrist_at(p);
-          const int arm = ext.arm_touch(lat.elbow_at(p), wrist);
-          // −1: free arm, hand may touch; kHandClear: free arm and nothing within a hand's reach.
-          parm[p] = static_cast<int16_t>(arm != -1 ? arm : (ext.hand_may_touch(wrist) ? -1 : kHandClear));
-          if (parm[p] == kHandClear) {
-            const Vec2& e = lat.elbow_at(p);
-            const Aabb2 box{Vec2(0, 0).cwiseMin(e).cwiseMin(wrist), Vec2(0, 0).cwiseMax(e).cwiseMax(wrist)};
-            pclear[p] = ext.clear_until(box);
-          }
+        const Vec2& wrist = lat.wrist_at(p);
+        const int arm = ext.arm_touch(lat.elbow_at(p), wrist);
+        // −1: free arm, hand may touch; kHandClear: free arm and nothing within a hand's reach.
+        parm[p] = static_cast<int16_t>(arm != -1 ? arm : (ext.hand_may_touch(wrist) ? -1 : kHandClear));
+        if (parm[p] == kHandClear) {
+          const Vec2& e = lat.elbow_at(p);
+          const Aabb2 box{Vec2(0, 0).cwiseMin(e).cwiseMin(wrist), Vec2(0, 0).cwiseMax(e).cwiseMax(wrist)};
+          pclear[p] = ext.clear_until(box);
         }
-        const int16_t pa = parm[p];
-        if (pa == kHandClear) continue;
-        Touch tc;
-        if (pa != -1) {
-          tc = {CellClass::obstacle, pa};
-        } else {
-          tc = ext.hand_touch(lat.wrist_at(p), lat.tip_at(p, kp));
-          if (tc.cls == CellClass::free) continue;
-        }
-        ws.flag[idx] |= kCellFrozen;
-        ws.ufreeze[idx] = state[idx];
-        state[idx] = 0.f;
-        ws.cs[idx] = -1.f;
-        ws.cls[idx] = static_cast<uint8_t>(tc.cls);
-        ws.obj[idx] = static_cast<int16_t>(tc.object);
-        ws.freeze_step[idx] = step;
-        if (ws.b[idx] == kInf) ++tp.frozen_unreached;  // leaves the evolving cells without a b
-        (tc.cls == CellClass::target ? tp.n_target : tp.n_obstacle)++;
-        tp.frozen.push_back(idx);
       }
+      const int16_t pa = parm[p];
+      if (pa == kHandClear) return;
+      Touch tc;
+      if (pa != -1) {
+        tc = {CellClass::obstacle, pa};
+      } else {
+        tc = ext.hand_touch(lat.wrist_at(p), lat.tip_at(p, kp));
+        if (tc.cls == CellClass::free) return;
+      }
+      ws.flag[idx] |= kCellFrozen;
+      ws.ufreeze[idx] = state[idx];
+      state[idx] = 0.f;
+      ws.cs[idx] = -1.f;
+      ws.cls[idx] = static_cast<uint8_t>(tc.cls);
+      ws.obj[idx] = static_cast<int16_t>(tc.object);
+      ws.freeze_step[idx] = step;
+      if (ws.b[idx] == kInf) ++tp.frozen_unreached;  // leaves the evolving cells without a b
+      (tc.cls == CellClass::target ? tp.n_target : tp.n_obstacle)++;
+      tp.frozen.push_back(idx);
     };
     auto kernel_part = [&](int t, ThreadPart& tp) {
       const size_t w0 = split[static_cast<size_t>(t)], w1 = split[static_cast<size_t>(t) + 1];
+      uint32_t* const pstamp = ws.plane_stamp.data() + static_cast<size_t>(t) * ps;
+      int16_t* const parm = ws.plane_arm.data() + static_cast<size_t>(t) * ps;
+      double* const pclear = ws.plane_clear.data() + static_cast<size_t>(t) * ps;
       uint8_t lanes[64] = {};  // front-band bits per tile of one mask word
       for (size_t wi = w0; wi < w1; ++wi) {
         const uint32_t q = ws.active_words[wi];
@@ -502,8 +503,10 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
           tp.chg_lo = std::min(tp.chg_lo, static_cast<long>(q));
           tp.chg_hi = std::max(tp.chg_hi, static_cast<long>(q));
         }
-        // The front band's cells into the front list (each tile is stepped once per step, and a
-        // tile with a front cell is stepped again next step, so this is the whole front).
+        // The front band's cells, queried while their tiles are in cache (each tile is stepped
+        // once per step, and a tile with a front cell is stepped again next step, so this is the
+        // whole front). Freezing writes only the new state and the weight sum of the cell itself,
+        // which no later tile of this step reads: every tile reads the old state and its own sums.
         tp.reached += static_cast<size_t>(sc.reached);
         if (sc.front) {
           keep[q] = sc.front;
@@ -513,18 +516,16 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
         for (uint64_t a = sc.front; a; a &= a - 1) {
           const int tt = __builtin_ctzll(a);
           const size_t t0 = base + static_cast<size_t>(tt) * kTile;
-          for (unsigned l = lanes[tt]; l; l &= l - 1)
-            tp.front.push_back(static_cast<uint32_t>(t0 + static_cast<size_t>(__builtin_ctz(l))));
+          for (unsigned l = lanes[tt]; l; l &= l - 1) {
+            ++tp.queries;
+            query_cell(static_cast<uint32_t>(t0 + static_cast<size_t>(__builtin_ctz(l))), nxt, pstamp, parm, pclear, tp);
+          }
         }
       }
-      // Then this thread's front cells against the objects at this step's time: they lie in its
-      // own tiles, which no other thread writes or reads in the new state this step.
-      query_front(nxt, t, tp);
     };
     team.run(kernel_part);
     PROF(1);
-    // Merged in thread order, which is the order of the tile words: the same lists for any T.
-    ws.front_next.clear();
+    // Merged in thread order, which is the order of the tile words: the same list for any T.
     ws.frozen_now.clear();
     size_t frozen_unreached = 0;
     for (ThreadPart& tp : parts) {
@@ -538,13 +539,11 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
       frozen_unreached += tp.frozen_unreached;
       info.n_target += tp.n_target;
       info.n_obstacle += tp.n_obstacle;
-      ws.front_next.insert(ws.front_next.end(), tp.front.begin(), tp.front.end());
+      info.queries += tp.queries;
       ws.frozen_now.insert(ws.frozen_now.end(), tp.frozen.begin(), tp.frozen.end());
       tp.clear_step();
     }
     std::swap(cur, nxt);
-    std::swap(ws.front, ws.front_next);
-    info.queries += ws.front.size();
     // The front has died out when no cell changed at all (with the snap rule a settled wave is
     // exactly stationary); the lattice is covered when every evolving cell has its b (counted
     // before this step's freezing, as the step is defined).

@@ -28,12 +28,13 @@ enum : uint8_t { kCellOpen = 1, kCellFrozen = 2, kCellSource = 4 };
 /// a cache line: the threads update their parts tile word by tile word, and parts sharing a line
 /// made two threads slower than one.
 struct alignas(64) ThreadPart {
-  std::vector<uint32_t> front, frozen;
+  std::vector<uint32_t> frozen;  ///< cells frozen this step, in tile-word order
   /// Ranges of tile-mask words with a changed tile / a front tile (empty: lo = max, hi = −1).
   long chg_lo = std::numeric_limits<long>::max(), chg_hi = -1;
   long keep_lo = std::numeric_limits<long>::max(), keep_hi = -1;
-  /// `reached`: cells that crossed u_th; `frozen_unreached`: cells frozen before they did.
-  size_t cell_updates = 0, reached = 0, frozen_unreached = 0, n_target = 0, n_obstacle = 0;
+  /// `reached`: cells that crossed u_th; `frozen_unreached`: cells frozen before they did;
+  /// `queries`: front cells queried.
+  size_t cell_updates = 0, reached = 0, frozen_unreached = 0, n_target = 0, n_obstacle = 0, queries = 0;
   void clear_step();
 };
 
@@ -70,7 +71,6 @@ struct GcmWorkspace {
   std::vector<uint64_t> tile_active;                    ///< tiles to step in this step
   std::vector<uint64_t> tile_steppable;                 ///< tiles with an open cell, off the padding rows
   std::vector<uint32_t> active_words;                   ///< words of tile_active that are not zero
-  std::vector<uint32_t> front, front_next;    ///< cells on the front (u ∈ [0.4, 0.7], not frozen)
   std::vector<uint32_t> frozen_now;           ///< cells frozen in the current step
   size_t bytes() const;
   size_t parts_bytes() const;
