@@ -444,8 +444,9 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
     // step of its arm query, its result, and a real time before which the arm and the hand of any
     // angle are clear of every object for certain (ExtendedObjects::clear_until); skipping those
     // cells gives exactly what querying them would (tests/test_extended.cpp checks the bound).
-    auto query_cell = [&](uint32_t idx, float* state, uint32_t* pstamp, int16_t* parm, double* pclear, ThreadPart& tp) {
-      const uint32_t kp = idx / ps32, p = idx - kp * ps32;  // 32-bit: the lattice has < 2^32 cells
+    // idx = kp · plane size + p (level kp, plane cell p).
+    auto query_cell = [&](uint32_t idx, uint32_t kp, uint32_t p, float* state, uint32_t* pstamp, int16_t* parm, double* pclear,
+                          ThreadPart& tp) {
       if (treal < pclear[p]) return;  // arm and hand clear of everything for a while yet
       if (pstamp[p] != st) {  // the arm does not depend on α: one query per wrist position
         pstamp[p] = st;
@@ -515,10 +516,12 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
         }
         for (uint64_t a = sc.front; a; a &= a - 1) {
           const int tt = __builtin_ctzll(a);
-          const size_t t0 = base + static_cast<size_t>(tt) * kTile;
+          const uint32_t t0 = static_cast<uint32_t>(base + static_cast<size_t>(tt) * kTile);  // < 2^32 cells
+          const uint32_t kp = t0 / ps32, p0 = t0 - kp * ps32;  // a tile lies in one row, so in one level
           for (unsigned l = lanes[tt]; l; l &= l - 1) {
             ++tp.queries;
-            query_cell(static_cast<uint32_t>(t0 + static_cast<size_t>(__builtin_ctz(l))), nxt, pstamp, parm, pclear, tp);
+            const uint32_t lane = static_cast<uint32_t>(__builtin_ctz(l));
+            query_cell(t0 + lane, kp, p0 + lane, nxt, pstamp, parm, pclear, tp);
           }
         }
       }
