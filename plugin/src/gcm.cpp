@@ -241,7 +241,7 @@ inline uint64_t shr_word(const uint64_t* X, long q, long s) {
 
 #ifdef LIMBWAVE_PROFILE
 // Phase timers (benchmarks/README.md, "Profile history"): ms summed over builds for 0 set-up,
-// 1 kernel, front listing and front queries (one team run), 2 (empty), 3 merging the threads'
+// 1 kernel and front queries (one team run), 2 (empty), 3 merging the threads'
 // lists, 4 freezing, 5 dilation; [7] counts arm queries. Single-threaded use only (the counters are
 // plain doubles).
 double g_prof[8];
