@@ -439,13 +439,13 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
       }
     }
     split[static_cast<size_t>(T)] = nwords_step;
-    // One front cell of thread t against the objects at this step's real time, in the new state
-    // (`state`). pstamp, parm, pclear: the thread's caches per wrist position (plane cell): the
+    // One front cell of thread t against the objects at this step's real time, frozen in the new
+    // state (nxt). pstamp, parm, pclear: the thread's caches per wrist position (plane cell): the
     // step of its arm query, its result, and a real time before which the arm and the hand of any
     // angle are clear of every object for certain (ExtendedObjects::clear_until); skipping those
     // cells gives exactly what querying them would (tests/test_extended.cpp checks the bound).
-    // idx = kp · plane size + p (level kp, plane cell p).
-    auto query_cell = [&](uint32_t idx, uint32_t kp, uint32_t p, float* state, uint32_t* pstamp, int16_t* parm, double* pclear,
+    // idx = level · plane size + p.
+    auto query_cell = [&](uint32_t idx, uint32_t level, uint32_t p, uint32_t* pstamp, int16_t* parm, double* pclear,
                           ThreadPart& tp) {
       if (treal < pclear[p]) return;  // arm and hand clear of everything for a while yet
       if (pstamp[p] != st) {  // the arm does not depend on α: one query per wrist position
@@ -469,12 +469,12 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
       if (pa != -1) {
         tc = {CellClass::obstacle, pa};
       } else {
-        tc = ext.hand_touch(lat.wrist_at(p), lat.tip_at(p, kp));
+        tc = ext.hand_touch(lat.wrist_at(p), lat.tip_at(p, level));
         if (tc.cls == CellClass::free) return;
       }
       ws.flag[idx] |= kCellFrozen;
-      ws.ufreeze[idx] = state[idx];
-      state[idx] = 0.f;
+      ws.ufreeze[idx] = nxt[idx];
+      nxt[idx] = 0.f;
       ws.cs[idx] = -1.f;
       ws.cls[idx] = static_cast<uint8_t>(tc.cls);
       ws.obj[idx] = static_cast<int16_t>(tc.object);
@@ -517,11 +517,11 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
         for (uint64_t a = sc.front; a; a &= a - 1) {
           const int tt = __builtin_ctzll(a);
           const uint32_t t0 = static_cast<uint32_t>(base + static_cast<size_t>(tt) * kTile);  // < 2^32 cells
-          const uint32_t kp = t0 / ps32, p0 = t0 - kp * ps32;  // a tile lies in one row, so in one level
+          const uint32_t level = t0 / ps32, p0 = t0 - level * ps32;  // a tile lies in one row, so in one level
           for (unsigned l = lanes[tt]; l; l &= l - 1) {
             ++tp.queries;
             const uint32_t lane = static_cast<uint32_t>(__builtin_ctz(l));
-            query_cell(t0 + lane, kp, p0 + lane, nxt, pstamp, parm, pclear, tp);
+            query_cell(t0 + lane, level, p0 + lane, pstamp, parm, pclear, tp);
           }
         }
       }
