@@ -6,6 +6,7 @@ add_library(limbwave_sim STATIC
   src/render.cpp
   src/plugin_host.cpp
   src/trial.cpp
+  src/rollout.cpp
   src/suite.cpp
   src/campaign.cpp
 )

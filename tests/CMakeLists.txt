@@ -22,6 +22,7 @@ limbwave_test(test_scenario_io SOURCES test_scenario_io.cpp LIBS limbwave::sim)
 add_dependencies(test_scenario_io limbwave)  # the test runs the built `limbwave validate`
 limbwave_test(test_scenario_json SOURCES test_scenario_json.cpp LIBS limbwave::scenario_json limbwave::sim)
 limbwave_test(test_world SOURCES test_world.cpp LIBS limbwave::sim)
+limbwave_test(test_rollout SOURCES test_rollout.cpp LIBS limbwave::sim)
 
 # The installed package works for a project of its own (find_package(limbwave)).
 add_test(NAME consumer_build

@@ -147,20 +147,25 @@ TEST(Campaign, RowsRoundTripAndATruncatedLastLineIsDropped) {
   EXPECT_FALSE(read_trials_csv(p.string(), false).errors.empty());
 }
 
-TEST(Campaign, SummaryCountsOutcomesAndOracleFeasibility) {
+TEST(Campaign, SummaryCountsOutcomesFeasibilityAndTheOracleGap) {
   std::vector<TrialRow> rows;
-  const auto add = [&](const std::string& c, int i, const std::string& o) {
+  const auto add = [&](const std::string& c, int i, const std::string& o, const std::string& failure = "") {
     TrialRow r;
     r.suite = "s";
     r.controller = c;
     r.trial = i;
     r.outcome = o;
+    r.failure = failure;
     rows.push_back(r);
   };
-  // The oracle catches trials 0-2 of 5; "a" catches 0, 1 and 4; "b" times out once.
-  for (int i = 0; i < 5; ++i) add("oracle", i, i < 3 ? "caught" : "missed");
-  for (const char* o : {"caught", "caught", "collided", "missed", "caught"}) add("a", static_cast<int>(rows.size()) - 5, o);
-  for (const char* o : {"caught", "timeout", "controller-error", "missed", "missed"}) add("b", static_cast<int>(rows.size()) - 10, o);
+  // The oracle catches trials 0-2 of 5; "a" catches 0, 1 and 4; "b" times out once. Feasible (some
+  // controller caught it): 0, 1, 2, 4. The oracle's gap: trial 4 (a caught it, the oracle did not).
+  for (int i = 0; i < 5; ++i) add("oracle", i, i < 3 ? "caught" : "missed", i < 3 ? "" : "never-planned");
+  const char* const fa[] = {"", "", "hit-while-moving", "late", ""};
+  int i = 0;
+  for (const char* o : {"caught", "caught", "collided", "missed", "caught"}) add("a", i, o, fa[i]), ++i;
+  i = 0;
+  for (const char* o : {"caught", "timeout", "controller-error", "missed", "missed"}) add("b", i++, o, o[0] == 'm' ? "no-approach" : "");
   std::reverse(rows.begin(), rows.end());  // order must not matter
   const auto g = summarize(rows);
   ASSERT_EQ(g.size(), 3u);
@@ -171,19 +176,46 @@ TEST(Campaign, SummaryCountsOutcomesAndOracleFeasibility) {
   EXPECT_DOUBLE_EQ(g[0].collision_rate, 0.2);
   EXPECT_NEAR(g[0].catch_ci.lo, wilson_interval(3, 5).lo, 0);
   ASSERT_TRUE(g[0].has_oracle);
-  EXPECT_DOUBLE_EQ(g[0].feasible_fraction, 0.6);
-  EXPECT_EQ(g[0].feasible_trials, 3);
-  EXPECT_EQ(g[0].feasible_caught, 2);  // trials 0, 1 (trial 4 was caught but is not oracle-feasible)
+  EXPECT_DOUBLE_EQ(g[0].feasible_fraction, 0.6);  // the oracle caught 3 of 5
+  EXPECT_EQ(g[0].feasible_trials, 4);             // 0, 1, 2, 4
+  EXPECT_EQ(g[0].feasible_caught, 3);             // 0, 1, 4
+  EXPECT_EQ(g[0].failures.at("hit-while-moving"), 1);
+  EXPECT_EQ(g[0].failures.at("late"), 1);
   EXPECT_EQ(g[1].controller, "b");
   EXPECT_EQ(g[1].timeout, 1);
   EXPECT_EQ(g[1].controller_error, 1);
   EXPECT_EQ(g[1].feasible_caught, 1);
-  const auto j = summary_json(g, 3);
+  EXPECT_EQ(g[1].failures.at("no-approach"), 2);
+  EXPECT_EQ(g[1].failures.count("timeout"), 0u) << "faults are outcomes, not failure classes";
+  EXPECT_EQ(g[2].controller, "oracle");
+  EXPECT_EQ(g[2].feasible_caught, 3);
+  const auto su = summarize_suites(rows);
+  ASSERT_EQ(su.size(), 1u);
+  EXPECT_EQ(su[0].trials, 5);
+  EXPECT_EQ(su[0].feasible, 4);
+  EXPECT_EQ(su[0].oracle, "oracle");
+  EXPECT_EQ(su[0].oracle_caught, 3);
+  EXPECT_EQ(su[0].oracle_gap, std::vector<int>{4});
+  const auto j = summary_json(g, su, 3);
   EXPECT_EQ(j["groups"][1]["errors"], 1);
   EXPECT_EQ(j["groups"][1]["outcomes"]["timeout"], 1);
-  EXPECT_NEAR(j["groups"][0]["oracle"]["catch_rate_feasible"].get<double>(), 2.0 / 3, 1e-15);
-  EXPECT_TRUE(summary_json(summarize({rows[0]}), 0)["groups"][0].contains("oracle"));
-  EXPECT_NE(summary_markdown(g, 3).find("| s | a | 5 | 60.0% ["), std::string::npos) << summary_markdown(g, 3);
+  EXPECT_NEAR(j["groups"][0]["feasible"]["catch_rate"].get<double>(), 3.0 / 4, 1e-15);
+  EXPECT_EQ(j["groups"][0]["failures"]["late"], 1);
+  EXPECT_EQ(j["suites"][0]["oracle_gap"], 1);
+  EXPECT_EQ(j["suites"][0]["oracle_gap_trials"], nlohmann::json::array({4}));
+  EXPECT_TRUE(summary_json(summarize({rows[0]}), summarize_suites({rows[0]}), 0)["groups"][0].contains("oracle"));
+  const std::string md = summary_markdown(g, su, 3);
+  EXPECT_NE(md.find("| s | a | 5 | 60.0% ["), std::string::npos) << md;
+  EXPECT_NE(md.find("| s | 5 | 4 | 3 | 1 | 4 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("hit-while-moving"), std::string::npos) << md;
+  // Without an oracle there is no gap to report, and feasibility still comes from the union.
+  std::vector<TrialRow> no_oracle;
+  for (const TrialRow& r : rows)
+    if (r.controller != "oracle") no_oracle.push_back(r);
+  const auto su2 = summarize_suites(no_oracle);
+  EXPECT_TRUE(su2[0].oracle.empty());
+  EXPECT_TRUE(su2[0].oracle_gap.empty());
+  EXPECT_EQ(su2[0].feasible, 3);  // 0, 1, 4
 }
 
 // ---------------------------------------------------------------- the command

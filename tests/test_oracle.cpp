@@ -10,6 +10,7 @@
 #include "../plugin/controllers/oracle/oracle_search.hpp"
 #include "gcm_fixtures.hpp"
 #include "limbwave/gcm.hpp"
+#include "limbwave/sim/rollout.hpp"
 #include "limbwave/sim/scenario_io.hpp"
 #include "limbwave/sim/trial.hpp"
 
@@ -27,7 +28,8 @@ void expect_valid_plan(const std::string& name, const LimbModel& m, const Oracle
   const Trajectory& tr = r.trajectory;
   ASSERT_FALSE(tr.points.empty()) << name;
   EXPECT_DOUBLE_EQ(tr.contact_time, r.contact_time) << name;
-  EXPECT_DOUBLE_EQ(tr.points.back().t, r.contact_time) << name;
+  EXPECT_GE(tr.points.back().t, r.contact_time) << name;  // a moving contact continues 15 mm through (oracle_search.hpp)
+  EXPECT_LE(tr.points.back().t, r.contact_time + 0.015 / m.c + p.dt + 1e-9) << name;
   for (size_t i = 1; i < tr.points.size(); ++i) EXPECT_GT(tr.points[i].t, tr.points[i - 1].t) << name << " point " << i;
   const Execution e = execute(m, tr, objs, r.contact_time + 0.05);
   EXPECT_EQ(e.forbidden, 0) << name << ": forbidden contacts along the way (true radius, no margin)";
@@ -164,17 +166,68 @@ TEST(Oracle, InfeasibleIsAQuickAnswer) {
   EXPECT_FALSE(r.reason.empty());
   EXPECT_TRUE(r.trajectory.points.empty());
   EXPECT_TRUE(std::isnan(r.contact_time));
-  EXPECT_LT(r.ms, 1000.0);
+  // Quick by its effort, not by a clock: the contact bound rules out every state of a ball that
+  // never comes within reach, so nothing is expanded beyond the start.
+  EXPECT_LE(r.cells_expanded, 1u);
   std::printf("[ oracle   ] infeasible answered in %.1f ms: %s\n", r.ms, r.reason.c_str());
   // A ball within reach but lost before the limb can get there: the search runs and says no.
   const OracleResult late = oracle_search(m, {falling_ball({-0.55, 0.1}, 0.0)}, 9.81, q0, OracleParams{});
   EXPECT_FALSE(late.feasible);
   EXPECT_GT(late.cells_expanded, 0u);
-  EXPECT_LT(late.ms, 2000.0);
+  // The bound also stops this search long before the lattice × time is exhausted (≈ 20 k cells ×
+  // 60 ticks here); the count is deterministic.
+  EXPECT_LT(late.cells_expanded, 5000u);
   std::printf("[ oracle   ] reachable but too late: searched %zu states in %.1f ms: %s\n", late.cells_expanded, late.ms,
               late.reason.c_str());
   // No target at all.
   EXPECT_FALSE(oracle_search(m, {box_obstacle({0.3, 0.3}, {0.02, 0.1})}, 9.81, q0, OracleParams{}).feasible);
+}
+
+TEST(Oracle, CatchesTheBallTheBarKnocksAside) {
+  // A moving-obstacle draw (trial 9 of seed 1) in which the sliding bar knocks the falling ball at
+  // ≈ 0.25 s: the ballistic script has it lost at 0.364 s, the physics keeps it in play until
+  // 0.53 s. A plan against the script meets the ball where it no longer is; the oracle plans against
+  // the physics rollout (LW_FLAG_PHYSICS_FUTURE) and catches.
+  const std::filesystem::path dir = std::filesystem::path(LIMBWAVE_SOURCE_DIR) / "assets" / "scenarios";
+  const sim::LoadResult l = sim::load_scenario_file(
+      (dir / "moving_bar.yaml").string(),
+      {"objects.ball.motion.position=[0.533018473, 0.538106264]", "objects.bar.motion.position=[0.208197971, 0.118276388]",
+       "objects.bar.motion.velocity=[1.39096484, 0.0127383727]", "objects.bar.shape.size=[0.02, 0.244951603]",
+       "limb.initial.shoulder=-68.6652538"});
+  ASSERT_TRUE(l.ok()) << l.report();
+  const Scenario& s = *l.scenario;
+  OracleParams p;
+  p.obstacle_margin = s.planner.obstacle_margin;
+  p.ground_z = s.world.ground_z;
+  const OracleResult script = oracle_search(s.limb, s.objects, s.world.gravity, s.initial, p);
+  const Scenario future = sim::physics_future(s);
+  ASSERT_TRUE(script.feasible) << "the script offers a catch (at 0.2775 s) that the knock takes away";
+  const Execution e = execute(s.limb, script.trajectory, future.objects, script.contact_time + 0.01);
+  EXPECT_LT(e.first_target, 0) << "the script's plan (contact " << script.contact_time << " s) touches the knocked ball";
+  const OracleResult physics = oracle_search(s.limb, future.objects, s.world.gravity, s.initial, p);
+  ASSERT_TRUE(physics.feasible) << physics.reason;
+  expect_valid_plan("knocked ball", s.limb, physics, future.objects, p);
+  const sim::TrialResult r = sim::run_trial(s, "oracle");
+  EXPECT_EQ(r.outcome, sim::Outcome::caught) << r.reason;
+  EXPECT_NEAR(r.contact_time, physics.contact_time, 0.01) << "the closed loop follows the plan";
+}
+
+TEST(Oracle, DodgesWhenNoCatchExists) {
+  // The ball falls far out of reach (x = -2 m) and a stone drops onto the resting forearm at
+  // ≈ 0.26 s. No catch exists; holding still is a collision; the oracle moves the limb to a pose
+  // that stays clear until the end, and the trial is missed, not collided.
+  const std::filesystem::path dir = std::filesystem::path(LIMBWAVE_SOURCE_DIR) / "assets" / "scenarios";
+  const sim::LoadResult l = sim::load_scenario_file(
+      (dir / "two_balls.yaml").string(),
+      {"objects.ball.motion.position=[-2.0, 0.6]", "objects.other.motion.position=[0.32, 0.1]", "world.duration=0.6"});
+  ASSERT_TRUE(l.ok()) << l.report();
+  const sim::TrialResult hold = sim::run_trial(*l.scenario, "test-hold");
+  ASSERT_EQ(hold.outcome, sim::Outcome::collided) << "the scene must threaten the resting limb: " << hold.reason;
+  const sim::TrialResult r = sim::run_trial(*l.scenario, "oracle");
+  EXPECT_EQ(r.outcome, sim::Outcome::missed) << r.reason;
+  EXPECT_EQ(r.plans_ok, 0);
+  ASSERT_FALSE(r.plan_notes.empty());
+  EXPECT_NE(r.plan_notes.front().second.find("dodging"), std::string::npos) << r.plan_notes.front().second;
 }
 
 TEST(Oracle, IsDeterministicAndValidatesItsParameters) {

@@ -69,6 +69,10 @@ TEST(CatchRates, SubsetStaysAboveTheFullCampaignLessItsSpread) {
         << r.suite << " × " << r.controller << ": " << k << "/" << kSubset << " caught; the full campaign caught "
         << r.caught << "/200, so at least " << threshold * 100 << "% was expected";
   }
+  // The oracle is a ceiling: no trial of the subset that some controller caught is missed by it.
+  for (const auto& su : j["suites"])
+    EXPECT_EQ(su["oracle_gap"].get<int>(), 0) << su["suite"].get<std::string>() << ": the oracle missed trials "
+                                               << su["oracle_gap_trials"].dump() << " that another controller caught";
   // The paper's claims, as orderings on the same trials.
   auto at = [&](const char* s, const char* c) { return caught.at({s, c}); };
   EXPECT_GE(at("hidden-ball", "gcm-h3"), at("hidden-ball", "gcm-h2")) << "a bending wrist reaches what a rigid one reaches";

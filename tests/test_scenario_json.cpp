@@ -86,6 +86,7 @@ void same(const Scenario& a, const Scenario& b) {
     same(oa.restitution, ob.restitution, p + "restitution");
     same(oa.friction, ob.friction, p + "friction");
     same(oa.lost_below, ob.lost_below, p + "lost_below");
+    same(oa.lost_at, ob.lost_at, p + "lost_at");
   }
   const PlannerSettings &pa = a.planner, &pb = b.planner;
   EXPECT_EQ(pa.space, pb.space);
@@ -93,6 +94,7 @@ void same(const Scenario& a, const Scenario& b) {
   EXPECT_EQ(pa.K, pb.K);
   same(pa.alpha_star, pb.alpha_star, "planner.alpha_star");
   EXPECT_EQ(pa.stencil, pb.stencil);
+  EXPECT_EQ(pa.mode, pb.mode);
   same(pa.d0, pb.d0, "planner.d0");
   same(pa.h, pb.h, "planner.h");
   same(pa.u_th, pb.u_th, "planner.u_th");
@@ -136,7 +138,7 @@ Scenario every_kind() {
   s.physics.joint_damping = std::numeric_limits<double>::denorm_min();
   s.world.ground_z = -std::numeric_limits<double>::max();
   s.planner = {Space::H2, 77, 5, deg2rad(12.5), StencilKind::compact, 0.7, 0.123456789012345678, 0.45, 3.25, 1.75,
-               TargetPolicy::least_effort, deg2rad(-33), Vec3(0.5, 2, 1e-9), 0.02, 0.003, 0.05, 0.015, 4};
+               TargetPolicy::least_effort, PlanMode::paper, deg2rad(-33), Vec3(0.5, 2, 1e-9), 0.02, 0.003, 0.05, 0.015, 4};
   s.noise = {0.001, 0.01, 0.1, 0.02};
   Object ball;
   ball.name = "ball";
@@ -144,6 +146,7 @@ Scenario every_kind() {
   ball.motion.position = Vec2(0.58, 0.6);
   ball.motion.velocity = Vec2(-0.1, 1.0 / 7);
   ball.lost_below = -0.05;
+  ball.lost_at = 0.6125;
   Object box;
   box.name = "box";
   box.shape.type = ShapeType::box;

@@ -35,6 +35,8 @@ const char* policy_name(TargetPolicy p) {
   return "?";
 }
 
+const char* plan_mode_name(PlanMode m) { return m == PlanMode::paper ? "paper" : "extended"; }
+
 int default_r(Space s) { return s == Space::H2 ? 100 : 64; }
 
 double Shape::bounding_radius() const {
@@ -85,8 +87,9 @@ ObjectState predict(const Object& o, double t, double g) {
           s.position = w.back().position;
           s.angle = w.back().angle;
         } else {
-          size_t i = 1;
-          while (w[i].t < t) ++i;
+          // First waypoint at or after t (a rollout path has one per physics step).
+          const size_t i = static_cast<size_t>(
+              std::lower_bound(w.begin(), w.end(), t, [](const Waypoint& p, double v) { return p.t < v; }) - w.begin());
           const double dt = w[i].t - w[i - 1].t;
           const double a = (t - w[i - 1].t) / dt;
           s.position = (1 - a) * w[i - 1].position + a * w[i].position;
@@ -100,7 +103,9 @@ ObjectState predict(const Object& o, double t, double g) {
   return s;
 }
 
-double lost_time(const Object& o, double g) {
+namespace {
+
+double height_loss_time(const Object& o, double g) {
   const Motion& m = o.motion;
   if (!std::isfinite(o.lost_below)) return std::numeric_limits<double>::infinity();
   // Height above the loss line now (for a waypoint path, where the path is at t = 0, not
@@ -132,9 +137,14 @@ double lost_time(const Object& o, double g) {
   return (vz + std::sqrt(vz * vz + 2 * g * z0)) / g;
 }
 
+}  // namespace
+
+double lost_time(const Object& o, double g) { return std::max(0.0, std::min(o.lost_at, height_loss_time(o, g))); }
+
 Object advance(const Object& o, double t0, double g) {
   Object r = o;
   const ObjectState s = predict(o, t0, g);
+  r.lost_at = o.lost_at - t0;
   if (o.motion.type == MotionType::kinematic && !o.motion.waypoints.empty()) {
     for (Waypoint& w : r.motion.waypoints) w.t -= t0;
   }

@@ -96,6 +96,7 @@ void fields(V& v, S& x) {
   v("restitution", x.restitution);
   v("friction", x.friction);
   v("lost_below", x.lost_below);
+  v("lost_at", x.lost_at);
 }
 
 template <class V, Is<PlannerSettings> S>
@@ -111,6 +112,7 @@ void fields(V& v, S& x) {
   v("start_radius", x.start_radius);
   v("horizon", x.horizon);
   v("policy", x.policy);
+  v("mode", x.mode);
   v("kick_angle", x.kick_angle);
   v("effort_weights", x.effort_weights);
   v("obstacle_margin", x.obstacle_margin);
@@ -150,6 +152,7 @@ const char* name_of(MotionType e) { return motion_name(e); }
 const char* name_of(Space e) { return space_name(e); }
 const char* name_of(StencilKind e) { return stencil_name(e); }
 const char* name_of(TargetPolicy e) { return policy_name(e); }
+const char* name_of(PlanMode e) { return plan_mode_name(e); }
 
 template <class E>
 constexpr auto values_of() {
@@ -160,6 +163,7 @@ constexpr auto values_of() {
     return std::array{MotionType::dynamic, MotionType::fixed, MotionType::kinematic};
   else if constexpr (std::is_same_v<E, Space>) return std::array{Space::H2, Space::H3};
   else if constexpr (std::is_same_v<E, StencilKind>) return std::array{StencilKind::compact, StencilKind::isotropic};
+  else if constexpr (std::is_same_v<E, PlanMode>) return std::array{PlanMode::paper, PlanMode::extended};
   else return std::array{TargetPolicy::earliest, TargetPolicy::kick_angle, TargetPolicy::least_effort};
 }
 

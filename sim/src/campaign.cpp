@@ -41,7 +41,8 @@ using Clock = std::chrono::steady_clock;
 
 const std::vector<std::string> kCsvColumns = {
     "suite",  "controller",     "trial",       "seed",    "outcome", "contact_time", "hand_angle", "min_clearance",
-    "plans",  "plan_ms_median", "plan_ms_max", "wall_ms", "reason",  "state_hash",   "scenario",   "overrides"};
+    "plans",  "plan_ms_median", "plan_ms_max", "wall_ms", "reason",  "state_hash",   "scenario",   "overrides",
+    "failure"};
 
 bool is_timing_column(const std::string& c) { return c == "plan_ms_median" || c == "plan_ms_max" || c == "wall_ms"; }
 
@@ -219,7 +220,8 @@ std::string csv_line(const TrialRow& r) {
                                       r.reason,
                                       r.state_hash,
                                       r.scenario,
-                                      r.overrides};
+                                      r.overrides,
+                                      r.failure};
   std::string s;
   for (size_t i = 0; i < f.size(); ++i) {
     if (i) s += ',';
@@ -255,6 +257,7 @@ std::optional<TrialRow> parse_csv_line(const std::string& line, std::string* why
   r.state_hash = v[13];
   r.scenario = v[14];
   r.overrides = v[15];
+  r.failure = v[16];
   if (!ok || r.suite.empty() || r.controller.empty() || r.outcome.empty()) {
     if (why) *why = "a field does not parse (trial, seed and the numbers must be numbers)";
     return std::nullopt;
@@ -314,17 +317,28 @@ namespace {
 std::string plugin_of(const std::string& label) { return label.substr(0, label.find('@')); }
 }  // namespace
 
+namespace {
+// The oracle of each suite: the first controller (in label order) whose plugin is `oracle`.
+std::map<std::string, std::string> oracle_labels(const std::vector<TrialRow>& rows) {
+  std::map<std::string, std::string> label;
+  for (const TrialRow& r : rows)
+    if (plugin_of(r.controller) == "oracle" && (!label.count(r.suite) || r.controller < label[r.suite]))
+      label[r.suite] = r.controller;
+  return label;
+}
+}  // namespace
+
 std::vector<GroupSummary> summarize(const std::vector<TrialRow>& in) {
   std::vector<TrialRow> rows = in;
   sort_rows(rows);
-  // The oracle of each suite: the first controller (in label order) whose plugin is `oracle`.
-  std::map<std::string, std::string> oracle_label;
-  for (const TrialRow& r : rows)
-    if (plugin_of(r.controller) == "oracle" && !oracle_label.count(r.suite)) oracle_label[r.suite] = r.controller;
+  const std::map<std::string, std::string> oracle_label = oracle_labels(rows);
   std::map<std::string, std::map<int, bool>> oracle;  // suite → trial → caught
-  for (const TrialRow& r : rows)
+  std::map<std::string, std::set<int>> feasible;      // suite → trials some controller caught
+  for (const TrialRow& r : rows) {
     if (auto it = oracle_label.find(r.suite); it != oracle_label.end() && it->second == r.controller)
       oracle[r.suite][r.trial] = r.outcome == "caught";
+    if (r.outcome == "caught") feasible[r.suite].insert(r.trial);
+  }
 
   std::vector<GroupSummary> out;
   std::map<std::pair<std::string, std::string>, std::vector<const TrialRow*>> groups;
@@ -335,6 +349,7 @@ std::vector<GroupSummary> summarize(const std::vector<TrialRow>& in) {
     g.controller = key.second;
     g.trials = static_cast<int>(rs.size());
     std::vector<double> plan, wall;
+    const std::set<int>& fs = feasible[g.suite];
     for (const TrialRow* r : rs) {
       const std::string& o = r->outcome;
       g.caught += o == "caught";
@@ -343,6 +358,11 @@ std::vector<GroupSummary> summarize(const std::vector<TrialRow>& in) {
       g.controller_error += o == "controller-error";
       g.physics_error += o == "physics-error";
       g.timeout += o == "timeout";
+      if ((o == "missed" || o == "collided") && !r->failure.empty()) ++g.failures[r->failure];
+      if (fs.count(r->trial)) {
+        ++g.feasible_trials;
+        g.feasible_caught += o == "caught";
+      }
       plan.push_back(r->plan_ms_median);
       wall.push_back(r->wall_ms);
     }
@@ -352,27 +372,51 @@ std::vector<GroupSummary> summarize(const std::vector<TrialRow>& in) {
     g.miss_rate = g.trials ? static_cast<double>(g.missed) / g.trials : 0;
     g.plan_ms_median = median(plan);
     g.wall_ms_median = median(wall);
+    g.feasible_catch_rate = g.feasible_trials ? static_cast<double>(g.feasible_caught) / g.feasible_trials : std::nan("");
+    g.feasible_ci = wilson_interval(g.feasible_caught, g.feasible_trials);
     if (const auto it = oracle.find(g.suite); it != oracle.end()) {
       g.has_oracle = true;
       g.oracle_trials = static_cast<int>(it->second.size());
       for (const auto& [i, c] : it->second) g.oracle_feasible += c;
       g.feasible_fraction = g.oracle_trials ? static_cast<double>(g.oracle_feasible) / g.oracle_trials : std::nan("");
-      for (const TrialRow* r : rs)
-        if (const auto f = it->second.find(r->trial); f != it->second.end() && f->second) {
-          ++g.feasible_trials;
-          g.feasible_caught += r->outcome == "caught";
-        }
-      g.feasible_catch_rate = g.feasible_trials ? static_cast<double>(g.feasible_caught) / g.feasible_trials : std::nan("");
-      g.feasible_ci = wilson_interval(g.feasible_caught, g.feasible_trials);
     }
     out.push_back(g);
   }
   return out;
 }
 
-nlohmann::ordered_json summary_json(const std::vector<GroupSummary>& groups, uint64_t seed) {
+std::vector<SuiteSummary> summarize_suites(const std::vector<TrialRow>& rows) {
+  const std::map<std::string, std::string> oracle_label = oracle_labels(rows);
+  std::map<std::string, std::map<int, std::pair<bool, bool>>> at;  // suite → trial → (oracle caught, another caught)
+  std::map<std::string, std::set<int>> oracle_ran;
+  for (const TrialRow& r : rows) {
+    auto& e = at[r.suite][r.trial];
+    const auto it = oracle_label.find(r.suite);
+    const bool is_oracle = it != oracle_label.end() && it->second == r.controller;
+    if (is_oracle) oracle_ran[r.suite].insert(r.trial);
+    if (r.outcome != "caught") continue;
+    (is_oracle ? e.first : e.second) = true;
+  }
+  std::vector<SuiteSummary> out;
+  for (const auto& [suite, trials] : at) {
+    SuiteSummary s;
+    s.suite = suite;
+    s.trials = static_cast<int>(trials.size());
+    if (const auto it = oracle_label.find(suite); it != oracle_label.end()) s.oracle = it->second;
+    for (const auto& [i, c] : trials) {
+      s.feasible += c.first || c.second;
+      s.oracle_caught += c.first;
+      if (!s.oracle.empty() && oracle_ran[suite].count(i) && !c.first && c.second) s.oracle_gap.push_back(i);
+    }
+    out.push_back(s);
+  }
+  return out;
+}
+
+nlohmann::ordered_json summary_json(const std::vector<GroupSummary>& groups, const std::vector<SuiteSummary>& suites,
+                                    uint64_t seed) {
   nlohmann::ordered_json j;
-  j["format"] = "limbwave-campaign-summary/1";
+  j["format"] = "limbwave-campaign-summary/2";
   j["seed"] = seed;
   j["interval"] = "Wilson score interval, 95% (z = 1.959964)";
   j["groups"] = nlohmann::ordered_json::array();
@@ -389,40 +433,77 @@ nlohmann::ordered_json summary_json(const std::vector<GroupSummary>& groups, uin
     e["miss_rate"] = g.miss_rate;
     e["errors"] = g.controller_error + g.physics_error;
     e["timeouts"] = g.timeout;
+    e["failures"] = nlohmann::ordered_json::object();
+    for (const auto& [k, n] : g.failures) e["failures"][k] = n;
+    e["feasible"] = {{"trials", g.feasible_trials},
+                     {"caught", g.feasible_caught},
+                     {"catch_rate", num(g.feasible_catch_rate)},
+                     {"catch_rate_ci95", {g.feasible_ci.lo, g.feasible_ci.hi}}};
     if (g.has_oracle)
-      e["oracle"] = {{"trials", g.oracle_trials},
-                     {"feasible", g.oracle_feasible},
-                     {"feasible_fraction", num(g.feasible_fraction)},
-                     {"trials_feasible", g.feasible_trials},
-                     {"caught_feasible", g.feasible_caught},
-                     {"catch_rate_feasible", num(g.feasible_catch_rate)},
-                     {"catch_rate_feasible_ci95", {g.feasible_ci.lo, g.feasible_ci.hi}}};
+      e["oracle"] = {{"trials", g.oracle_trials}, {"caught", g.oracle_feasible}, {"caught_fraction", num(g.feasible_fraction)}};
     else e["oracle"] = nullptr;
     e["timing"] = {{"plan_ms_median", num(g.plan_ms_median)}, {"wall_ms_median", num(g.wall_ms_median)}};
     j["groups"].push_back(e);
   }
+  j["suites"] = nlohmann::ordered_json::array();
+  for (const SuiteSummary& s : suites)
+    j["suites"].push_back({{"suite", s.suite},
+                           {"trials", s.trials},
+                           {"feasible", s.feasible},
+                           {"oracle", s.oracle.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(s.oracle)},
+                           {"oracle_caught", s.oracle_caught},
+                           {"oracle_gap", s.oracle_gap.size()},
+                           {"oracle_gap_trials", s.oracle_gap}});
   return j;
 }
 
-std::string summary_markdown(const std::vector<GroupSummary>& groups, uint64_t seed) {
+std::string summary_markdown(const std::vector<GroupSummary>& groups, const std::vector<SuiteSummary>& suites,
+                             uint64_t seed) {
   std::ostringstream o;
   o << "# Campaign summary (seed " << seed << ")\n\n"
     << "Catch rate with its 95% Wilson score interval; every trial counts (errors and timeouts are not catches). "
-       "errors = controller-error + physics-error. Oracle columns: the fraction of trials the `oracle` controller "
-       "caught (feasible) and this controller's catch rate on those trials. Plan time: median over trials of each "
-       "trial's median plan time.\n\n"
-    << "| suite | controller | trials | catch rate [95% CI] | collided | missed | errors | timeouts | oracle-feasible "
+       "errors = controller-error + physics-error. A trial is feasible when any controller of the campaign caught "
+       "it; \"if feasible\" is the catch rate on those trials. Plan time: median over trials of each trial's median "
+       "plan time.\n\n"
+    << "| suite | controller | trials | catch rate [95% CI] | collided | missed | errors | timeouts "
        "| catch rate if feasible | plan ms (median) |\n"
-    << "|---|---|---:|---|---:|---:|---:|---:|---:|---|---:|\n";
+    << "|---|---|---:|---|---:|---:|---:|---:|---|---:|\n";
   for (const GroupSummary& g : groups) {
     o << "| " << g.suite << " | " << g.controller << " | " << g.trials << " | " << pct(g.catch_rate) << " ["
       << fixed(100 * g.catch_ci.lo, 1) << ", " << fixed(100 * g.catch_ci.hi, 1) << "] | " << pct(g.collision_rate) << " | "
-      << pct(g.miss_rate) << " | " << g.controller_error + g.physics_error << " | " << g.timeout << " | ";
-    if (g.has_oracle)
-      o << pct(g.feasible_fraction) << " | " << pct(g.feasible_catch_rate) << " (" << g.feasible_caught << "/"
-        << g.feasible_trials << ") | ";
-    else o << "– | – | ";
-    o << (std::isfinite(g.plan_ms_median) ? fixed(g.plan_ms_median, 2) : "–") << " |\n";
+      << pct(g.miss_rate) << " | " << g.controller_error + g.physics_error << " | " << g.timeout << " | "
+      << pct(g.feasible_catch_rate) << " (" << g.feasible_caught << "/" << g.feasible_trials << ") | "
+      << (std::isfinite(g.plan_ms_median) ? fixed(g.plan_ms_median, 2) : "–") << " |\n";
+  }
+  o << "\n## The ceiling\n\nPer suite: the feasible trials, what the oracle caught, and its gap — the trials another "
+       "controller caught and the oracle missed (0 when the oracle is a ceiling).\n\n"
+    << "| suite | trials | feasible | oracle caught | oracle gap | gap trials |\n|---|---:|---:|---:|---:|---|\n";
+  for (const SuiteSummary& s : suites) {
+    std::string list;
+    for (const int i : s.oracle_gap) list += (list.empty() ? "" : ", ") + std::to_string(i);
+    o << "| " << s.suite << " | " << s.trials << " | " << s.feasible << " | "
+      << (s.oracle.empty() ? std::string("–") : std::to_string(s.oracle_caught)) << " | "
+      << (s.oracle.empty() ? std::string("–") : std::to_string(s.oracle_gap.size())) << " | " << (list.empty() ? "–" : list)
+      << " |\n";
+  }
+  std::set<std::string> classes;
+  for (const GroupSummary& g : groups)
+    for (const auto& [k, n] : g.failures) classes.insert(k);
+  if (!classes.empty()) {
+    o << "\n## Why trials were lost\n\nMissed and collided trials by failure class (sim/src/trial.cpp, "
+         "failure_class).\n\n| suite | controller |";
+    for (const std::string& k : classes) o << " " << k << " |";
+    o << "\n|---|---|";
+    for (size_t i = 0; i < classes.size(); ++i) o << "---:|";
+    o << "\n";
+    for (const GroupSummary& g : groups) {
+      o << "| " << g.suite << " | " << g.controller << " |";
+      for (const std::string& k : classes) {
+        const auto it = g.failures.find(k);
+        o << " " << (it == g.failures.end() ? 0 : it->second) << " |";
+      }
+      o << "\n";
+    }
   }
   return o.str();
 }
@@ -704,6 +785,7 @@ std::string run_in_child(const Scenario& s, const ControllerSpec& c, uint64_t se
     j["plan_ms_max"] = ms.empty() ? nlohmann::json() : nlohmann::json(ms.back());
     j["wall_ms"] = r.wall_ms;
     j["state_hash"] = hex64(r.final_hash);
+    j["failure"] = r.failure;
   } catch (const std::exception& e) {
     j = nlohmann::json();
     j["outcome"] = "controller-error";
@@ -845,8 +927,9 @@ std::string resolve_suite(const std::string& arg) {
 bool write_summary(const fs::path& dir, const std::vector<TrialRow>& rows, uint64_t seed, std::ostream& out,
                    std::ostream& err) {
   const auto groups = summarize(rows);
-  bool ok = write_atomic(dir / "summary.json", summary_json(groups, seed).dump(2) + "\n");
-  const std::string md = summary_markdown(groups, seed);
+  const auto suites = summarize_suites(rows);
+  bool ok = write_atomic(dir / "summary.json", summary_json(groups, suites, seed).dump(2) + "\n");
+  const std::string md = summary_markdown(groups, suites, seed);
   ok = write_atomic(dir / "summary.md", md) && ok;
   ok = write_catch_rate_chart(groups, (dir / "catch_rates.png").string()) && ok;
   if (!ok) err << "limbwave bench: cannot write the summary files in " << dir.string() << "\n";
@@ -1218,6 +1301,7 @@ int run_campaign(const CampaignArgs& a, std::ostream& out, std::ostream& err) {
         r.plan_ms_max = jnum(j, "plan_ms_max");
         if (j.contains("wall_ms") && j["wall_ms"].is_number()) r.wall_ms = j["wall_ms"].get<double>();
         r.state_hash = j.value("state_hash", "");
+        r.failure = j.value("failure", "");
       } catch (const std::exception& e) {
         r = TrialRow{};
         r.wall_ms = wall;

@@ -13,6 +13,11 @@
 
 namespace fs = std::filesystem;
 
+namespace {
+// The oldest controller ABI this host loads: version 2 only appended lw_controller_api::flags.
+constexpr uint32_t kOldestAbi = 1;
+}  // namespace
+
 namespace limbwave::sim {
 
 std::vector<std::string> plugin_search_dirs() {
@@ -101,10 +106,11 @@ std::shared_ptr<const ControllerPlugin> ControllerPlugin::load(const std::string
     dlclose(h);
     throw PluginError("'" + path + "': " LW_CONTROLLER_ENTRY "() returned NULL");
   }
-  if (api->abi_version != LW_CONTROLLER_ABI_VERSION) {
+  if (api->abi_version < kOldestAbi || api->abi_version > LW_CONTROLLER_ABI_VERSION) {
     const std::string msg = "controller plugin '" + path + "' was built for controller ABI version " +
-                            std::to_string(api->abi_version) + ", but this limbwave needs version " +
-                            std::to_string(LW_CONTROLLER_ABI_VERSION) + ": rebuild it against this limbwave's controller_abi.h";
+                            std::to_string(api->abi_version) + ", but this limbwave speaks versions " +
+                            std::to_string(kOldestAbi) + " to " + std::to_string(LW_CONTROLLER_ABI_VERSION) +
+                            ": rebuild it against this limbwave's controller_abi.h";
     dlclose(h);
     throw PluginError(msg);
   }
@@ -114,6 +120,7 @@ std::shared_ptr<const ControllerPlugin> ControllerPlugin::load(const std::string
   }
   auto p = std::shared_ptr<ControllerPlugin>(new ControllerPlugin());
   p->api_ = api;
+  p->flags_ = api->abi_version >= 2 ? api->flags : 0u;  // a version-1 table ends before `flags`
   p->path_ = path;
   p->handle_ = h;  // never closed: instances and their code may outlive any one trial
   cache[path] = p;

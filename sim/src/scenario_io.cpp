@@ -314,6 +314,7 @@ const Choice<Space> kSpaces{{Space::H2, Space::H3}, space_name};
 const Choice<StencilKind> kStencils{{StencilKind::compact, StencilKind::isotropic}, stencil_name};
 const Choice<TargetPolicy> kPolicies{
     {TargetPolicy::earliest, TargetPolicy::kick_angle, TargetPolicy::least_effort}, policy_name};
+const Choice<PlanMode> kModes{{PlanMode::paper, PlanMode::extended}, plan_mode_name};
 
 // ---------------------------------------------------------------- section tables
 
@@ -616,6 +617,7 @@ const Table<PlannerSettings>& planner_fields() {
       field<P>("start_radius", in("cells"), Num{}, LW_REF(start_radius)),
       field<P>("horizon", in("seconds"), Num{}, LW_REF(horizon)),
       field<P>("policy", kPolicies.expected(), kPolicies, LW_REF(policy)),
+      field<P>("mode", kModes.expected(), kModes, LW_REF(mode)),
       field<P>("kick_angle", "an angle in degrees", Num{deg2rad}, LW_REF(kick_angle)),
       field<P>("effort_weights", "a list of 3 weights [shoulder, elbow, wrist]", Fixed<3>{}, LW_REF(effort_weights)),
       field<P>("obstacle_margin", in("metres"), Num{}, LW_REF(obstacle_margin)),

@@ -11,6 +11,7 @@
 #include "limbwave/extended.hpp"
 #include "limbwave/geometry2d.hpp"
 #include "limbwave/sim/render.hpp"
+#include "limbwave/sim/rollout.hpp"
 #include "limbwave/sim/world.hpp"
 
 namespace limbwave::sim {
@@ -71,6 +72,64 @@ double clearance(const Scenario& s, const LimbPose& p, const std::vector<ObjectS
   return best;
 }
 
+// What the trial keeps for its failure class (failure_class below).
+struct FailureTrace {
+  bool target_plan = false;     // some command carried a planned contact time
+  double last_plan_contact = std::nan("");  // the planned contact of the last command, s
+  double reach_gap = std::numeric_limits<double>::infinity();  // least (target surface − reach envelope), m
+  double hand_gap = std::numeric_limits<double>::infinity();   // least distance hand surface – target, m
+  JointVec qd_at_contact = JointVec::Zero(), cmd_qd_at_contact = JointVec::Zero();
+
+  // Once per control tick, from the true states.
+  void observe(const Scenario& s, const LimbPose& p, const std::vector<ObjectState>& st, const lw_command& cmd) {
+    if (std::isfinite(cmd.plan_contact_time)) target_plan = true;
+    last_plan_contact = cmd.plan_contact_time;
+    const double envelope = s.limb.workspace_radius() + s.limb.radius;
+    for (size_t i = 0; i < s.objects.size(); ++i) {
+      if (s.objects[i].role != Role::target) continue;
+      const PlacedShape ps = place(s.objects[i].shape, st[i]);
+      reach_gap = std::min(reach_gap, st[i].position.norm() - s.objects[i].shape.bounding_radius() - envelope);
+      hand_gap = std::min(hand_gap, std::max(0.0, segment_shape_distance(p.wrist, p.tip, ps) - s.limb.radius));
+    }
+  }
+};
+
+// The failure class of a trial that was not caught (TrialResult::failure): what a researcher reads
+// first when a controller loses. Empty for caught trials and for faults (their outcome says it).
+void failure_class(TrialResult& r, const FailureTrace& f) {
+  char buf[160];
+  if (r.outcome == Outcome::collided) {
+    // Holding: every joint slower than 0.05 rad/s (a wrist moving < 3 mm/s) and no velocity commanded.
+    const bool still = f.qd_at_contact.cwiseAbs().maxCoeff() < 0.05 && f.cmd_qd_at_contact.cwiseAbs().maxCoeff() == 0.0;
+    r.failure = still ? "hit-while-holding" : "hit-while-moving";
+    std::snprintf(buf, sizeof buf, "fastest joint %.2f rad/s at the contact", f.qd_at_contact.cwiseAbs().maxCoeff());
+    r.failure_detail = buf;
+    return;
+  }
+  if (r.outcome != Outcome::missed) return;
+  if (f.reach_gap > 0) {
+    r.failure = "out-of-reach";
+    std::snprintf(buf, sizeof buf, "the target stayed %.0f mm outside the limb's reach", 1e3 * f.reach_gap);
+  } else if (r.plans > 0 && r.plans_ok == 0 && !f.target_plan) {
+    r.failure = "never-planned";
+    std::snprintf(buf, sizeof buf, "%d plan(s), none to a target", r.plans);
+  } else if (std::isfinite(f.last_plan_contact) && f.last_plan_contact >= r.sim_time - 1e-9) {
+    r.failure = "late";
+    std::snprintf(buf, sizeof buf, "the plan's contact came %.0f ms after the target was out of play",
+                  1e3 * (f.last_plan_contact - r.sim_time));
+  } else if (f.target_plan && !std::isfinite(f.last_plan_contact)) {
+    r.failure = "plan-lost";
+    std::snprintf(buf, sizeof buf, "had a plan to the target, none at the end; closest %.0f mm", 1e3 * f.hand_gap);
+  } else if (f.hand_gap < 0.01) {
+    r.failure = "missed-contact";
+    std::snprintf(buf, sizeof buf, "the hand came within %.1f mm of the target", 1e3 * f.hand_gap);
+  } else {
+    r.failure = "no-approach";
+    std::snprintf(buf, sizeof buf, "the hand stayed %.0f mm or more from the target", 1e3 * f.hand_gap);
+  }
+  r.failure_detail = buf;
+}
+
 }  // namespace
 
 TrialResult run_trial(const Scenario& s, const std::string& controller, const TrialOptions& opt) {
@@ -84,7 +143,8 @@ TrialResult run_trial(const Scenario& s, const std::string& controller, const Tr
   r.controller_path = plugin->path();
   const bool rigid = plugin->api().dof == 2;
   World world(s, rigid, s.planner.alpha_star);
-  ControllerInstance ctrl(plugin, s, opt.config);
+  // An oracle may know the future exactly: the objects as the physics will move them.
+  ControllerInstance ctrl(plugin, (plugin->flags() & LW_FLAG_PHYSICS_FUTURE) ? physics_future(s) : s, opt.config);
 
   const int per_ctrl = s.steps_per_control();
   const int total = static_cast<int>(std::llround(s.world.duration * s.world.physics_rate));
@@ -129,6 +189,7 @@ TrialResult run_trial(const Scenario& s, const std::string& controller, const Tr
     ++r.video_frames;
   };
 
+  FailureTrace trace;
   bool done = false;
   auto finish = [&](Outcome o, std::string why) {
     r.outcome = o;
@@ -184,6 +245,7 @@ TrialResult run_trial(const Scenario& s, const std::string& controller, const Tr
         ++track_n;
       }
       std::string err;
+      cmd = lw_command{};  // a version-1 plugin clears only the fields it knows
       const int32_t rc = ctrl.step(obs, cmd, err);
       if (rc != LW_OK) {
         finish(Outcome::controller_error, "controller step failed (status " + std::to_string(rc) + "): " + err);
@@ -194,6 +256,8 @@ TrialResult run_trial(const Scenario& s, const std::string& controller, const Tr
         r.plans_ok += cmd.plan_ok != 0;
         r.plan_times.push_back(t);
         r.plan_ms.push_back(cmd.plan_ms);
+        const std::string note = cmd.plan_note ? cmd.plan_note : "";
+        if (!note.empty() && (r.plan_notes.empty() || r.plan_notes.back().second != note)) r.plan_notes.emplace_back(t, note);
       }
       cmd_q = JointVec(cmd.q[0], cmd.q[1], cmd.q[2]);
       cmd_qd = JointVec(cmd.qd[0], cmd.qd[1], cmd.qd[2]);
@@ -206,6 +270,7 @@ TrialResult run_trial(const Scenario& s, const std::string& controller, const Tr
       planned_tip.clear();
       for (int32_t k = 0; k < cmd.n_path && cmd.path; ++k) planned_tip.emplace_back(cmd.path[2 * k], cmd.path[2 * k + 1]);
       r.min_clearance = std::min(r.min_clearance, clearance(s, forward_kinematics(s.limb, q), now));
+      trace.observe(s, forward_kinematics(s.limb, q), now, cmd);
     }
     if (step % frame_every == 0) write_frame("");
     if (step == total) {
@@ -226,12 +291,8 @@ TrialResult run_trial(const Scenario& s, const std::string& controller, const Tr
     // Outcome from Bullet's contacts: a forbidden contact in the same step as a catch wins.
     const ContactEvent* caught = nullptr;
     const ContactEvent* forbidden = nullptr;
-    const ContactEvent* ground = nullptr;
     for (const ContactEvent& c : world.contacts()) {
-      if (c.link < 0) {
-        if (!ground) ground = &c;
-        continue;
-      }
+      if (c.link < 0) continue;  // target–ground: a loss, judged below
       const bool tgt = c.object >= 0 && s.objects[c.object].role == Role::target;
       if (tgt && c.link == static_cast<int>(Segment::hand)) {
         if (!caught) caught = &c;
@@ -241,6 +302,8 @@ TrialResult run_trial(const Scenario& s, const std::string& controller, const Tr
     }
     const ContactEvent* decisive = forbidden ? forbidden : caught;
     if (decisive) {
+      trace.qd_at_contact = qd;
+      trace.cmd_qd_at_contact = cmd_qd;
       const LimbPose p = forward_kinematics(s.limb, q);
       r.contact_time = world.time();
       r.hand_angle = p.hand_angle;
@@ -261,16 +324,9 @@ TrialResult run_trial(const Scenario& s, const std::string& controller, const Tr
     for (size_t i = 0; i < s.objects.size(); ++i) {
       if (s.objects[i].role != Role::target) continue;
       any_target = true;
-      const ObjectState st = world.object(static_cast<int>(i));
-      if (ground && ground->target == static_cast<int>(i)) {
-        lost_why = object_name(s, static_cast<int>(i)) + " hit the ground";
-      } else if (st.position.y() < s.objects[i].lost_below) {
-        lost_why = object_name(s, static_cast<int>(i)) + " fell below z = " + std::to_string(s.objects[i].lost_below) + " m";
-      } else if (st.position.norm() > s.world.workspace_radius) {
-        lost_why = object_name(s, static_cast<int>(i)) + " left the workspace";
-      } else {
-        all_lost = false;
-      }
+      const std::string why = target_out_of_play(s, world, static_cast<int>(i));
+      if (why.empty()) all_lost = false;
+      else lost_why = why;
     }
     if (any_target && all_lost) finish(Outcome::missed, lost_why + " at t = " + std::to_string(world.time()) + " s");
   }
@@ -282,6 +338,7 @@ TrialResult run_trial(const Scenario& s, const std::string& controller, const Tr
   r.sim_time = world.time();
   r.final_hash = world.state_hash();
   r.rms_tracking_error = track_n ? std::sqrt(track_sq / track_n) : 0.0;
+  failure_class(r, trace);
   r.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall0).count();
   return r;
 }
@@ -299,12 +356,15 @@ nlohmann::ordered_json result_json(const TrialResult& r, bool with_timing) {
   j["seed"] = r.seed;
   j["outcome"] = outcome_name(r.outcome);
   j["reason"] = r.reason;
+  j["failure"] = r.failure.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json({{"class", r.failure}, {"detail", r.failure_detail}});
   j["contact"] = {{"time", num(r.contact_time)},
                   {"hand_angle", num(r.hand_angle)},
                   {"link", r.contact_link >= 0 ? nlohmann::ordered_json(segment_name(Segment(r.contact_link))) : nullptr},
                   {"object", r.contact_object}};
   j["min_clearance"] = num(r.min_clearance);
-  j["plans"] = {{"count", r.plans}, {"ok", r.plans_ok}, {"times", r.plan_times}};
+  nlohmann::ordered_json notes = nlohmann::ordered_json::array();
+  for (const auto& [t, note] : r.plan_notes) notes.push_back({{"t", t}, {"note", note}});
+  j["plans"] = {{"count", r.plans}, {"ok", r.plans_ok}, {"times", r.plan_times}, {"notes", notes}};
   j["peak_joint_speed"] = {r.peak_speed[0], r.peak_speed[1], r.peak_speed[2]};
   j["peak_torque"] = {r.peak_torque[0], r.peak_torque[1], r.peak_torque[2]};
   j["tracking"] = {{"max_wrist_error", r.max_tracking_error}, {"rms_wrist_error", r.rms_tracking_error}};

@@ -157,6 +157,7 @@ class SpeculativeJointLimit final : public btMultiBodyJointLimitConstraint {
 
 struct World::Impl {
   Scenario s;
+  bool with_limb = true;
   bool rigid = false;
   double wrist_angle = 0;
   double dt = 1e-3;
@@ -181,7 +182,8 @@ struct World::Impl {
   JointVec target_q = JointVec::Zero(), target_qd = JointVec::Zero();  // planner convention
   int target_step = 0;  // step count when the targets were set
 
-  Impl(const Scenario& sc, bool rigid_wrist, double wrist) : s(sc), rigid(rigid_wrist), wrist_angle(wrist) {
+  Impl(const Scenario& sc, bool rigid_wrist, double wrist, bool limb_too = true)
+      : s(sc), with_limb(limb_too), rigid(rigid_wrist), wrist_angle(wrist) {
     check_scenario(s);
     dt = 1.0 / s.world.physics_rate;
     length = {s.limb.upper_arm, s.limb.forearm, s.limb.hand};
@@ -208,7 +210,7 @@ struct World::Impl {
     world->getSolverInfo().m_numIterations = kSolverIterations;
     world->getSolverInfo().m_leastSquaresResidualThreshold = kSolverResidual;
 
-    build_limb();
+    if (with_limb) build_limb();
     build_ground();
     for (size_t i = 0; i < s.objects.size(); ++i) build_object(static_cast<int>(i));
   }
@@ -505,10 +507,16 @@ World& World::operator=(World&&) noexcept = default;
 
 void World::set_joint_targets(const JointVec& q, const JointVec& qd) { impl_->set_targets(q, qd); }
 
+World World::objects_only(const Scenario& s) {
+  World w;
+  w.impl_ = std::make_unique<Impl>(s, false, 0.0, false);
+  return w;
+}
+
 void World::step() {
   Impl& w = *impl_;
   w.move_kinematic((w.steps + 1) * w.dt);
-  w.apply_targets();
+  if (w.with_limb) w.apply_targets();
   // maxSubSteps = 0: exactly one internal step of dt (the default of 1 would step at a fixed 1/60 s).
   w.world->stepSimulation(w.dt, 0);
   ++w.steps;
@@ -519,11 +527,13 @@ double World::time() const { return impl_->steps * impl_->dt; }
 int World::steps() const { return impl_->steps; }
 
 JointVec World::q() const {
+  if (!impl_->with_limb) return impl_->s.initial;
   const btMultiBody& b = *impl_->limb;
   return {b.getJointPos(0), kPi - b.getJointPos(1), impl_->rigid ? impl_->wrist_angle : b.getJointPos(2)};
 }
 
 JointVec World::qd() const {
+  if (!impl_->with_limb) return JointVec::Zero();
   const btMultiBody& b = *impl_->limb;
   return {b.getJointVel(0), -b.getJointVel(1), impl_->rigid ? 0.0 : b.getJointVel(2)};
 }
@@ -531,6 +541,7 @@ JointVec World::qd() const {
 JointVec World::applied_torque() const {
   const Impl& w = *impl_;
   JointVec t = JointVec::Zero();
+  if (!w.with_limb) return t;
   for (int i = 0; i < w.dofs(); ++i) t[i] = w.motors[static_cast<size_t>(i)]->getAppliedImpulse(0) / w.dt;
   t[1] = -t[1];
   return t;
@@ -538,6 +549,7 @@ JointVec World::applied_torque() const {
 
 LimbPose World::link_pose() const {
   const Impl& w = *impl_;
+  if (!w.with_limb) return forward_kinematics(w.s.limb, w.s.initial);
   std::array<Vec2, 3> start, end;
   std::array<double, 3> angle{};
   for (size_t i = 0; i < 3; ++i) {

@@ -1,15 +1,25 @@
 // The oracle controller behind the plugin ABI: the best achievable catch under the GCM's kinematic
-// bounds, for the ceiling of catch-rate comparisons. It plans once at the first step with full
-// knowledge of the future (the scene's script: ballistic flight and scripted motions from the
-// initial state, never the observations; see oracle_search.hpp) and tracks the timed path exactly
-// as the GCM does (Trajectory::sample → position and velocity targets). It re-plans only when the
-// wrist leaves the plan by more than `replan_tolerance`. No feasible contact: it holds still and
+// bounds, for the ceiling of catch-rate comparisons. It knows the future exactly: the host gives it
+// the objects as the physics will move them without the limb (LW_FLAG_PHYSICS_FUTURE: a ball
+// knocked by a bar or by the other ball, a bounce off the ground), never the observations. It plans
+// at the first step and tracks the timed path exactly as the GCM does (Trajectory::sample →
+// position and velocity targets); it re-plans only when the wrist leaves the plan by more than
+// `replan_tolerance`.
+//
+// A plan is a cascade of searches (oracle_search.hpp), each tried only when the ones before found
+// no contact, so the common case stays cheap and the ceiling is not lowered by the resolution:
+//   1. r × K lattice, ticks of dt, the scenario's obstacle margin (what the GCM keeps);
+//   2. the same lattice with the tight margin (1.5 mm: the host counts a pair within 1 mm as touching);
+//   3. the fine lattice fine_r × fine_K, ticks of fine_dt, the tight margin.
+// The plan's note says which stage found the catch (a catch only stages 2–3 find is a narrow one:
+// the result says so). No contact at any stage: the oracle dodges — the earliest state from which
+// it can stay clear of everything until the end (same lattice, margin as stage 1, then tight) —
 // reports plan_ok = 0, and the trial's outcome (missed) is the answer "infeasible".
 //
-// Config (JSON object, every key optional): r, K, dt, move_radius, target_margin (OracleParams),
-// obstacle_margin (m; default the scenario's planner.obstacle_margin, so the oracle keeps the same
-// clearance as the GCM it bounds), replan_tolerance (m, default the scenario's
-// planner.replan_tolerance).
+// Config (JSON object, every key optional): r, K, dt, move_radius, target_margin, max_joint_speed
+// (OracleParams of stages 1–2; max_joint_speed for every stage), obstacle_margin (m; default the scenario's planner.obstacle_margin), tight_margin
+// (m, 0.0015), fine_r (64), fine_K (32), fine_dt (s, 0.001), stages (1–3, default 3: the last stage
+// tried), replan_tolerance (m, default the scenario's planner.replan_tolerance).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -20,7 +30,16 @@
 namespace limbwave {
 namespace {
 
-const char* const kConfigKeys[] = {"r", "K", "dt", "move_radius", "obstacle_margin", "target_margin", "replan_tolerance", nullptr};
+const char* const kConfigKeys[] = {"r",      "K",      "dt",      "move_radius", "obstacle_margin", "target_margin", "tight_margin",
+                                   "fine_r", "fine_K", "fine_dt", "stages",      "replan_tolerance", "max_joint_speed", nullptr};
+// The tight margin, m: the host counts a limb–object pair within 1 mm as touching (sim/world.hpp,
+// kContactDistance), so 1.5 mm is the least clearance that is still certainly not a contact.
+constexpr double kTightMargin = 0.0015;
+// Effort cap of the fine stage, moves checked (≈ 10 s of one core at most); a search that hits it
+// reports "not proven infeasible" in the plan note.
+constexpr size_t kFineMaxMoves = 2'000'000;
+// A planned contact this long past without the trial ending is a miss to plan again from, s.
+constexpr double kMissedContact = 0.01;
 // Re-plans are at least this far apart, s: a limb that cannot follow (torque limits) would
 // otherwise re-plan at every control tick.
 constexpr double kMinReplanGap = 0.05;
@@ -42,10 +61,21 @@ class OracleController : public sdk::Controller {
     params_.obstacle_margin = sdk::config_number(cfg, "obstacle_margin", s.planner.obstacle_margin);
     params_.target_margin = sdk::config_number(cfg, "target_margin", params_.target_margin);
     params_.ground_z = s.world.ground_z;
+    params_.max_joint_speed = sdk::config_number(cfg, "max_joint_speed", params_.max_joint_speed);
+    tight_ = sdk::config_number(cfg, "tight_margin", kTightMargin);
+    fine_ = params_;
+    fine_.r = config_int(cfg, "fine_r", 64);
+    fine_.K = config_int(cfg, "fine_K", 32);
+    fine_.dt = sdk::config_number(cfg, "fine_dt", 0.001);
+    fine_.obstacle_margin = tight_;
+    fine_.max_moves = kFineMaxMoves;
+    stages_ = config_int(cfg, "stages", 3);
     replan_tol_ = sdk::config_number(cfg, "replan_tolerance", s.planner.replan_tolerance);
-    if (params_.r < 2 || params_.K < 2 || !(params_.dt > 0) || !(params_.obstacle_margin >= 0) ||
-        !(params_.target_margin >= 0) || !(replan_tol_ > 0))
-      throw sdk::BadInput("r and K must be >= 2, dt and replan_tolerance > 0, margins >= 0");
+    if (params_.r < 2 || params_.K < 2 || fine_.r < 2 || fine_.K < 2 || !(params_.dt > 0) || !(fine_.dt > 0) ||
+        !(params_.obstacle_margin >= 0) || !(tight_ >= 0) || !(params_.target_margin >= 0) || !(replan_tol_ > 0) ||
+        !(params_.max_joint_speed >= 0))
+      throw sdk::BadInput("r, K, fine_r and fine_K must be >= 2, dt, fine_dt and replan_tolerance > 0, margins and max_joint_speed >= 0");
+    if (stages_ < 1 || stages_ > 3) throw sdk::BadInput("config key 'stages' must be 1, 2 or 3, got " + std::to_string(stages_));
     if (s.first_target() < 0) throw sdk::BadInput("the scene has no target");
     hold_ = s.initial;
   }
@@ -55,11 +85,18 @@ class OracleController : public sdk::Controller {
     const JointVec q(obs.q[0], obs.q[1], obs.q[2]);
     if (!tried_) {
       plan(t, q, cmd);
-    } else if (has_plan_ && t < plan_t0_ + plan_.contact_time && t >= last_plan_ + kMinReplanGap) {
-      JointVec qt, qdt;
-      plan_.trajectory.sample(t - plan_t0_, qt, qdt);
-      const double err = (forward_kinematics(scene_.limb, q).wrist - forward_kinematics(scene_.limb, qt).wrist).norm();
-      if (err > replan_tol_) plan(t, q, cmd);
+    } else if (has_plan_ && t >= last_plan_ + kMinReplanGap) {
+      const double contact = plan_t0_ + plan_.contact_time;
+      if (t < contact) {
+        JointVec qt, qdt;
+        plan_.trajectory.sample(t - plan_t0_, qt, qdt);
+        const double err = (forward_kinematics(scene_.limb, q).wrist - forward_kinematics(scene_.limb, qt).wrist).norm();
+        if (err > replan_tol_) plan(t, q, cmd);
+      } else if (!plan_.survival && t >= contact + kMissedContact) {
+        // The planned contact did not happen (the trial goes on): the limb lagged its plan. Plan
+        // again from where it is — the future is known, the target may still be in play.
+        plan(t, q, cmd);
+      }
     }
     if (has_plan_) {
       JointVec qt, qdt;
@@ -68,7 +105,7 @@ class OracleController : public sdk::Controller {
         cmd.q[i] = qt[i];
         cmd.qd[i] = qdt[i];
       }
-      cmd.plan_contact_time = plan_t0_ + plan_.contact_time;
+      if (!plan_.survival) cmd.plan_contact_time = plan_t0_ + plan_.contact_time;
       cmd.n_path = static_cast<int32_t>(path_.size() / 2);
       cmd.path = path_.data();
     } else {
@@ -83,13 +120,14 @@ class OracleController : public sdk::Controller {
     // The script, re-anchored at this instant: what the scene will do, whatever was observed.
     std::vector<Object> objs;
     for (const Object& o : scene_.objects) objs.push_back(advance(o, t, scene_.world.gravity));
-    OracleParams p = params_;
-    p.horizon = std::max(p.dt, scene_.world.duration - t);
+    const double horizon = std::max(params_.dt, scene_.world.duration - t);
     const auto w0 = std::chrono::steady_clock::now();
-    OracleResult r = oracle_search(scene_.limb, objs, scene_.world.gravity, q, p);
+    OracleResult r = cascade(objs, q, horizon);
     cmd.planned = 1;
     cmd.plan_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - w0).count();
-    cmd.plan_ok = r.feasible;
+    cmd.plan_ok = r.feasible && !r.survival;
+    note_ = r.reason;
+    cmd.plan_note = note_.c_str();
     if (!r.feasible) return;  // keep following the previous plan, if any; else hold still
     plan_ = std::move(r);
     plan_t0_ = t;
@@ -102,18 +140,57 @@ class OracleController : public sdk::Controller {
     }
   }
 
+  // The stages of the header comment; the first that finds a contact wins, else the dodge.
+  OracleResult cascade(const std::vector<Object>& objs, const JointVec& q, double horizon) const {
+    const char* const names[] = {"", "found only with the tight margin", "found only on the fine lattice with the tight margin"};
+    OracleParams st[3] = {params_, params_, fine_};
+    st[1].obstacle_margin = tight_;
+    std::string why;
+    for (int k = 0; k < stages_; ++k) {
+      if (k == 1 && !(tight_ < params_.obstacle_margin)) continue;  // stage 2 would repeat stage 1
+      st[k].horizon = horizon;
+      OracleResult r = oracle_search(scene_.limb, objs, scene_.world.gravity, q, st[k]);
+      if (r.feasible) {
+        if (k > 0) r.reason = std::string("a narrow catch: ") + names[k] + " (" + why + ")";
+        return r;
+      }
+      if (why.empty()) why = r.reason;
+      if (r.gave_up) why += "; the fine stage " + r.reason;
+    }
+    // No catch: the earliest state that stays clear until the end, robust margin first.
+    for (const double m : {params_.obstacle_margin, tight_}) {
+      OracleParams sv = params_;
+      sv.obstacle_margin = m;
+      sv.horizon = horizon;
+      sv.survive = true;
+      OracleResult r = oracle_search(scene_.limb, objs, scene_.world.gravity, q, sv);
+      if (r.feasible) {
+        r.survival = true;
+        r.reason = why + "; dodging: a pose that stays clear until the end" + (m == tight_ ? " with the tight margin" : "");
+        return r;
+      }
+    }
+    OracleResult none;
+    none.reason = why + "; and no pose stays clear until the end";
+    return none;
+  }
+
   Scenario scene_;
-  OracleParams params_;
+  OracleParams params_, fine_;
+  double tight_ = kTightMargin;
+  int stages_ = 3;
   double replan_tol_ = 0.02;
   bool tried_ = false, has_plan_ = false;
   OracleResult plan_;
   double plan_t0_ = 0, last_plan_ = 0;
   JointVec hold_;
   std::vector<double> path_;
+  std::string note_;
 };
 
 }  // namespace
 }  // namespace limbwave
 
-LIMBWAVE_EXPORT_CONTROLLER(limbwave::OracleController, "oracle",
-                           "Oracle: earliest collision-free contact by safe-interval search over the H3 lattice x time, knowing the script", 3)
+LIMBWAVE_EXPORT_CONTROLLER_WITH_FLAGS(limbwave::OracleController, "oracle",
+                                      "Oracle: earliest collision-free contact by safe-interval search over the H3 lattice x time, knowing the future",
+                                      3, LW_FLAG_PHYSICS_FUTURE)

@@ -34,7 +34,8 @@ struct Run {
 struct Node {
   Vec2 xh;
   double alpha;
-  double q0;
+  double q0;     // shoulder angle it solves to
+  double theta;  // elbow angle
 };
 
 struct Contact {
@@ -68,8 +69,14 @@ class Search {
     res.intervals = runs_.size();
     for (const Run& r : runs_)
       if (r.cls == static_cast<uint8_t>(CellClass::target)) last_target_ = std::max(last_target_, static_cast<int>(r.e));
+    if (p_.survive && blocked_at_ >= 0) {
+      res.reason = "every configuration touches an object at t = " + std::to_string(blocked_at_ * p_.dt) + " s: no dodge";
+      return finish(res, w0);
+    }
+    if (p_.survive) last_target_ = N_ + 1;  // every tick may matter: the search runs to the end
+    build_target_boxes();
     if (!start_ok(res)) return finish(res, w0);
-    if (last_target_ < 0 && best_.n == kNever) {
+    if (!p_.survive && last_target_ < 0 && best_.n == kNever) {
       // Nothing to search for: no cell's pose touches a target at any tick (e.g. a ball that never
       // comes within reach), and neither does the start pose. Contacts are searched at cell poses
       // (a move's intermediate poses only ever bring one forward), so none is possible.
@@ -80,9 +87,17 @@ class Search {
     res.cells_expanded = expanded_;
     res.moves_checked = moves_checked_;
     res.poses_checked = poses_checked_;
+    res.pruned = pruned_;
+    res.gave_up = gave_up_ && best_.n == kNever;
     if (best_.n == kNever) {
-      res.reason = "no collision-free contact with a target before t = " + std::to_string(N_ * p_.dt) +
-                   " s (every target lost or the horizon reached)";
+      res.reason = p_.survive ? "no state stays clear of every object until t = " + std::to_string(N_ * p_.dt) + " s"
+                              : "no collision-free contact with a target before t = " + std::to_string(N_ * p_.dt) +
+                                    " s (every target lost or the horizon reached)";
+      if (res.gave_up)
+        res.reason = "the search gave up after " + std::to_string(moves_checked_) + " moves without a contact (not proven infeasible)";
+      else if (blocked_at_ >= 0)
+        res.reason = "every configuration touches an object at t = " + std::to_string(blocked_at_ * p_.dt) +
+                     " s (unavoidable), and no contact comes before";
       return finish(res, w0);
     }
     build_trajectory(res);
@@ -164,12 +179,14 @@ class Search {
           id_of_[idx] = static_cast<int>(cell_idx_.size());
           cell_idx_.push_back(idx);
           ijk_.push_back({i, j, k});
-          node_.push_back({lat_.xh(idx), lat_.alpha(idx), lat_.joints(idx)[0]});
+          const JointVec qj = lat_.joints(idx);
+          node_.push_back({lat_.xh(idx), lat_.alpha(idx), qj[0], qj[1]});
           tip_.push_back(lp.tip);
         }
         const int n = static_cast<int>(cell_idx_.size()) - first;
         if (n == 0) continue;
         const LimbPose lp = lat_.pose(cell_idx_[first]);
+        col_of_.resize(cell_idx_.size(), static_cast<int>(columns_.size()));
         columns_.push_back({first, n, lp.elbow, lp.wrist});
       }
   }
@@ -178,6 +195,14 @@ class Search {
     return std::sqrt(dx * dx + dy * dy + model_.gamma0 * da * da);
   }
   int ticks_for(double d) const { return std::max(1, static_cast<int>(std::ceil(d / (model_.c * p_.dt) - 1e-9))); }
+  // Ticks a move A → B needs so that no joint turns faster than max_joint_speed (the ends' joint
+  // angles; along a straight handspace move they change nearly linearly over a stencil's length).
+  int joint_ticks(const Node& A, const Node& B) const {
+    if (!(p_.max_joint_speed > 0)) return 1;
+    double dq = std::max(std::abs(B.theta - A.theta), std::abs(B.alpha - A.alpha));
+    dq = std::max(dq, std::abs(model_.shoulder_continuous ? wrap_angle(B.q0 - A.q0) : B.q0 - A.q0));
+    return std::max(1, static_cast<int>(std::ceil(dq / (p_.max_joint_speed * p_.dt) - 1e-9)));
+  }
 
   void build_stencil() {
     const double cm = lat_.cell_m(), da = lat_.dalpha();
@@ -217,6 +242,7 @@ class Search {
         any = true;
       }
       U = U.inflated(pad);
+      bool open_tick = false;  // some configuration is not in collision at this tick
       for (const Column& col : columns_) {
         int arm = -1;
         bool hand_near = false;
@@ -230,12 +256,20 @@ class Search {
           if (arm != -1) cls = CellClass::obstacle;
           else if (hand_near) cls = E.hand_touch(col.wrist, tip_[c]).cls;
           const uint8_t u = static_cast<uint8_t>(cls);
+          open_tick |= cls != CellClass::obstacle;
           if (u != cur[c]) {
             emit(c, j - 1);
             cur[c] = u;
             start[c] = j;
           }
         }
+      }
+      if (!open_tick) {
+        // Every configuration touches something now (e.g. a ball flying through the shoulder): no
+        // plan survives this tick, so the search ends before it.
+        blocked_at_ = j;
+        N_ = std::max(0, j - 1);
+        break;
       }
     }
     for (size_t c = 0; c < nc; ++c) emit(c, N_);
@@ -249,8 +283,46 @@ class Search {
     label_.assign(runs_.size(), kNever);
     parent_.assign(runs_.size(), kStart);
     parent_dep_.assign(runs_.size(), 0);
-    done_.assign(runs_.size(), 0);
+    expanded_at_.assign(runs_.size(), kNever);
     buckets_.assign(N_ + 1, {});
+  }
+
+  // The targets' bounds at every tick, for the contact bound below.
+  void build_target_boxes() {
+    box_begin_.assign(N_ + 2, 0);
+    for (int j = 0; j <= N_; ++j) {
+      for (size_t i = 0; i < dyn_objects_.size(); ++i)
+        if (dyn_objects_[i].role == Role::target && dyn_[j]->present(static_cast<int>(i)))
+          boxes_.push_back(dyn_[j]->placed(static_cast<int>(i)).box);
+      box_begin_[j + 1] = static_cast<int>(boxes_.size());
+    }
+    reach_ = model_.hand + model_.radius + eo_.target_margin;
+    bound_a_.assign(columns_.size(), -1);
+    bound_t_.assign(columns_.size(), 0);
+  }
+
+  // A lower bound on the tick of any target contact made after being at column k at tick a: a pose
+  // touching a target at tick t has its wrist within reach_ of the target's bounds B_t, and the
+  // wrist moves at most c·dt per tick, so t ≥ the first tick t ≥ a with dist(w_k, B_t) − reach_ ≤
+  // c·(t − a)·dt; kNever when there is none. Non-decreasing in a and along every move (consistent),
+  // so expanding states in its order is A*. Cached per column (a only grows between calls).
+  int contact_bound(int k, int a) {
+    int t = bound_a_[static_cast<size_t>(k)] >= 0 && a >= bound_a_[static_cast<size_t>(k)] ? std::max(a, bound_t_[static_cast<size_t>(k)]) : a;
+    const Vec2& w = columns_[static_cast<size_t>(k)].wrist;
+    const double per_tick = model_.c * p_.dt;
+    for (; t <= N_; ++t) {
+      bool ok = false;
+      for (int b = box_begin_[t]; b < box_begin_[t + 1] && !ok; ++b) {
+        const Vec2 gap = (boxes_[b].lo - w).cwiseMax(w - boxes_[b].hi).cwiseMax(Vec2::Zero());
+        ok = gap.norm() - reach_ <= per_tick * (t - a) + 1e-12;
+      }
+      if (ok) break;
+    }
+    if (a >= bound_a_[static_cast<size_t>(k)]) {
+      bound_a_[static_cast<size_t>(k)] = a;
+      bound_t_[static_cast<size_t>(k)] = t;
+    }
+    return t <= N_ ? t : kNever;
   }
 
   Touch classify_pose(const LimbPose& lp, int j) const {
@@ -294,13 +366,17 @@ class Search {
   }
 
   // The moving objects along the samples of a move leaving at tick d: 0 if free, −1 if an
-  // obstacle is touched, else the tick at which the hand first touches a target (object in obj).
-  int dynamic_check(const std::vector<LimbPose>& S, int d, int& obj) {
+  // obstacle is touched (the sample that was, in blocked), else the tick at which the hand first
+  // touches a target (object in obj).
+  int dynamic_check(const std::vector<LimbPose>& S, int d, int& obj, int& blocked) {
     for (size_t s = 0; s < S.size(); ++s) {
       const int j = d + 1 + static_cast<int>(s);
       ++poses_checked_;
       const Touch t = dyn_[j]->classify(S[s]);
-      if (t.cls == CellClass::obstacle) return -1;
+      if (t.cls == CellClass::obstacle) {
+        blocked = static_cast<int>(s);
+        return -1;
+      }
       if (t.cls == CellClass::target) {
         obj = dyn_ids_[t.object];
         return j;
@@ -311,7 +387,7 @@ class Search {
 
   bool start_ok(OracleResult& res) {
     const LimbPose p0 = forward_kinematics(model_, q0_);
-    start_node_ = {p0.wrist, q0_[2], q0_[0]};
+    start_node_ = {p0.wrist, q0_[2], q0_[0], q0_[1]};
     const IkResult ik = inverse_kinematics(model_, p0.wrist, q0_[2], 1e-9);
     if (!ik.ok() || lat_.nearest(p0.wrist, q0_[2]) == Lattice::npos) {
       res.reason = std::string("the start configuration is outside the handspace: ") + ik_status_name(ik.status);
@@ -331,6 +407,7 @@ class Search {
       res.reason = "the start configuration is in collision at t = 0";
       return false;
     }
+    if (p_.survive && start_end_ == N_) record({0, kStart, 0, -1, 0, 0, -1});  // holding still is safe
     // Moves from the start: every cell within the move radius (the start need not be a cell centre).
     const Vec3 g = lat_.to_grid(p0.wrist, q0_[2]);
     const int ri = static_cast<int>(std::ceil(p_.move_radius / lat_.cell_m())) + 1;
@@ -345,7 +422,7 @@ class Search {
           if (c < 0) continue;
           const Node& B = node_[c];
           const double d = metric(B.xh.x() - p0.wrist.x(), B.xh.y() - p0.wrist.y(), B.alpha - q0_[2]);
-          if (d <= p_.move_radius) start_moves_.emplace_back(c, ticks_for(d));
+          if (d <= p_.move_radius) start_moves_.emplace_back(c, std::max(ticks_for(d), joint_ticks(start_node_, B)));
         }
     return true;
   }
@@ -358,48 +435,72 @@ class Search {
 
   // Relaxes every move (and the wait into a contact) out of node u, reached at tick a and free
   // until tick e.
+  // Relaxes the move A → x (m ticks) out of node u, reached at tick a and free until tick e: every
+  // run of x the move can arrive in (waiting at u first where needed); with targets_only, only the
+  // runs that are target contacts.
+  void relax(int u, int a, int e, const Node& A, int x, int m, bool targets_only) {
+    const int n_lo = a + m;
+    const int n_hi = std::min({e + m, N_, best_.n - 1});
+    if (n_lo > n_hi) return;
+    bool sampled = false;
+    for (int r = run_begin_[x]; r < run_begin_[x + 1]; ++r) {
+      const Run& R = runs_[r];
+      if (R.e < n_lo) continue;
+      if (R.s > n_hi) break;
+      const bool free = R.cls == static_cast<uint8_t>(CellClass::free);
+      if (free && targets_only) continue;
+      const int lo = std::max(n_lo, R.s);
+      const int hi = std::min({n_hi, R.e, free ? label_[r] - 1 : best_.n - 1});
+      if (lo > hi) continue;
+      if (!sampled) {
+        sampled = true;
+        if (!make_samples(A, node_[x], m, samples_)) return;
+      }
+      for (int n = lo; n <= hi && n < best_.n; ++n) {
+        int obj = -1, blocked = -1;
+        const int hit = dynamic_check(samples_, n - m, obj, blocked);
+        if (hit < 0) {
+          // Blocked when leaving at n − m, at sample `blocked`: every later departure that puts
+          // that sample on a tick where it is still blocked is blocked too, so skip to the first
+          // departure at which it is free (one pose per skipped tick, not the whole move again).
+          const LimbPose& B = samples_[static_cast<size_t>(blocked)];
+          for (int j = n - m + 1 + blocked; n + 1 <= hi && j + 1 <= N_; ++n) {
+            ++poses_checked_;
+            if (dyn_[++j]->classify(B).cls != CellClass::obstacle) break;
+          }
+          continue;  // the loop's ++n: the first departure not ruled out
+        }
+        if (hit > 0) {  // the hand meets a target during the move
+          record({hit, u, n - m, x, m, hit - (n - m), obj});
+          break;
+        }
+        if (free) {
+          label_[r] = n;
+          parent_[r] = u;
+          parent_dep_[r] = n - m;
+          if (p_.survive && R.e == N_) {
+            record({n, u, n - m, x, m, m, -1});  // clear from here to the end
+          } else {
+            // Expanded in order of the earliest contact it could still lead to (survive: of arrival).
+            const int key = p_.survive ? n : contact_bound(col_of_[static_cast<size_t>(x)], n);
+            if (key == kNever) ++pruned_;  // no target can be met from here in time
+            else buckets_[static_cast<size_t>(key)].push_back(r);
+          }
+        } else {
+          record({n, u, n - m, x, m, m, classify_pose(lat_.pose(cell_idx_[x]), n).object});
+        }
+        break;
+      }
+    }
+  }
+
+  // Relaxes every move (and the wait into a contact) out of node u, reached at tick a and free
+  // until tick e.
   void expand(int u, int a, int e) {
     ++expanded_;
     const Node& A = node_of(u);
-    auto relax = [&](int x, int m) {
-      const int n_lo = a + m;
-      const int n_hi = std::min({e + m, N_, best_.n - 1});
-      if (n_lo > n_hi) return;
-      bool sampled = false;
-      for (int r = run_begin_[x]; r < run_begin_[x + 1]; ++r) {
-        const Run& R = runs_[r];
-        if (R.e < n_lo) continue;
-        if (R.s > n_hi) break;
-        const bool free = R.cls == static_cast<uint8_t>(CellClass::free);
-        const int lo = std::max(n_lo, R.s);
-        const int hi = std::min({n_hi, R.e, free ? label_[r] - 1 : best_.n - 1});
-        if (lo > hi) continue;
-        if (!sampled) {
-          sampled = true;
-          if (!make_samples(A, node_[x], m, samples_)) return;
-        }
-        for (int n = lo; n <= hi && n < best_.n; ++n) {
-          int obj = -1;
-          const int hit = dynamic_check(samples_, n - m, obj);
-          if (hit < 0) continue;  // blocked when leaving at n − m: try leaving a tick later
-          if (hit > 0) {          // the hand meets a target during the move
-            record({hit, u, n - m, x, m, hit - (n - m), obj});
-            break;
-          }
-          if (free) {
-            label_[r] = n;
-            parent_[r] = u;
-            parent_dep_[r] = n - m;
-            buckets_[n].push_back(r);
-          } else {
-            record({n, u, n - m, x, m, m, classify_pose(lat_.pose(cell_idx_[x]), n).object});
-          }
-          break;
-        }
-      }
-    };
     if (u == kStart) {
-      for (const auto& [x, m] : start_moves_) relax(x, m);
+      for (const auto& [x, m] : start_moves_) relax(u, a, e, A, x, m, false);
       return;
     }
     const int c = runs_[u].cell;
@@ -408,7 +509,7 @@ class Search {
       const int i = ci + mv.di, j = cj + mv.dj, k = ck + mv.dk;
       if (std::abs(i) > lat_.r() || std::abs(j) > lat_.r() || k < 0 || k >= lat_.levels()) continue;
       const int x = id_of_[lat_.index(i, j, k)];
-      if (x >= 0) relax(x, mv.m);
+      if (x >= 0) relax(u, a, e, A, x, std::max(mv.m, joint_ticks(A, node_[x])), false);
     }
     // Waiting here until a target comes onto the hand.
     if (u + 1 < run_begin_[c + 1]) {
@@ -418,18 +519,62 @@ class Search {
     }
   }
 
+  // Direct shots: one straight move at full speed from the start (after waiting there, if need
+  // be) into a target contact, in any direction — not the stencil's. In free space the earliest
+  // contact is such a line, which the stencil's paths only approximate (their direction error,
+  // one rounded-up tick per move). Tried in order of their earliest possible contact, at most
+  // kMaxShots; the best found bounds the search that follows.
+  void direct_shots() {
+    if (start_end_ < 0 || p_.survive) return;
+    struct Shot {
+      int lo, x, m;
+    };
+    std::vector<Shot> shots;
+    for (int x = 0; x < static_cast<int>(cell_idx_.size()); ++x) {
+      int m = -1;
+      for (int r = run_begin_[x]; r < run_begin_[x + 1]; ++r) {
+        const Run& R = runs_[r];
+        if (R.cls != static_cast<uint8_t>(CellClass::target)) continue;
+        if (m < 0) {
+          const Node& B = node_[x];
+          m = std::max(ticks_for(metric(B.xh.x() - start_node_.xh.x(), B.xh.y() - start_node_.xh.y(), B.alpha - start_node_.alpha)),
+                       joint_ticks(start_node_, B));
+        }
+        const int lo = std::max(R.s, m), hi = std::min(R.e, start_end_ + m);
+        if (lo <= hi) {
+          shots.push_back({lo, x, m});
+          break;  // the earliest reachable run of this cell
+        }
+      }
+    }
+    std::stable_sort(shots.begin(), shots.end(), [](const Shot& p, const Shot& q) { return p.lo < q.lo; });
+    int tried = 0;
+    for (const Shot& sh : shots) {
+      if (sh.lo >= best_.n || tried++ >= kMaxShots) break;
+      relax(kStart, 0, start_end_, start_node_, sh.x, sh.m, true);
+    }
+    shots_ = tried;
+  }
+  static constexpr int kMaxShots = 3000;
+
   void search() {
     if (best_.n == 0) return;
+    direct_shots();
     if (start_end_ >= 0) expand(kStart, 0, start_end_);
-    for (int a = 1; a <= N_; ++a) {
-      // Every arrival from a node expanded now is at a + 1 or later; after the last target tick
-      // of every cell no contact is possible any more.
-      if (a + 1 >= best_.n || a >= last_target_) break;
-      for (size_t q = 0; q < buckets_[a].size(); ++q) {
-        const int r = buckets_[a][q];
-        if (label_[r] != a || done_[r]) continue;
-        done_[r] = 1;
-        expand(r, a, runs_[r].e);
+    // Buckets by key (the contact bound, or the arrival when surviving): every contact found from a
+    // state comes at or after its key, so once the key reaches the best contact nothing can beat it.
+    for (int f = 0; f <= N_; ++f) {
+      if (f >= best_.n || (!p_.survive && f > last_target_)) break;
+      for (size_t q = 0; q < buckets_[f].size(); ++q) {
+        if (p_.max_moves > 0 && moves_checked_ >= p_.max_moves) {
+          gave_up_ = true;
+          return;
+        }
+        const int r = buckets_[f][q];
+        if (expanded_at_[r] <= label_[r]) continue;  // already expanded with this arrival or an earlier one
+        expanded_at_[r] = label_[r];
+        expand(r, label_[r], runs_[r].e);
+        if (f >= best_.n) break;
       }
     }
   }
@@ -480,9 +625,41 @@ class Search {
     tr.contact_time = best_.n * p_.dt;
     tr.target_object = best_.object;
     tr.hand_angle = forward_kinematics(model_, tr.points.back().q).hand_angle;
+    if (!p_.survive) continue_through(tr);
     res.feasible = true;
     res.contact_time = tr.contact_time;
     res.target_object = best_.object;
+  }
+
+  // The plan's contact may be a graze at the edge of the target, and a limb that lags its command
+  // by a few millimetres (the motors' tracking error) would then miss it. So a moving contact is
+  // continued along its last direction, at its speed, for up to kThrough of travel, tick by tick
+  // while every pose stays clear of obstacles: a late hand still goes into the ball.
+  void continue_through(Trajectory& tr) const {
+    static constexpr double kThrough = 0.015;  // m in the eq.-17 metric: a few times the tracking error
+    if (tr.points.size() < 2) return;
+    const PathPoint a = tr.points[tr.points.size() - 2], b = tr.points.back();
+    const double da = b.alpha - a.alpha, len = metric(b.xh.x() - a.xh.x(), b.xh.y() - a.xh.y(), da);
+    if (!(len > 1e-9) || !(b.t > a.t)) return;  // the contact came while waiting: nothing lags
+    const double v = std::min(model_.c, len / (b.t - a.t));
+    const Vec2 ux = (b.xh - a.xh) / len;
+    const double ua = da / len;
+    const int n0 = static_cast<int>(std::lround(b.t / p_.dt));
+    for (int k = 1; n0 + k <= N_; ++k) {
+      const double s = v * k * p_.dt;
+      if (s > kThrough + 1e-12) break;
+      const Vec2 xh = b.xh + s * ux;
+      const double al = b.alpha + s * ua;
+      const IkResult ik = inverse_kinematics(model_, xh, al, 1e-9);
+      if (!ik.ok() || !model_.wrist.contains(al)) break;
+      const size_t c = lat_.nearest(xh, al);
+      if (c == Lattice::npos || !lat_.is_open(c)) break;
+      PathPoint p = point((n0 + k) * p_.dt, xh, al, &tr.points.back());
+      if (!continuous(tr.points.back().q[0], p.q[0])) break;
+      if (p_.max_joint_speed > 0 && (p.q - tr.points.back().q).cwiseAbs().maxCoeff() > p_.max_joint_speed * p_.dt) break;
+      if (classify_pose(forward_kinematics(model_, p.q), n0 + k).cls == CellClass::obstacle) break;
+      tr.points.push_back(p);
+    }
   }
 
   struct Column {
@@ -515,16 +692,24 @@ class Search {
   std::vector<Run> runs_;
   std::vector<int32_t> run_begin_;
   std::vector<int> label_, parent_, parent_dep_;
-  std::vector<uint8_t> done_;
+  std::vector<int> expanded_at_;  // per run: the arrival it was expanded with (kNever: not yet)
   std::vector<std::vector<int>> buckets_;
 
   Node start_node_{};
   int start_end_ = -1;
   int last_target_ = -1;  // last tick at which some cell is a target contact
+  int blocked_at_ = -1;
+  bool gave_up_ = false;
+  int shots_ = 0;  // direct shots tried   // first tick at which every configuration is in collision (−1: none)
   std::vector<std::pair<int, int>> start_moves_;
   Contact best_;
   std::vector<LimbPose> samples_;
-  size_t expanded_ = 0, moves_checked_ = 0, poses_checked_ = 0;
+  size_t expanded_ = 0, moves_checked_ = 0, poses_checked_ = 0, pruned_ = 0;
+  std::vector<Aabb2> boxes_;    // the targets' bounds, tick by tick: boxes_[box_begin_[j] .. box_begin_[j+1])
+  std::vector<int> box_begin_;
+  double reach_ = 0;
+  std::vector<int> bound_a_, bound_t_;  // per column: the last contact_bound query and its answer
+  std::vector<int> col_of_;             // compact cell → column
 };
 
 }  // namespace

@@ -16,16 +16,27 @@
 // - A move goes from a cell (or the start configuration, which need not be a cell centre) to any
 //   cell of a stencil: every offset (di, dj, dk) with gcd 1 whose eq.-17 length
 //   d = √(‖Δx_h‖² + γ0 Δα²) is at most `move_radius`. It is a straight line in handspace at
-//   constant speed lasting m = ⌈d / (c·dt)⌉ ticks, so it never exceeds c. Its intermediate poses
+//   constant speed lasting m = ⌈d / (c·dt)⌉ ticks, so it never exceeds c (nor, with more ticks
+//   where needed, max_joint_speed at any joint). Its intermediate poses
 //   (one per tick, i.e. at the checks' resolution) are solved by the same IK as Trajectory::sample
 //   and must be within the joint limits, on open cells (never on a cut), with the shoulder angle
 //   continuous, and not touching any obstacle at their tick. The stencil's many directions keep
 //   the lattice's metric within a few per cent of the Euclidean one (8 neighbours alone would
 //   overestimate travel at 22.5° by 8%).
+// - Direct shots first: one straight move from the start (after a wait there) to every cell that is
+//   ever a target contact, in order of the earliest contact it could make, at most 3000 — any
+//   direction, one rounding. In free space the earliest contact is such a line; the best one found
+//   bounds the search.
 // - The search stops at the first tick at which a move (or a wait) ends with the hand touching a
 //   target and nothing else touching anything (a move whose intermediate pose already touches
 //   the target is a contact on the way, at that tick); backtracking the parent pointers gives a timed
 //   handspace path with waits, returned as a limbwave::Trajectory.
+// - States are expanded in order of a lower bound on the contact they can still lead to (A* on the
+//   safe intervals): from wrist w at tick a, a contact at tick t needs the target's bounds at t
+//   within c·(t − a)·dt + hand reach of w (the eq.-17 distance is at least the wrist distance, no
+//   move is faster than c). The bound is consistent, so the first contact found is still the
+//   earliest; arrivals from which no target can be met in time are dropped. This is what keeps
+//   searches of crowded or infeasible scenes short. (survive: plain arrival order.)
 // Resolution: the contact time is exact for this discrete model; against the continuous optimum
 // it is late by at most about one tick plus the cost of reaching cell centres (≈ one cell of
 // travel), and by the stencil's direction error (≲ 3% of the travel time). Measured on the figure
@@ -58,6 +69,10 @@ struct OracleParams {
   double dt = 0.0025;
   /// Longest single straight move, m in the eq.-17 metric (≈ 3.3 cells, 2.1 wrist levels).
   double move_radius = 0.05;
+  /// No joint turns faster than this, rad/s (0: no bound). Eq. 17 bounds the wrist, not the
+  /// shoulder: with the wrist near the shoulder it would ask for turns the motors' torque cannot
+  /// follow (25 rad/s measured, 14 mm behind the plan). 15 rad/s is the potential fields' bound too.
+  double max_joint_speed = 15;
   /// Plan-relative time limit, s (also capped by the loss of the last target).
   double horizon = 1.0;
   /// Limb inflation against obstacles (and against targets for the upper arm and forearm), m.
@@ -67,14 +82,26 @@ struct OracleParams {
   double target_margin = 0.0;
   /// Height of the ground plane, m (a limb below it is in collision).
   double ground_z = -std::numeric_limits<double>::infinity();
+  /// Instead of a contact, search the earliest state from which the limb can stay where it is,
+  /// clear of everything, until the end (the last target lost or the horizon): a dodge for a
+  /// trial without a catch.
+  bool survive = false;
+  /// Effort cap: the search gives up (gave_up in the result) after checking this many moves
+  /// (0 = no cap). Deterministic, unlike a wall-clock limit.
+  size_t max_moves = 0;
 };
 
 struct OracleResult {
-  bool feasible = false;
+  bool feasible = false;          ///< a contact (or, with survive, a safe state) was found
+  bool survival = false;          ///< set by the caller: the trajectory is a dodge, not a catch
+  bool gave_up = false;           ///< the effort cap ended the search: "infeasible" is not proven
   std::string reason;             ///< why not feasible (empty when feasible)
   double contact_time = std::numeric_limits<double>::quiet_NaN();  ///< plan-relative, s
   int target_object = -1;         ///< index into the objects passed in
-  Trajectory trajectory;          ///< start (t = 0, q0) to the contact, with waits; empty if infeasible
+  /// Start (t = 0, q0) to the contact at contact_time, with waits, then (a moving contact) up to
+  /// 15 mm more along its last direction, clear of obstacles, so a lagging hand still meets the
+  /// target; empty if infeasible.
+  Trajectory trajectory;
   double margin_used = 0;         ///< obstacle margin actually used, m
   int ticks = 0;                  ///< ticks of the time axis (0..ticks)
   size_t open_cells = 0;          ///< lattice cells the limb may occupy
@@ -82,6 +109,7 @@ struct OracleResult {
   size_t cells_expanded = 0;      ///< (cell, safe interval) states expanded
   size_t moves_checked = 0;       ///< moves whose intermediate poses were checked
   size_t poses_checked = 0;       ///< intermediate poses classified
+  size_t pruned = 0;              ///< arrivals dropped: no target contact reachable from them in time
   double ms = 0;                  ///< total wall time, ms
   double classify_ms = 0;         ///< of which classifying the lattice over time, ms
 };

@@ -23,7 +23,9 @@
 extern "C" {
 #endif
 
-#define LW_CONTROLLER_ABI_VERSION 1u
+/* Version 2 appended lw_controller_api::flags and lw_command::plan_note; the host still loads
+ * version-1 plugins (flags 0, no notes). */
+#define LW_CONTROLLER_ABI_VERSION 2u
 #define LW_CONTROLLER_ENTRY "limbwave_controller_api"
 
 /* Status codes of create/step. */
@@ -40,6 +42,14 @@ extern "C" {
 #define LW_MOTION_DYNAMIC 0
 #define LW_MOTION_STATIC 1
 #define LW_MOTION_KINEMATIC 2
+
+/* lw_controller_api::flags. */
+/* create() receives the scene with every dynamic object's motion replaced by its future as the
+ * physics will play it without the limb (which is what happens until the limb touches something):
+ * a kinematic waypoint path with one waypoint per physics step, and each target's lost_at set to
+ * the instant the trial would call it lost. For oracles, which may know the future; a controller
+ * that sets it is not comparable with the others. */
+#define LW_FLAG_PHYSICS_FUTURE 1u
 
 /* One object as observed (ground truth, or noisy where the scenario says so). */
 typedef struct lw_object_obs {
@@ -76,6 +86,10 @@ typedef struct lw_command {
    * valid until the next call. n_path = 0 if none. */
   int32_t n_path;
   const double* path;
+  /* Since version 2: what the plan computed during this call says beyond plan_ok — why it found
+   * no way to a target, or what is doubtful about the one it found (one sentence, NUL-terminated,
+   * owned by the plugin, valid until the next call); NULL or "" when there is nothing to say. */
+  const char* plan_note;
 } lw_command;
 
 typedef struct lw_controller_api {
@@ -90,6 +104,7 @@ typedef struct lw_controller_api {
   /* The reason of the last failure of this instance ("" if none); valid until the next call. */
   const char* (*last_error)(void* self);
   void (*destroy)(void* self);
+  uint32_t flags;          /* LW_FLAG_* (since version 2) */
 } lw_controller_api;
 
 typedef const lw_controller_api* (*lw_controller_entry_fn)(void);

@@ -1,5 +1,6 @@
 // Helpers for writing a controller plugin in C++ behind the C ABI of controller_abi.h: derive from
-// Controller, and LIMBWAVE_EXPORT_CONTROLLER(Class, "name", "description", dof) exports it. Every
+// Controller, and LIMBWAVE_EXPORT_CONTROLLER(Class, "name", "description", dof) exports it (or
+// LIMBWAVE_EXPORT_CONTROLLER_WITH_FLAGS(..., dof, LW_FLAG_...) with ABI flags). Every
 // exception is caught at the boundary and becomes a status code plus last_error().
 #pragma once
 
@@ -199,7 +200,10 @@ struct Exporter {
 
 }  // namespace limbwave::sdk
 
-#define LIMBWAVE_EXPORT_CONTROLLER(Class, NAME, DESCRIPTION, DOF)                                          \
+#define LIMBWAVE_EXPORT_CONTROLLER(Class, NAME, DESCRIPTION, DOF) LIMBWAVE_EXPORT_CONTROLLER_WITH_FLAGS(Class, NAME, DESCRIPTION, DOF, 0u)
+
+/// The same with lw_controller_api::flags (LW_FLAG_*).
+#define LIMBWAVE_EXPORT_CONTROLLER_WITH_FLAGS(Class, NAME, DESCRIPTION, DOF, FLAGS)                        \
   extern "C" __attribute__((visibility("default"))) const lw_controller_api* limbwave_controller_api(void) { \
     static const lw_controller_api api = {LW_CONTROLLER_ABI_VERSION,                                      \
                                           NAME,                                                           \
@@ -208,6 +212,7 @@ struct Exporter {
                                           &::limbwave::sdk::Exporter<Class>::create,                      \
                                           &::limbwave::sdk::Exporter<Class>::step,                        \
                                           &::limbwave::sdk::Exporter<Class>::last_error,                  \
-                                          &::limbwave::sdk::Exporter<Class>::destroy};                    \
+                                          &::limbwave::sdk::Exporter<Class>::destroy,                     \
+                                          FLAGS};                                                         \
     return &api;                                                                                          \
   }

@@ -17,7 +17,8 @@ struct ObjectState {
 ObjectState predict(const Object& o, double t, double g);
 
 /// First time ≥ 0 at which the object's predicted centre falls below its `lost_below` height (s),
-/// or +inf: the exact root for every motion type (ballistic, constant velocity, waypoint path).
+/// or +inf: the exact root for every motion type (ballistic, constant velocity, waypoint path);
+/// `lost_at` when that comes first.
 /// Only targets are lost (ExtendedObjects ignores it for obstacles).
 double lost_time(const Object& o, double g);
 

@@ -56,6 +56,9 @@ struct Object {
   /// A target whose centre falls below this height (m) is lost: the trial ends `missed` and the
   /// planner does not plan contacts after that instant. −inf: only the ground loses it.
   double lost_below = -std::numeric_limits<double>::infinity();
+  /// A target is also lost from this time on (s, in the Motion's time), whatever its height: set
+  /// by a physics rollout (the instant the ball hit the ground or left the workspace). +inf: never.
+  double lost_at = std::numeric_limits<double>::infinity();
 };
 
 /// Physical properties of the limb used by the Bullet world (the planner does not see them).
@@ -79,9 +82,15 @@ struct World {
 enum class Space { H2, H3 };
 enum class StencilKind { compact, isotropic };  ///< 5/7-point, or 9-point (+3-point in α)
 enum class TargetPolicy { earliest, kick_angle, least_effort };
+/// paper: eqs. (22)–(23) as printed — a map offers only the targets its front meets, and a limb
+/// without one holds still. extended: also late targets (reached cells the target comes to later,
+/// where the limb waits), refuges when there is no target, and threat checks every control tick
+/// (plugin/README.md, "Waiting").
+enum class PlanMode { paper, extended };
 const char* space_name(Space s);
 const char* stencil_name(StencilKind s);
 const char* policy_name(TargetPolicy p);
+const char* plan_mode_name(PlanMode m);
 
 struct PlannerSettings {
   Space space = Space::H3;
@@ -95,6 +104,7 @@ struct PlannerSettings {
   double start_radius = 2.5; ///< radius of the start spheroid L, cells (in x; α radius scaled by √γ)
   double horizon = 0;        ///< planning horizon, s after the plan starts; 0 = world duration
   TargetPolicy policy = TargetPolicy::earliest;
+  PlanMode mode = PlanMode::extended;  ///< see PlanMode
   double kick_angle = 0.0;   ///< wanted absolute hand angle at contact, rad (policy kick_angle)
   Vec3 effort_weights{1.0, 1.0, 1.0};  ///< per-joint weights (policy least_effort)
   double obstacle_margin = 0.01;  ///< extra clearance kept from obstacles (limb radius grows), m

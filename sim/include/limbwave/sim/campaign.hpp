@@ -12,11 +12,13 @@
 //                  truncated last line (no newline) is dropped when the campaign starts again. When
 //                  every requested trial is recorded the file is rewritten sorted by (suite,
 //                  controller, trial) (write to a temporary file, fsync, rename).
-//   summary.json   per suite × controller: counts per outcome, catch rate with its 95% Wilson score
-//                  interval, collision and miss rates, error and timeout counts, the oracle's
-//                  feasible fraction and the catch rate among oracle-feasible trials (when a
-//                  controller labelled `oracle` ran the suite), and a "timing" member (medians of
-//                  plan and wall time) — the only part that differs between identical runs.
+//   summary.json   per suite × controller: counts per outcome and per failure class, catch rate with
+//                  its 95% Wilson score interval, collision and miss rates, error and timeout counts,
+//                  the catch rate among feasible trials (an index some controller caught), the
+//                  oracle's feasible fraction (when a controller whose plugin is `oracle` ran the
+//                  suite), and a "timing" member (medians of plan and wall time) — the only part that
+//                  differs between identical runs. Per suite: trials, feasible, the oracle's catches
+//                  and its gap (the indices another controller caught and the oracle missed).
 //   summary.md     the same as a Markdown table.
 //   catch_rates.png  bar chart of the catch rates with interval whiskers (OpenCV).
 //
@@ -38,6 +40,7 @@
 
 #include <cstdint>
 #include <iosfwd>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -66,6 +69,7 @@ struct TrialRow {
   std::string state_hash;   ///< final world state hash, 16 hex digits ("" when the process died)
   std::string scenario;     ///< the base scenario file of the draw
   std::string overrides;    ///< the drawn --set values joined by "; "
+  std::string failure;      ///< missed/collided: the failure class (TrialResult::failure), else empty
 };
 
 /// The row as one CSV line ending in '\n' (RFC 4180 quoting; no newline inside).
@@ -103,20 +107,38 @@ struct GroupSummary {
   double catch_rate = 0;
   Interval catch_ci;
   double collision_rate = 0, miss_rate = 0;
-  // When a controller labelled "oracle" ran this suite (feasible = the oracle caught that index).
+  // A trial index is *feasible* when any controller of the campaign caught it (the oracle or another).
+  int feasible_trials = 0, feasible_caught = 0;  ///< this controller's trials at feasible indices
+  double feasible_catch_rate = std::nan("");
+  Interval feasible_ci;
+  // When a controller whose plugin is `oracle` ran this suite.
   bool has_oracle = false;
   int oracle_trials = 0, oracle_feasible = 0;  ///< the oracle's trials and catches in this suite
-  int feasible_trials = 0, feasible_caught = 0;  ///< this controller's trials at feasible indices
-  double feasible_fraction = std::nan(""), feasible_catch_rate = std::nan("");
-  Interval feasible_ci;
+  double feasible_fraction = std::nan("");     ///< oracle_feasible / oracle_trials
+  std::map<std::string, int> failures;         ///< failure class → trials (missed and collided rows)
   double plan_ms_median = std::nan("");  ///< median over trials of the per-trial median plan time (timing)
   double wall_ms_median = std::nan("");  ///< timing
 };
 
+/// One suite of a campaign, across its controllers.
+struct SuiteSummary {
+  std::string suite;
+  int trials = 0;       ///< distinct trial indices
+  int feasible = 0;     ///< indices some controller caught
+  std::string oracle;   ///< label of its oracle ("" if none ran)
+  int oracle_caught = 0;
+  /// Indices some other controller caught and the oracle did not: where the "ceiling" is not one.
+  std::vector<int> oracle_gap;
+};
+
 /// Groups sorted by (suite, controller); rows in any order.
 std::vector<GroupSummary> summarize(const std::vector<TrialRow>& rows);
-nlohmann::ordered_json summary_json(const std::vector<GroupSummary>& groups, uint64_t seed);
-std::string summary_markdown(const std::vector<GroupSummary>& groups, uint64_t seed);
+/// Suites sorted by name; rows in any order.
+std::vector<SuiteSummary> summarize_suites(const std::vector<TrialRow>& rows);
+nlohmann::ordered_json summary_json(const std::vector<GroupSummary>& groups, const std::vector<SuiteSummary>& suites,
+                                    uint64_t seed);
+std::string summary_markdown(const std::vector<GroupSummary>& groups, const std::vector<SuiteSummary>& suites,
+                             uint64_t seed);
 /// Writes the catch-rate bar chart; false if OpenCV cannot write the file.
 bool write_catch_rate_chart(const std::vector<GroupSummary>& groups, const std::string& path);
 

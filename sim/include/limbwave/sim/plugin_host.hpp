@@ -32,9 +32,12 @@ class ControllerPlugin {
   const lw_controller_api& api() const { return *api_; }
   const std::string& path() const { return path_; }
   std::string name() const { return api_->name ? api_->name : "?"; }
+  /// LW_FLAG_* of the plugin (0 for a version-1 plugin).
+  uint32_t flags() const { return flags_; }
 
  private:
   const lw_controller_api* api_ = nullptr;
+  uint32_t flags_ = 0;
   std::string path_;
   void* handle_ = nullptr;
 };

@@ -28,6 +28,10 @@ struct TrialOptions {
 struct TrialResult {
   Outcome outcome = Outcome::missed;
   std::string reason;                 ///< one sentence: which contact, which loss, which fault
+  /// Why a missed or collided trial was lost (empty otherwise): hit-while-holding, hit-while-moving;
+  /// out-of-reach, never-planned, late, plan-lost, missed-contact, no-approach (trial.cpp,
+  /// failure_class), with a detail sentence.
+  std::string failure, failure_detail;
   double contact_time = std::nan(""); ///< s, the deciding contact
   double hand_angle = std::nan("");   ///< absolute hand direction at that contact, rad
   int contact_link = -1;              ///< 0 upper arm, 1 forearm, 2 hand
@@ -35,6 +39,8 @@ struct TrialResult {
   double min_clearance = std::numeric_limits<double>::infinity();  ///< limb surface to obstacles, m
   int plans = 0, plans_ok = 0;
   std::vector<double> plan_times;     ///< sim time of each plan, s
+  /// What the plans said (lw_command::plan_note): (sim time, note) whenever it changed, s.
+  std::vector<std::pair<double, std::string>> plan_notes;
   std::vector<double> plan_ms;        ///< wall time of each plan, ms (timing, not compared)
   JointVec peak_speed = JointVec::Zero();   ///< max |q̇| per joint, rad/s
   JointVec peak_torque = JointVec::Zero();  ///< max |τ| per joint, N·m

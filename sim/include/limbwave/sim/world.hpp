@@ -79,6 +79,9 @@ class World {
   /// Builds the world of `s`; rigid_wrist: the wrist is locked at `wrist_angle` (rad), a 2-DoF limb.
   /// Throws std::invalid_argument when the scenario cannot be simulated (rates, limb, shapes).
   explicit World(const Scenario& s, bool rigid_wrist = false, double wrist_angle = 0.0);
+  /// The objects and the ground of `s` without the limb (a physics rollout of what the objects do
+  /// until a limb touches them). q(), qd() and link_pose() report the initial pose at rest.
+  static World objects_only(const Scenario& s);
   /// Removes every Bullet object from the Bullet world before deleting it.
   ~World();
   World(const World&) = delete;
@@ -120,6 +123,7 @@ class World {
   bool rigid_wrist() const;
 
  private:
+  World() = default;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -1,0 +1,81 @@
+// The physics future (sim/src/rollout.cpp): the objects' motion as the trial world plays it,
+// against the world itself and against the ballistic prediction it replaces.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "limbwave/motion.hpp"
+#include "limbwave/sim/rollout.hpp"
+#include "limbwave/sim/scenario_io.hpp"
+#include "limbwave/sim/world.hpp"
+
+using namespace limbwave;
+
+namespace {
+
+// A moving-obstacle draw in which the sliding bar knocks the falling ball (moving-obstacle trial 9
+// of seed 1): ballistically lost at 0.364 s, in Bullet still in play until 0.53 s.
+const std::vector<std::string> kKnocked = {
+    "objects.ball.motion.position=[0.533018473, 0.538106264]", "objects.bar.motion.position=[0.208197971, 0.118276388]",
+    "objects.bar.motion.velocity=[1.39096484, 0.0127383727]", "objects.bar.shape.size=[0.02, 0.244951603]",
+    "limb.initial.shoulder=-68.6652538"};
+
+Scenario load(const std::string& file, const std::vector<std::string>& sets) {
+  const sim::LoadResult r = sim::load_scenario_file(std::string(LIMBWAVE_SOURCE_DIR) + "/assets/scenarios/" + file, sets);
+  EXPECT_TRUE(r.ok()) << r.report();
+  return *r.scenario;
+}
+
+}  // namespace
+
+TEST(Rollout, ReplaysTheWorldsObjectsAndDiffersFromTheBallisticScript) {
+  const Scenario s = load("moving_bar.yaml", kKnocked);
+  const Scenario f = sim::physics_future(s);
+  ASSERT_EQ(f.objects.size(), s.objects.size());
+  const Object& ball = f.objects[0];
+  ASSERT_EQ(ball.motion.type, MotionType::kinematic) << "the dynamic ball becomes its rollout";
+  EXPECT_EQ(f.objects[1].motion.type, MotionType::kinematic);
+  EXPECT_TRUE(f.objects[1].motion.waypoints.empty()) << "the bar keeps its script";
+  // One waypoint per physics step from t = 0 until the trial would end.
+  ASSERT_GT(ball.motion.waypoints.size(), 400u);
+  EXPECT_EQ(ball.motion.waypoints.front().t, 0.0);
+  EXPECT_NEAR(ball.motion.waypoints[1].t, 1.0 / s.world.physics_rate, 1e-15);
+  // The trial's world, limb and all, moves the ball the same way until the limb touches something
+  // (here it never does: the limb holds its start pose below the bar). Tolerance: the limb's
+  // presence only changes the order of Bullet's island solving, never a contact with the ball —
+  // measured identical to the last bit; 1 nm allows for a different solver order.
+  sim::World w(s);
+  double deviation = 0, ballistic = 0;
+  for (size_t k = 1; k < ball.motion.waypoints.size(); ++k) {
+    w.step();
+    for (const sim::ContactEvent& c : w.contacts()) ASSERT_LT(c.link, 0) << "the held limb touched something at step " << k;
+    const Vec2 p = w.object(0).position;
+    deviation = std::max(deviation, (p - ball.motion.waypoints[k].position).norm());
+    ballistic = std::max(ballistic, (p - predict(s.objects[0], w.time(), s.world.gravity).position).norm());
+    EXPECT_EQ(predict(ball, w.time(), s.world.gravity).position, ball.motion.waypoints[k].position);
+  }
+  EXPECT_LT(deviation, 1e-9);
+  EXPECT_GT(ballistic, 0.05) << "the knock moves the ball by centimetres: the rollout is needed";
+  // Lost when the trial says so: the ball's centre below lost_below (the last step recorded).
+  EXPECT_NEAR(ball.lost_at, ball.motion.waypoints.back().t, 1e-12);
+  EXPECT_LT(ball.motion.waypoints.back().position.y(), s.objects[0].lost_below);
+  EXPECT_GT(lost_time(ball, s.world.gravity), lost_time(s.objects[0], s.world.gravity) + 0.1)
+      << "ballistic loss " << lost_time(s.objects[0], s.world.gravity) << " s";
+}
+
+TEST(Rollout, GroundAndWorkspaceLossesSetLostAt) {
+  // No loss height: the ball is lost when it touches the ground (z = -1 m): free fall from 0.6 m
+  // with radius 0.03 m touches after √(2·1.57/g) = 0.566 s; the contact is reported within a step or
+  // two (Bullet's contact threshold and the 1 ms step).
+  Scenario s = load("fig2_falling_ball.yaml", {"objects.ball.lost_below=-.inf", "world.duration=1.0"});
+  const Scenario f = sim::physics_future(s);
+  const double expect = std::sqrt(2 * (0.6 + 1.0 - 0.03) / s.world.gravity);
+  EXPECT_NEAR(f.objects[0].lost_at, expect, 0.003);
+  EXPECT_NEAR(lost_time(f.objects[0], s.world.gravity), f.objects[0].lost_at, 1e-12);
+  // advance() keeps lost_at on the same clock as the motion.
+  EXPECT_NEAR(advance(f.objects[0], 0.25, s.world.gravity).lost_at, f.objects[0].lost_at - 0.25, 1e-12);
+  // A ball thrown out of the workspace (radius 3 m) at 20 m/s is lost there, after ≈ (3 − 0.58)/20 s.
+  s = load("fig2_falling_ball.yaml", {"objects.ball.lost_below=-.inf", "objects.ball.motion.velocity=[20, 0]"});
+  const Scenario g = sim::physics_future(s);
+  EXPECT_NEAR(g.objects[0].lost_at, (3.0 - 0.58) / 20.0, 0.01);
+}
