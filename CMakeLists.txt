@@ -19,7 +19,7 @@ option(LIMBWAVE_FUZZ "Build the libFuzzer target of the loaders (clang; tests/fu
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
-# ---- dependencies (Debian 12 packages; see ../shared/DEPENDENCIES.md) ----
+# ---- dependencies (Debian 12 packages; scripts/setup.sh installs them) ----
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(fcl 0.7 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)

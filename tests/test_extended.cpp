@@ -1207,7 +1207,7 @@ TEST(Prediction, LostTimeIsTheRootOfTheClosedForm) {
     EXPECT_NEAR(lost_time(o, kG), root, 1e-12) << show(v0);
     EXPECT_NEAR(predict(o, lost_time(o, kG), kG).position.y(), -0.05, 1e-12) << show(v0);
   }
-  // Ball of DESIGN.md Fig. 2: dropped at rest from 0.60 m, lost below −0.05 m: √(2·0.65/g) s.
+  // Ball of the Fig. 2 scenario: dropped at rest from 0.60 m, lost below −0.05 m: √(2·0.65/g) s.
   Object ball = moving(MotionType::dynamic, Vec2(0.58, 0.60), Vec2::Zero());
   ball.lost_below = -0.05;
   EXPECT_NEAR(lost_time(ball, kG), std::sqrt(2 * 0.65 / kG), 1e-15);

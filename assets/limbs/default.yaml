@@ -1,4 +1,4 @@
-# The reference limb of ../../../shared/DESIGN.md: a human-like arm, ρ = 1, h = 0.4 (a.u.).
+# The reference limb (README.md, "Conventions and outcomes"): a human-like arm, ρ = 1, h = 0.4 (a.u.).
 # Lengths m, angles deg, speeds m/s. Included by scenarios with `limb: {include: ...}`.
 upper_arm: 0.30            # m (ρ·l)
 forearm: 0.30              # m (l = 1 a.u.; the planner's unit length)

@@ -12,7 +12,7 @@
 # the hook region before the ball gets there (the causality principle: effective objects form only
 # on the front). The limb holds still and the controller looks again; the maps of t = 0.04–0.14 s
 # have the H3 target (Fig. 4B): `limbwave map --at 0.06`.
-# DESIGN.md's starting geometry left the hand 0.1 mm from the bar at the start and the rigid wrist
+# The first version of this geometry left the hand 0.1 mm from the bar at the start and the rigid wrist
 # only 8 ms short.
 # Units: m, s, kg, deg.
 name: fig4_hidden_ball

@@ -19,7 +19,8 @@
 #include <tuple>
 
 // Our doubles go straight into Bullet: a float Bullet would round every input to 7 digits (and a
-// header/library precision mismatch computes garbage, DEPENDENCIES.md). The free-fall test in
+// header/library precision mismatch links and computes garbage; CMakeLists.txt takes the define from
+// pkg-config's bullet-float64). The free-fall test in
 // tests/test_world.cpp catches the mismatch at run time; this catches the headers at compile time.
 static_assert(sizeof(btScalar) == sizeof(double), "limbwave needs Bullet built with BT_USE_DOUBLE_PRECISION");
 

@@ -8,7 +8,7 @@
  * exception crosses this boundary; a failing call returns a negative status and last_error()
  * says why.
  *
- * Conventions (DESIGN.md): angles counter-clockwise in the x–z plane, x right, z up; joints are
+ * Conventions (README.md, "Conventions and outcomes"): angles counter-clockwise in the x–z plane, x right, z up; joints are
  * (shoulder = angle of the upper arm from +x, elbow θ = interior angle in [0, π], wrist α relative
  * to the forearm). The command's targets are applied by the joint motors every physics step until
  * the next control tick (position target advanced by the velocity target in between).

@@ -1,6 +1,6 @@
 // The planar 3-segment limb: geometry, joint limits, forward/inverse kinematics, Jacobians.
 //
-// Conventions (../DESIGN.md): the limb moves in the x–z plane; a 2-vector is (x, z) relative to
+// Conventions (README.md, "Conventions and outcomes"): the limb moves in the x–z plane; a 2-vector is (x, z) relative to
 // the shoulder, in metres. Angles are counter-clockwise with x to the right and z up, in radians.
 //   q[0] shoulder: angle of the upper arm from +x.
 //   q[1] elbow θ:  interior angle between upper arm and forearm, θ ∈ [0, π] (π = straight). The

@@ -12,7 +12,7 @@
 
 namespace limbwave::sim {
 
-/// Outcomes of a trial (DESIGN.md): caught, collided, missed; and the faults that end a trial.
+/// Outcomes of a trial (README.md, "Conventions and outcomes"): caught, collided, missed; and the faults that end a trial.
 enum class Outcome { caught, collided, missed, controller_error, physics_error, timeout };
 const char* outcome_name(Outcome o);
 
@@ -59,7 +59,7 @@ struct TrialResult {
 /// PluginError / std::invalid_argument when the controller or scenario cannot be set up at all.
 TrialResult run_trial(const Scenario& s, const std::string& controller, const TrialOptions& opt = {});
 
-/// The result record of DESIGN.md. Everything but the "timing" member is a pure function of
+/// The result record of a trial (README.md, "Conventions and outcomes"). Everything but the "timing" member is a pure function of
 /// (scenario, controller, config, seed): compare results without it.
 nlohmann::ordered_json result_json(const TrialResult& r, bool with_timing = true);
 

@@ -1,9 +1,9 @@
 // The Bullet world of one trial: the limb as a fixed-base btMultiBody driven by joint motors, the
 // scenario's objects as rigid bodies, a ground plane, and the contacts Bullet finds. A World is
 // built from scratch for every trial and never reset: rebuilding is what makes runs bit-identical
-// (save/restore-style resets break Bullet's determinism, ../../../../shared/DEPENDENCIES.md).
+// (save/restore-style resets of a btMultiBodyDynamicsWorld do not restore its solver caches).
 //
-// Conventions (DESIGN.md): everything moves in the x–z plane, x right, z up, gravity −z; angles
+// Conventions (README.md, "Conventions and outcomes"): everything moves in the x–z plane, x right, z up, gravity −z; angles
 // are counter-clockwise there, which is a positive rotation about −y, so every revolute joint has
 // the axis −y and a body at angle a has the orientation btQuaternion((0, −1, 0), a).
 // Joint coordinates at this interface are the planner's (limbwave/limb.hpp): shoulder angle of the
@@ -12,7 +12,7 @@
 // relative to the upper arm, so its limits [θlo, θhi] become [π − θhi, π − θlo], its velocity and
 // torque change sign. The shoulder angle is not wrapped: a sweep past ±π reads beyond ±π.
 //
-// Decisions written down here (they are not in DESIGN.md):
+// Decisions written down here:
 // - Links are solid cylinders of the limb radius about their centre (axis along the link:
 //   I_xx = m r²/2, I_yy = I_zz = m(3r² + L²)/12); colliders are btCapsuleShapeX(radius, L) centred
 //   on each link, i.e. exactly the planner's capsules (segment between the joints, limb radius).
