@@ -8,6 +8,7 @@ add_library(limbwave_core STATIC
   src/analytic.cpp
   src/wave.cpp
   src/gcm.cpp
+  src/waiting.cpp
   src/wave_kernel.cpp
   src/kalman.cpp
 )

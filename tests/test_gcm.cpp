@@ -90,6 +90,8 @@ Reference reference_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCa
       R.b[i] = 0.f;
     }
   const TimeMap map{0.0, cal.tau_offset, cal.v_radial, lat.cell_m(), lat.model().c};
+  std::vector<size_t> frozen_obstacles;
+  double next_reopen = 0;
   for (int step = 1; step <= max_steps; ++step) {
     for (size_t i = 0; i < n; ++i) {
       if (!open[i]) {
@@ -132,13 +134,43 @@ Reference reference_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCa
       q[i] = 0.f;
       now.push_back(i);
     }
+    auto resum = [&](const std::vector<size_t>& cells) {
+      for (size_t i : cells)
+        for (long dk = h3 ? -1 : 0; dk <= (h3 ? 1 : 0); ++dk)
+          for (long dj = -1; dj <= 1; ++dj)
+            for (long di = -1; di <= 1; ++di) {
+              const size_t j = i + dk * sz + dj * sy + di;
+              if (open[j] && !R.frozen[j]) cs[j] = csum(j);
+            }
+    };
+    resum(now);
     for (size_t i : now)
-      for (long dk = h3 ? -1 : 0; dk <= (h3 ? 1 : 0); ++dk)
-        for (long dj = -1; dj <= 1; ++dj)
-          for (long di = -1; di <= 1; ++di) {
-            const size_t j = i + dk * sz + dj * sy + di;
-            if (open[j] && !R.frozen[j]) cs[j] = csum(j);
-          }
+      if (R.cls[i] == static_cast<uint8_t>(CellClass::obstacle)) frozen_obstacles.push_back(i);
+    if (cfg.reopen_dt > 0 && t >= next_reopen) {
+      // Extended mode, as WaveConfig::reopen_dt defines it: an effective-obstacle cell whose object
+      // has left it, with an evolving face neighbour at or above u_th, evolves again, unreached.
+      next_reopen = t + cfg.reopen_dt;
+      std::vector<size_t> reopened, keep;
+      for (size_t i : frozen_obstacles) {
+        bool waiting = false;
+        for (long o : {1L, -1L, sy, -sy, sz, -sz}) {
+          if (!h3 && (o == sz || o == -sz)) continue;
+          const size_t j = i + o;
+          waiting |= open[j] && !R.frozen[j] && !src[j] && u[j] >= th;
+        }
+        if (waiting && ext.classify(lat.pose(i)).cls == CellClass::free) {
+          R.frozen[i] = 0;
+          R.cls[i] = static_cast<uint8_t>(CellClass::free);
+          R.b[i] = INFINITY;
+          q[i] = 1.f;
+          reopened.push_back(i);
+        } else {
+          keep.push_back(i);
+        }
+      }
+      frozen_obstacles = std::move(keep);
+      resum(reopened);
+    }
     R.steps = step;
     if (t >= horizon || !ext.target_ahead() || !changed || covered) break;
   }
@@ -154,7 +186,8 @@ struct Case {
   double horizon;
 };
 
-void expect_same_as_reference(const Case& c) {
+// Returns the effective-obstacle cells that opened again (extended mode, the default).
+size_t expect_same_as_reference(const Case& c) {
   const LimbModel m;
   PlannerSettings ps;
   ps.space = c.space;
@@ -187,7 +220,8 @@ void expect_same_as_reference(const Case& c) {
         << c.name << ": " << wave_kernel_name(wave_kernel_chosen(WaveKernel::best)) << " vs " << wave_kernel_name(k);
     EXPECT_EQ(ws.cls, ws2.cls) << c.name << ", " << wave_kernel_name(k);
   }
-  ASSERT_EQ(info.steps, ref.steps) << c.name;
+  EXPECT_EQ(info.steps, ref.steps) << c.name;
+  if (info.steps != ref.steps) return 0;
   size_t bad_b = 0, bad_cls = 0;
   for (size_t i = 0; i < lat.size(); ++i) {
     if (!lat.open()[i]) continue;
@@ -198,7 +232,8 @@ void expect_same_as_reference(const Case& c) {
   }
   EXPECT_EQ(bad_b, 0u) << c.name << ": cells whose b differs from the reference in any bit";
   EXPECT_EQ(bad_cls, 0u) << c.name << ": cells whose effective-object state differs";
-  EXPECT_GT(info.n_target + info.n_obstacle, 0u) << c.name << " (a case that freezes nothing proves little)";
+  EXPECT_GT(info.n_target + info.n_obstacle + info.reopened, 0u) << c.name << " (a case that freezes nothing proves little)";
+  return info.reopened;
 }
 
 }  // namespace
@@ -206,11 +241,12 @@ void expect_same_as_reference(const Case& c) {
 TEST(Gcm, BandedSolverIsBitIdenticalToTheStraightforwardReference) {
   const Fig2 f2;
   const Fig4 f4;
+  size_t reopened = 0;
   for (const Case& c : {Case{"fig2 H2", Space::H2, 100, 1, f2.objects, f2.q0, f2.horizon},
                         Case{"fig4 H2", Space::H2, 60, 1, f4.objects, f4.q0, f4.horizon},
                         Case{"fig2 H3", Space::H3, 32, 16, f2.objects, f2.q0, f2.horizon},
                         Case{"fig4 H3", Space::H3, 32, 16, f4.objects, f4.q0, f4.horizon}})
-    expect_same_as_reference(c);
+    reopened += expect_same_as_reference(c);
   // Random scenes: a thrown ball and a moving bar.
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> U(-1, 1);
@@ -221,9 +257,10 @@ TEST(Gcm, BandedSolverIsBitIdenticalToTheStraightforwardReference) {
     bar.motion.type = MotionType::kinematic;
     bar.motion.velocity = Vec2(0.4 * U(rng), 0.0);
     bar.motion.angular_velocity = U(rng);
-    expect_same_as_reference(Case{"random " + std::to_string(n), n % 2 ? Space::H3 : Space::H2, n % 2 ? 24 : 50,
+    reopened += expect_same_as_reference(Case{"random " + std::to_string(n), n % 2 ? Space::H3 : Space::H2, n % 2 ? 24 : 50,
                                   10, {ball, bar}, JointVec(deg2rad(-40), deg2rad(110), 0.2 * U(rng)), 0.5});
   }
+  EXPECT_GT(reopened, 0u) << "no case re-opened an effective obstacle: the extended-mode rule went untested";
 }
 
 TEST(Gcm, SameInputsGiveBitIdenticalG) {
@@ -415,15 +452,33 @@ TEST(Gcm, ReproducesThePaperFigures) {
   ASSERT_TRUE(g3.plan(f2.q0, f2.objects, 9.81, f2.horizon).ok());
   const double r3 = hand_angle_range(g3);
   EXPECT_GT(r3, r2 + deg2rad(20)) << "H2 " << rad2deg(r2) << " deg, H3 " << rad2deg(r3) << " deg";
-  // Fig. 4: H2 finds no trajectory from any start time (the limb holding still until then) — the
-  // contrast is geometric; H3's map of t = 0.06 s has one along which α changes by more than 10°
-  // (its map of t = 0 has none: the front passes the hook region before the ball arrives).
+  // Fig. 4: H2 finds no trajectory to the target from any start time (the limb holding still until
+  // then) — the contrast is geometric (extended mode: no late target either; a refuge at most);
+  // H3's map of t = 0.06 s has one along which α changes by more than 10°. Its map of t = 0 has
+  // none by the causality principle (paper mode: the front passes the hook region before the ball
+  // arrives), and a late target in extended mode — the hand waits at the hook for the ball.
   for (double t0 = 0; t0 < 0.3; t0 += 0.02) {
     const Plan a = g2.plan(f4.q0, f4.at(t0), 9.81, f4.horizon - t0);
-    EXPECT_EQ(a.status, PlanStatus::no_target) << "t0 = " << t0 << ": " << a.reason;
-    EXPECT_FALSE(a.reason.empty());
+    EXPECT_FALSE(a.ok()) << "t0 = " << t0;
+    EXPECT_TRUE(a.status == PlanStatus::no_target || a.status == PlanStatus::refuge) << plan_status_name(a.status);
+    EXPECT_NE(a.reason.find("no target"), std::string::npos) << "t0 = " << t0 << ": " << a.reason;
   }
-  EXPECT_EQ(g3.plan(f4.q0, f4.objects, 9.81, f4.horizon).status, PlanStatus::no_target);
+  PlannerSettings p3paper = p3;
+  p3paper.mode = PlanMode::paper;
+  GcmPlanner g3paper(m, p3paper);
+  EXPECT_EQ(g3paper.plan(f4.q0, f4.objects, 9.81, f4.horizon).status, PlanStatus::no_target);
+  const Plan late = g3.plan(f4.q0, f4.objects, 9.81, f4.horizon);
+  ASSERT_TRUE(late.ok()) << late.reason;
+  EXPECT_TRUE(late.late) << "the t = 0 map's target is one the front met? contact " << late.trajectory.contact_time;
+  EXPECT_LT(late.wait_from, late.trajectory.contact_time);
+  {
+    // The wait is real: executed kinematically with the true radius, the path touches nothing it must
+    // not, and the hand meets the ball within the last sample of the wait (2.5 ms, WaitOptions::dt).
+    const Execution e = execute(m, late.trajectory, f4.objects, late.trajectory.contact_time + 0.01);
+    EXPECT_EQ(e.forbidden, 0);
+    EXPECT_GE(e.first_target, late.trajectory.contact_time - 0.0025 - 1e-9);
+    EXPECT_LE(e.first_target, late.trajectory.contact_time + 1e-9);
+  }
   const Plan b = g3.plan(f4.q0, f4.at(0.06), 9.81, f4.horizon - 0.06);
   ASSERT_TRUE(b.ok()) << b.reason;
   double amin = 1e9, amax = -1e9;
@@ -457,8 +512,17 @@ TEST(Gcm, NoTargetIsAResultWithAReason) {
   ps.space = Space::H2;
   GcmPlanner g(m, ps);
   const Plan p = g.plan(JointVec(deg2rad(-60), deg2rad(100), 0), {falling_ball({2.0, 0.5}, -0.5)}, 9.81, 0.5);
-  EXPECT_EQ(p.status, PlanStatus::no_target);
+  // Extended mode: without a target the limb holds where it is (nothing threatens it): a refuge of
+  // one point. Paper mode: no trajectory at all.
+  EXPECT_EQ(p.status, PlanStatus::refuge);
+  EXPECT_EQ(p.trajectory.points.size(), 1u);
   EXPECT_NE(p.reason.find("no target"), std::string::npos) << p.reason;
+  ps.mode = PlanMode::paper;
+  GcmPlanner gp(m, ps);
+  const Plan q = gp.plan(JointVec(deg2rad(-60), deg2rad(100), 0), {falling_ball({2.0, 0.5}, -0.5)}, 9.81, 0.5);
+  EXPECT_EQ(q.status, PlanStatus::no_target);
+  EXPECT_TRUE(q.trajectory.points.empty());
+  EXPECT_NE(q.reason.find("no target"), std::string::npos) << q.reason;
 }
 
 TEST(Gcm, StepLoopDoesNotAllocateAndWorkspaceFits64MB) {

@@ -1,6 +1,7 @@
 #include "limbwave/gcm.hpp"
 
 #include "wave_kernel.hpp"
+#include "limbwave/waiting.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -128,7 +129,7 @@ const char* plan_status_name(PlanStatus s) {
     case PlanStatus::ok: return "ok";
     case PlanStatus::no_target: return "no effective target";
     case PlanStatus::start_invalid: return "start outside the handspace";
-    case PlanStatus::start_in_collision: return "start in collision";
+    case PlanStatus::refuge: return "no target: waiting in a refuge";
   }
   return "?";
 }
@@ -175,6 +176,8 @@ GcmWorkspace::GcmWorkspace(const Lattice& lat, int threads) {
   }
   active_words.reserve(tile_words);
   frozen_now.reserve(lat.count_open());
+  frozen_obstacles.reserve(lat.count_open());
+  reopened_now.reserve(lat.count_open());
 }
 
 size_t GcmWorkspace::bytes() const {
@@ -183,7 +186,7 @@ size_t GcmWorkspace::bytes() const {
          plane_stamp.capacity() * 4 + plane_arm.capacity() * 2 + plane_clear.capacity() * 8 +
          (tile_chg.capacity() + tile_elo.capacity() + tile_ehi.capacity() + tile_keep.capacity() + tile_tmp1.capacity() + tile_tmp2.capacity() +
           tile_active.capacity() + tile_steppable.capacity()) * 8 + active_words.capacity() * 4 +
-         frozen_now.capacity() * 4 + parts_bytes();
+         (frozen_now.capacity() + frozen_obstacles.capacity() + reopened_now.capacity()) * 4 + parts_bytes();
 }
 
 size_t GcmWorkspace::parts_bytes() const {
@@ -196,6 +199,11 @@ LatticeSpec lattice_spec(const PlannerSettings& ps) {
   return {ps.space, ps.r > 0 ? ps.r : default_r(ps.space), ps.K, ps.alpha_star};
 }
 
+// Extended mode re-opens cells of effective obstacles this often (s of the wave's real time) when
+// the object has left them, so the front can follow a bar that sweeps past; one planning time
+// step of the default h, so the front waits at most a step longer than the object stays.
+constexpr double kReopenDt = 0.0025;
+
 WaveConfig wave_config(const PlannerSettings& ps, const Lattice& lat) {
   WaveConfig c;
   c.stencil = ps.stencil;
@@ -204,6 +212,7 @@ WaveConfig wave_config(const PlannerSettings& ps, const Lattice& lat) {
   c.u_th = ps.u_th;
   c.gamma = lat.gamma();
   c.start_radius = ps.start_radius;
+  if (ps.mode == PlanMode::extended) c.reopen_dt = kReopenDt;
   return c;
 }
 
@@ -274,6 +283,7 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
   }
   std::fill(ws.u.begin(), ws.u.end(), 0.f);
   std::fill(ws.b.begin(), ws.b.end(), kInf);
+  ws.descendable.clear();  // every reached cell is valid for the descent until mark_descendable()
   std::fill(ws.cls.begin(), ws.cls.end(), 0);
   std::fill(ws.obj.begin(), ws.obj.end(), -1);
   std::fill(ws.freeze_step.begin(), ws.freeze_step.end(), -1);
@@ -412,6 +422,8 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
   const size_t ps = lat.plane_size();
   const uint32_t ps32 = static_cast<uint32_t>(ps);
   size_t unreached = updatable;
+  double next_reopen = 0;
+  ws.frozen_obstacles.clear();
   float* cur = ws.u.data();
   float* nxt = ws.un.data();
   int step = 0;
@@ -553,26 +565,61 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
     const bool alive = any_change, covered = unreached == 0;
     unreached -= frozen_unreached;
     PROF(3);
+    // Recomputes the weight sums of a cell whose conduction changed and of its neighbours (from the
+    // flags, in a fixed order, so the result does not depend on the order of the changes).
+    auto conducts = [&](size_t j) { return (ws.flag[j] & kCellOpen) && !(ws.flag[j] & kCellFrozen); };
+    auto resum_around = [&](uint32_t idx) {
+      for (int dk = lat.h3() ? -1 : 0; dk <= (lat.h3() ? 1 : 0); ++dk)
+        for (int dj = -1; dj <= 1; ++dj)
+          for (int di = -1; di <= 1; ++di) {
+            const size_t j = idx + dk * sz + dj * sy + di;
+            if (ws.flag[j] != kCellOpen) continue;  // only cells that still evolve carry a sum
+            float c = wa * (float(conducts(j + 1)) + float(conducts(j - 1)) + float(conducts(j + sy)) + float(conducts(j - sy)));
+            if (iso)
+              c += wd * (float(conducts(j + 1 + sy)) + float(conducts(j + 1 - sy)) + float(conducts(j - 1 + sy)) +
+                         float(conducts(j - 1 - sy)));
+            if (lat.h3()) c += wz * (float(conducts(j + sz)) + float(conducts(j - sz)));
+            ws.cs[j] = c;
+          }
+    };
     if (!ws.frozen_now.empty()) {
-      // The neighbours of new Ω cells lose a conducting neighbour: recompute their weight sums
-      // (from the flags, in a fixed order, so the result does not depend on freeze order).
+      // The neighbours of new Ω cells lose a conducting neighbour.
       for (uint32_t idx : ws.frozen_now) changed_at(idx);
-      auto conducts = [&](size_t j) { return (ws.flag[j] & kCellOpen) && !(ws.flag[j] & kCellFrozen); };
-      for (uint32_t idx : ws.frozen_now) {
-        for (int dk = lat.h3() ? -1 : 0; dk <= (lat.h3() ? 1 : 0); ++dk)
-          for (int dj = -1; dj <= 1; ++dj)
-            for (int di = -1; di <= 1; ++di) {
-              const size_t j = idx + dk * sz + dj * sy + di;
-              if (ws.flag[j] != kCellOpen) continue;  // only cells that still evolve carry a sum
-              float c = wa * (float(conducts(j + 1)) + float(conducts(j - 1)) + float(conducts(j + sy)) +
-                              float(conducts(j - sy)));
-              if (iso)
-                c += wd * (float(conducts(j + 1 + sy)) + float(conducts(j + 1 - sy)) + float(conducts(j - 1 + sy)) +
-                           float(conducts(j - 1 - sy)));
-              if (lat.h3()) c += wz * (float(conducts(j + sz)) + float(conducts(j - sz)));
-              ws.cs[j] = c;
-            }
+      for (uint32_t idx : ws.frozen_now) resum_around(idx);
+      if (cfg.reopen_dt > 0)
+        for (uint32_t idx : ws.frozen_now)
+          if (ws.cls[idx] == static_cast<uint8_t>(CellClass::obstacle)) ws.frozen_obstacles.push_back(idx);
+    }
+    if (cfg.reopen_dt > 0 && treal >= next_reopen) {
+      // Effective obstacles whose object has left them open again (extended mode): the front
+      // waiting behind them (a neighbour at u ≥ u_th) re-enters, so their b — and that of the region
+      // beyond — is the time at which the limb can go on after the obstacle has passed.
+      next_reopen = treal + cfg.reopen_dt;
+      size_t keep_n = 0;
+      ws.reopened_now.clear();
+      for (const uint32_t idx : ws.frozen_obstacles) {
+        bool waiting = false;
+        for (const long o : {1L, -1L, sy, -sy, sz, -sz}) {
+          if (!lat.h3() && (o == sz || o == -sz)) continue;
+          const size_t j = idx + o;
+          waiting |= ws.flag[j] == kCellOpen && cur[j] >= th;
+        }
+        if (waiting && ext.classify(lat.pose(idx)).cls == CellClass::free) {
+          ws.flag[idx] &= static_cast<uint8_t>(~kCellFrozen);
+          ws.cls[idx] = static_cast<uint8_t>(CellClass::free);
+          ws.obj[idx] = -1;
+          ws.b[idx] = kInf;  // reached again from now on
+          ++unreached;
+          --info.n_obstacle;
+          ++info.reopened;
+          ws.reopened_now.push_back(idx);
+          continue;
+        }
+        ws.frozen_obstacles[keep_n++] = idx;
       }
+      ws.frozen_obstacles.resize(keep_n);
+      for (uint32_t idx : ws.reopened_now) changed_at(idx);
+      for (uint32_t idx : ws.reopened_now) resum_around(idx);
     }
     PROF(4);
     spread_changes();
@@ -597,7 +644,8 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
 namespace {
 
 bool valid_cell(const GcmWorkspace& ws, size_t idx) {
-  return (ws.flag[idx] & kCellOpen) && !(ws.flag[idx] & kCellFrozen) && ws.b[idx] != kInf;
+  return (ws.flag[idx] & kCellOpen) && !(ws.flag[idx] & kCellFrozen) && ws.b[idx] != kInf &&
+         (ws.descendable.empty() || ws.descendable[idx]);
 }
 
 // Multi-linear interpolation of b over the valid corners of the cell box around g (weights
@@ -668,9 +716,53 @@ JointVec ik_clamped(const LimbModel& m, const Vec2& xh, double alpha) {
 
 }  // namespace
 
+void mark_descendable(const Lattice& lat, GcmWorkspace& ws, const GcmInfo& info) {
+  // Cells in order of b (a counting sort by step, then by b within a step): a cell is descendable
+  // when it is a source or has a descendable neighbour reached before it.
+  const size_t n = lat.size();
+  ws.descendable.assign(n, 0);
+  const double h = info.h > 0 ? info.h : 1.0;
+  const size_t nb = static_cast<size_t>(std::max(0, info.steps)) + 2;
+  std::vector<uint32_t>& order = ws.order;
+  std::vector<uint32_t> count(nb + 1, 0);
+  auto bucket = [&](size_t i) { return std::min(nb - 1, static_cast<size_t>(std::max(0.0, ws.b[i] / h))); };
+  auto reached = [&](size_t i) { return (ws.flag[i] & kCellOpen) && !(ws.flag[i] & kCellFrozen) && ws.b[i] != kInf; };
+  for (size_t i = 0; i < n; ++i)
+    if (reached(i)) ++count[bucket(i) + 1];
+  for (size_t k = 1; k <= nb; ++k) count[k] += count[k - 1];
+  order.resize(count[nb]);
+  std::vector<uint32_t> fill(count.begin(), count.end() - 1);
+  for (size_t i = 0; i < n; ++i)
+    if (reached(i)) order[fill[bucket(i)]++] = static_cast<uint32_t>(i);
+  for (size_t k = 0; k < nb; ++k)
+    std::sort(order.begin() + count[k], order.begin() + count[k + 1],
+              [&](uint32_t a, uint32_t b) { return ws.b[a] < ws.b[b] || (ws.b[a] == ws.b[b] && a < b); });
+  const long sy = static_cast<long>(lat.stride_y()), sz = static_cast<long>(lat.stride_z());
+  const int kr = lat.h3() ? 1 : 0;
+  for (const uint32_t i : order) {
+    bool ok = (ws.flag[i] & kCellSource) != 0;
+    for (int dk = -kr; dk <= kr && !ok; ++dk)
+      for (int dj = -1; dj <= 1 && !ok; ++dj)
+        for (int di = -1; di <= 1 && !ok; ++di) {
+          const size_t j = static_cast<size_t>(static_cast<long>(i) + di + dj * sy + dk * sz);
+          ok = ws.descendable[j] && ws.b[j] < ws.b[i];
+        }
+    ws.descendable[i] = ok;
+  }
+}
+
 size_t choose_target(const Lattice& lat, const GcmWorkspace& ws, const PlannerSettings& ps, const JointVec& q0) {
-  size_t best = Lattice::npos;
-  double k1 = 0, k2 = 0;
+  const std::vector<size_t> r = rank_targets(lat, ws, ps, q0, 1);
+  return r.empty() ? Lattice::npos : r.front();
+}
+
+std::vector<size_t> rank_targets(const Lattice& lat, const GcmWorkspace& ws, const PlannerSettings& ps, const JointVec& q0,
+                                 size_t n) {
+  struct Key {
+    double k1, k2;
+    size_t idx;
+  };
+  std::vector<Key> keys;
   for (size_t idx = 0; idx < lat.size(); ++idx) {
     if (!(ws.flag[idx] & kCellFrozen) || ws.cls[idx] != static_cast<uint8_t>(CellClass::target)) continue;
     const size_t nb = best_neighbour(lat, ws, idx, std::numeric_limits<double>::infinity());
@@ -685,13 +777,17 @@ size_t choose_target(const Lattice& lat, const GcmWorkspace& ws, const PlannerSe
       a = ps.effort_weights[0] * std::abs(wrap_angle(q[0] - q0[0])) + ps.effort_weights[1] * std::abs(q[1] - q0[1]) +
           ps.effort_weights[2] * std::abs(q[2] - q0[2]);
     }
-    if (best == Lattice::npos || a < k1 || (a == k1 && b < k2)) {
-      best = idx;
-      k1 = a;
-      k2 = b;
-    }
+    keys.push_back({a, b, idx});
   }
-  return best;
+  // Policy key, then the tie-break, then the index (the scan order): the same order for any n.
+  const auto less = [](const Key& x, const Key& y) {
+    return x.k1 < y.k1 || (x.k1 == y.k1 && (x.k2 < y.k2 || (x.k2 == y.k2 && x.idx < y.idx)));
+  };
+  const size_t m = std::min(n, keys.size());
+  std::partial_sort(keys.begin(), keys.begin() + static_cast<long>(m), keys.end(), less);
+  std::vector<size_t> out;
+  for (size_t i = 0; i < m; ++i) out.push_back(keys[i].idx);
+  return out;
 }
 
 Trajectory descend(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& info, size_t target, const Vec2& xh0,
@@ -704,21 +800,33 @@ Trajectory descend(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& in
   tr.model = m;
   tr.target_cell = target;
   tr.target_object = ws.obj[target];
-  const double tau_c = static_cast<double>(ws.freeze_step[target]) * info.h;
-  tr.contact_time = info.map.t(tau_c);
   tr.hand_angle = lat.pose(target).hand_angle;
-
-  std::vector<Vec3> pts{grid_of(lat, target)};
-  std::vector<double> taus{tau_c};
-  // First move: to the best reached neighbour (the target cell itself is frozen, b undefined).
-  size_t cur = best_neighbour(lat, ws, target, std::numeric_limits<double>::infinity());
-  if (cur == Lattice::npos) return tr;
+  std::vector<Vec3> pts;
+  std::vector<double> taus;
+  size_t cur = target;
+  if (!valid_cell(ws, target)) {
+    // An effective target: frozen, b undefined there; the contact is at its freezing step, and the
+    // first move is to its best reached neighbour.
+    const double tau_c = static_cast<double>(ws.freeze_step[target]) * info.h;
+    tr.contact_time = info.map.t(tau_c);
+    pts.push_back(grid_of(lat, target));
+    taus.push_back(tau_c);
+    cur = best_neighbour(lat, ws, target, std::numeric_limits<double>::infinity());
+    if (cur == Lattice::npos) return tr;
+  }
+  // (A reached cell — a late target or a refuge — is where the descent starts.)
   Vec3 g = grid_of(lat, cur);
   double B = ws.b[cur];
   pts.push_back(g);
   taus.push_back(B);
   const int max_iter = 20 * (lat.nx() + lat.nz());
   const double delta = 0.5;
+  // Escapes from local minima of G (below): at most this many per descent, each at most this much
+  // later in τ (two steps of the default h).
+  constexpr int kMaxEscapes = 32;
+  const double kEscape = 2.0 * info.h;
+  int escapes = 0;
+  std::vector<size_t> visited;
   for (int it = 0; it < max_iter; ++it) {
     const size_t near = grid_nearest(lat, g);
     if (near != Lattice::npos && (ws.flag[near] & kCellSource)) break;
@@ -753,10 +861,35 @@ Trajectory descend(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& in
       // (corners of effective objects, the rim).
       const size_t from = near != Lattice::npos ? near : cur;
       const size_t nb = best_neighbour(lat, ws, from, std::min(B, valid_cell(ws, from) ? double(ws.b[from]) : B));
-      if (nb == Lattice::npos) return Trajectory{};
-      g = grid_of(lat, nb);
-      B = ws.b[nb];
-      cur = nb;
+      size_t next = nb;
+      if (next == Lattice::npos && escapes < kMaxEscapes) {
+        // A local minimum of G: the sub-step interpolation of b and re-opened or frozen neighbours
+        // leave plateaus and shallow pits (a cell a hundredth of a step earlier than all its open
+        // neighbours, at the rim or at Ω). Climb out to the lowest neighbour not yet visited if it
+        // is at most kEscape later, and go on descending; the checked timing of the path (the
+        // plan's validation) decides whether the result is usable.
+        ++escapes;
+        visited.push_back(from);
+        double bb = B + kEscape;
+        const long sy = static_cast<long>(lat.stride_y()), sz = static_cast<long>(lat.stride_z());
+        const int kr = lat.h3() ? 1 : 0;
+        for (int dk = -kr; dk <= kr; ++dk)
+          for (int dj = -1; dj <= 1; ++dj)
+            for (int di = -1; di <= 1; ++di) {
+              const long j = static_cast<long>(from) + di + dj * sy + dk * sz;
+              if ((!di && !dj && !dk) || !valid_cell(ws, static_cast<size_t>(j)) || !(ws.b[j] < bb)) continue;
+              if (std::find(visited.begin(), visited.end(), static_cast<size_t>(j)) != visited.end()) continue;
+              bb = ws.b[j];
+              next = static_cast<size_t>(j);
+            }
+      }
+      if (next == Lattice::npos) {
+        return Trajectory{};
+      }
+      const size_t nb2 = next;
+      g = grid_of(lat, nb2);
+      B = ws.b[nb2];
+      cur = nb2;
     }
     pts.push_back(g);
     taus.push_back(B);
@@ -935,22 +1068,117 @@ Plan GcmPlanner::plan(const JointVec& q0, const std::vector<Object>& objects, do
     p.reason = "the start configuration is not an open lattice cell: " + lat_.why_closed(pose0.wrist, alpha0);
     return p;
   }
-  const size_t target = choose_target(lat_, ws_, ps_, q0);
+  // The targets the front met, best first; a descent can fail from one (a local minimum of G next
+  // to Ω), so the next ones are tried.
+  const bool extended = ps_.mode == PlanMode::extended;
+  // Extended mode descends only through cells with a path of ever earlier b to the start: next to
+  // cells that froze in the band before crossing u_th, a cell can excite itself (f > 0 above 0.1)
+  // and cross earlier than every open neighbour — a pit the descent cannot leave.
+  if (extended) mark_descendable(lat_, ws_, p.info);
+  // Extended mode checks every candidate path as it will be executed, at its retimed times (eq. 17
+  // retiming can only delay a path), and rejects one that touches an obstacle or a non-target ball
+  // before it touches the target: a front that leaked through a thin band of Ω (cells freeze in
+  // [0.4, 0.7] after exciting their neighbours) gives targets behind it arrival times that the
+  // path around the band cannot keep. Only safety is checked — a path that is merely late still
+  // goes towards the ball and is re-planned on the way (rejecting late paths too lost more catches
+  // than it saved in the measurements of plugin/README.md). The check uses half the planning
+  // margin and speed allowance (the front checked the cells with them) and a 5 mm reach towards
+  // the target (the path ends at a cell centre, a few mm short).
+  ExtendedOptions vo = eo;
+  vo.obstacle_margin = 0.5 * eo.obstacle_margin;
+  vo.time_slack = 0.5 * eo.time_slack;
+  vo.target_margin = eo.target_margin + kReachTolerance;
+  ExtendedObjects vext(model_, objects, gravity, vo);
+  const auto catches = [&](const Trajectory& t) {
+    const PathCheck c = check_path(model_, t, vext, 0.0, t.contact_time + kContactSlack, WaitOptions{}.dt);
+    return !(c.forbidden < c.target);
+  };
+  using Clock = std::chrono::steady_clock;
+  const auto ms_since = [](Clock::time_point a) { return std::chrono::duration<double, std::milli>(Clock::now() - a).count(); };
+  auto w0 = Clock::now();
+  Trajectory tr;
+  int rejected = 0;
+  for (const size_t c : rank_targets(lat_, ws_, ps_, q0, extended ? kTargetTries : 1)) {
+    tr = descend(lat_, ws_, p.info, c, pose0.wrist, alpha0);
+    if (tr.points.empty()) continue;
+    if (!extended || catches(tr)) break;
+    tr = Trajectory{};
+    ++rejected;
+  }
+  p.descend_ms = ms_since(w0);
+  const double t_stop = horizon;
+  if (extended && (tr.points.empty() || ps_.policy == TargetPolicy::earliest)) {
+    // A target that comes, earlier than any the front met, to a cell the front already passed: the
+    // limb goes there along the descent of G and waits.
+    const double limit = tr.points.empty() ? t_stop : tr.contact_time;
+    Trajectory wait;
+    const auto accept = [&](const LateTarget& lt) {
+      Trajectory w = descend(lat_, ws_, p.info, lt.cell, pose0.wrist, alpha0);
+      if (w.points.empty() || !(w.points.back().t < lt.contact)) return false;
+      PathPoint hold = w.points.back();
+      hold.t = lt.contact;
+      w.points.push_back(hold);
+      w.contact_time = lt.contact;
+      w.target_object = lt.object;
+      if (!catches(w)) return false;
+      wait = std::move(w);
+      return true;
+    };
+    w0 = Clock::now();
+    const LateTarget lt = find_late_target(lat_, ws_, p.info, ext, limit, WaitOptions{}, wait_done_, accept);
+    p.late_ms = ms_since(w0);
+    p.late_checked = lt.verified;
+    if (lt.cell != Lattice::npos) {
+      tr = std::move(wait);
+      p.late = true;
+      p.wait_from = lt.arrival;
+    }
+  }
+  if (!tr.points.empty()) {
+    p.trajectory = std::move(tr);
+    p.status = PlanStatus::ok;
+    return p;
+  }
   std::ostringstream why;
-  if (target == Lattice::npos) {
-    why << "the wave met no target before it stopped (" << stop_reason_name(p.info.stop) << " at t = "
-        << p.info.map.t(p.info.tau_end) << " s; " << p.info.n_obstacle << " effective-obstacle cells)";
-    p.status = PlanStatus::no_target;
-    p.reason = why.str();
-    return p;
-  }
-  p.trajectory = descend(lat_, ws_, p.info, target, pose0.wrist, alpha0);
-  if (p.trajectory.points.empty()) {
-    p.status = PlanStatus::no_target;
-    p.reason = "the descent of G from the chosen target cell did not reach the start";
-    return p;
-  }
-  p.status = PlanStatus::ok;
+  why << "the wave met no target before it stopped (" << stop_reason_name(p.info.stop) << " at t = "
+      << p.info.map.t(p.info.tau_end) << " s; " << p.info.n_target << " effective-target and " << p.info.n_obstacle
+      << " effective-obstacle cells)";
+  if (p.info.n_target > 0)
+    why << (rejected > 0 ? "; the paths from its targets arrive after the target has gone (" + std::to_string(rejected) + " checked)"
+                         : std::string("; no descent of G from its targets reached the start"));
+  p.status = PlanStatus::no_target;
+  p.reason = why.str();
+  if (!extended) return p;
+  // No target: where to wait. The start cell counts (holding still), reached at 0; a refuge's path
+  // must be clear until it gets there (its stay there is checked by find_refuge).
+  Trajectory to_refuge;
+  const auto accept = [&](const Refuge& rf) {
+    Trajectory w;
+    if (rf.cell == p.info.start_cell) {
+      w.model = model_;
+      PathPoint p0;
+      p0.xh = pose0.wrist;
+      p0.alpha = alpha0;
+      p0.q = q0;
+      w.points.push_back(p0);
+    } else {
+      w = descend(lat_, ws_, p.info, rf.cell, pose0.wrist, alpha0);
+      if (w.points.empty()) return false;
+      if (check_path(model_, w, vext, 0.0, w.duration(), WaitOptions{}.dt).forbidden < w.duration() + 1e-9) return false;
+    }
+    w.target_object = -1;
+    to_refuge = std::move(w);
+    return true;
+  };
+  w0 = Clock::now();
+  const Refuge rf = find_refuge(lat_, ws_, p.info, ext, t_stop, p.info.start_cell, WaitOptions{}, accept);
+  p.refuge_ms = ms_since(w0);
+  if (rf.cell == Lattice::npos) return p;
+  p.trajectory = std::move(to_refuge);
+  p.clear_until = rf.clear_until;
+  p.status = PlanStatus::refuge;
+  p.reason += rf.cell == p.info.start_cell ? "; holding still is the safest" : "; moving to a refuge";
+  if (rf.clear_until < t_stop) p.reason += " (clear until t = " + std::to_string(rf.clear_until) + " s only)";
   return p;
 }
 

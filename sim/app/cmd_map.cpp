@@ -255,13 +255,23 @@ int run_map(const MapArgs& a) {
                 {"front_queries", plan.info.queries},
                 {"cell_updates", plan.info.cell_updates},
                 {"build_ms", plan.info.build_ms},
+                {"descend_ms", plan.descend_ms},
+                {"late_target_ms", plan.late_ms},
+                {"refuge_ms", plan.refuge_ms},
                 {"obstacle_margin_m", plan.margin_used}};
   if (plan.ok())
     j["trajectory"] = {{"contact_time", plan.trajectory.contact_time},
                        {"hand_angle", plan.trajectory.hand_angle},
                        {"target_object", sc.objects[plan.trajectory.target_object].name},
                        {"points", plan.trajectory.points.size()},
-                       {"policy", policy_name(sc.planner.policy)}};
+                       {"policy", policy_name(sc.planner.policy)},
+                       {"mode", plan_mode_name(sc.planner.mode)},
+                       {"late_target", plan.late},
+                       {"wait_from", plan.late ? nlohmann::ordered_json(plan.wait_from) : nlohmann::ordered_json()}};
+  else if (plan.status == PlanStatus::refuge)
+    j["refuge"] = {{"points", plan.trajectory.points.size()},
+                   {"arrival", plan.trajectory.points.empty() ? 0.0 : plan.trajectory.points.back().t},
+                   {"clear_until", plan.clear_until}};
   {
     std::ofstream f(out / "gcm.json");
     f << j.dump(2) << "\n";
@@ -270,13 +280,18 @@ int run_map(const MapArgs& a) {
   }
   std::cout << sc.name << " " << space_name(sc.planner.space) << " r=" << lat.r() << (lat.h3() ? " K=" + std::to_string(lat.levels()) : "")
             << ": " << plan_status_name(plan.status);
-  if (plan.ok())
+  if (plan.ok()) {
     std::cout << ", contact at t = " << fmt(plan.trajectory.contact_time + a.at) << " s, hand angle "
               << fmt(rad2deg(plan.trajectory.hand_angle), 1) << " deg";
-  else
+    if (plan.late) std::cout << " (a late target: waits there from t = " << fmt(plan.wait_from + a.at) << " s)";
+  } else
     std::cout << " (" << plan.reason << ")";
   std::cout << "; " << plan.info.steps << " steps, " << plan.info.n_target << " target / " << plan.info.n_obstacle
-            << " obstacle cells, build " << fmt(plan.info.build_ms, 1) << " ms\n  wrote " << out.string() << "/: ";
+            << " obstacle cells, build " << fmt(plan.info.build_ms, 1) << " ms";
+  if (sc.planner.mode == PlanMode::extended)
+    std::cout << " (+ descent " << fmt(plan.descend_ms, 1) << ", late targets " << fmt(plan.late_ms, 1) << ", refuge "
+              << fmt(plan.refuge_ms, 1) << " ms)";
+  std::cout << "\n  wrote " << out.string() << "/: ";
   for (size_t i = 0; i < written.size(); ++i) std::cout << (i ? ", " : "") << written[i];
   std::cout << "\n";
   if (!ok) {

@@ -21,7 +21,7 @@ namespace {
 
 constexpr bool kH3 = LIMBWAVE_GCM_SPACE == 3;
 const char* const kConfigKeys[] = {"replan_period", "retry_period", "replan_tolerance", "commit_time", "plan_latency",
-                                   nullptr};
+                                   "mode",          "threat_horizon", nullptr};
 
 class GcmController : public sdk::Controller {
  public:
@@ -44,7 +44,20 @@ class GcmController : public sdk::Controller {
     // with a planner running beside a real limb, and the trial stays deterministic (the wall-clock
     // planning time only decides whether a real machine would keep up: plan_ms ≤ latency).
     latency_ = sdk::config_number(cfg, "plan_latency", 0.0);
-    const std::pair<const char*, double> nonneg[] = {{"replan_period", replan_period_}, {"commit_time", commit_}, {"plan_latency", latency_}};
+    // paper / extended (PlannerSettings::mode), overriding the scenario's planner.mode.
+    if (cfg.contains("mode")) {
+      const std::string m = cfg["mode"].is_string() ? cfg["mode"].get<std::string>() : "";
+      if (m == "paper") ps.mode = PlanMode::paper;
+      else if (m == "extended") ps.mode = PlanMode::extended;
+      else throw sdk::BadInput("config key 'mode' must be \"paper\" or \"extended\"");
+    }
+    extended_ = ps.mode == PlanMode::extended;
+    // Extended mode: every control tick, what the limb is about to do (the plan it follows, or
+    // holding still) is checked against the predicted objects this far ahead; a forbidden contact
+    // there re-plans at once (at most every retry_period).
+    threat_horizon_ = sdk::config_number(cfg, "threat_horizon", 0.3);
+    const std::pair<const char*, double> nonneg[] = {
+        {"replan_period", replan_period_}, {"commit_time", commit_}, {"plan_latency", latency_}, {"threat_horizon", threat_horizon_}};
     for (const auto& [k, v] : nonneg)
       if (!(v >= 0)) throw sdk::BadInput(std::string(k) + " must be >= 0 (s), got " + std::to_string(v));
     const std::pair<const char*, double> pos[] = {{"replan_tolerance", replan_tol_}, {"retry_period", retry_}};
@@ -62,11 +75,23 @@ class GcmController : public sdk::Controller {
     const double t = obs.t;
     const JointVec q(obs.q[0], obs.q[1], obs.q[2]);
     if (pending_ && t + 1e-9 >= pending_->t0) adopt();
-    bool want = !has_plan_ ? t + 1e-9 >= next_try_ : false;
-    if (has_plan_ && t < plan_t0_ + plan_.trajectory.contact_time - commit_) {
-      want |= replan_period_ > 0 && t + 1e-9 >= next_try_;
-      want |= target_deviation(obs) > replan_tol_;
+    const bool chasing = has_plan_ && !refuge_;  // following a plan to a target
+    bool want = !chasing ? t + 1e-9 >= next_try_ : false;
+    if (chasing) {
+      const double contact = plan_t0_ + plan_.trajectory.contact_time;
+      if (t < contact - commit_) {
+        want |= replan_period_ > 0 && t + 1e-9 >= next_try_;
+        want |= target_deviation(obs) > replan_tol_;
+      } else if (extended_ && t < contact + kMissedContact) {
+        // Committed, but the target has jumped off its prediction (knocked by a bar, the other ball).
+        want |= target_deviation(obs) > kKnockedFactor * replan_tol_;
+      } else if (extended_) {
+        // The planned contact has passed and the trial goes on: the catch did not happen.
+        want |= t + 1e-9 >= next_try_;
+      }
     }
+    // A forbidden contact ahead of what the limb is doing now: look again at once.
+    if (extended_ && !want && t + 1e-9 >= last_plan_ + retry_ && threatened(obs.t)) want = true;
     if (want && !pending_) replan(obs, q, cmd);
     if (has_plan_) {
       JointVec qt, qdt;
@@ -76,7 +101,7 @@ class GcmController : public sdk::Controller {
         cmd.qd[i] = qdt[i];
       }
       hold_ = qt;
-      cmd.plan_contact_time = plan_t0_ + plan_.trajectory.contact_time;
+      if (!refuge_) cmd.plan_contact_time = plan_t0_ + plan_.trajectory.contact_time;
       cmd.n_path = static_cast<int32_t>(path_.size() / 2);
       cmd.path = path_.data();
     } else {
@@ -92,7 +117,39 @@ class GcmController : public sdk::Controller {
     return (now[target_].motion.position - p.position).norm();
   }
 
+  // Whether the limb, doing what it does now (following its plan, or holding hold_), is predicted to
+  // touch something it must not within threat_horizon of `now` (the objects as now estimated).
+  bool threatened(double now) const {
+    ExtendedOptions eo;
+    eo.obstacle_margin = 0.5 * (has_plan_ ? plan_.margin_used : scene_.planner.obstacle_margin);
+    eo.target_margin = scene_.planner.target_margin;
+    eo.ground_z = scene_.world.ground_z;
+    ExtendedObjects ext(scene_.limb, tracker_.objects(now), scene_.world.gravity, eo);
+    Trajectory tr;
+    double t0 = now;
+    if (has_plan_) {
+      tr = plan_.trajectory;
+      t0 = plan_t0_;
+    } else {
+      tr.model = scene_.limb;
+      PathPoint p;
+      p.q = hold_;
+      tr.points.push_back(p);
+    }
+    // first_forbidden_contact samples tr at plan-relative times; the objects are anchored at now.
+    JointVec qq, qd;
+    for (double s = 0; s <= threat_horizon_ + 1e-12; s += kCheckStep) {
+      tr.sample(now + s - t0, qq, qd);
+      ext.set_time(s);
+      const Touch tc = ext.classify(forward_kinematics(scene_.limb, qq));
+      if (tc.cls == CellClass::obstacle) return true;
+      if (tc.cls == CellClass::target) return false;  // a catch ends the trial first
+    }
+    return false;
+  }
+
   void replan(const lw_observation& obs, const JointVec& q, lw_command& cmd) {
+    last_plan_ = obs.t;
     // The plan starts at t0 = now + latency: from where the limb will be then, objects predicted to then.
     const double t0 = obs.t + latency_;
     std::vector<Object> objs = tracker_.objects(obs.t);
@@ -115,8 +172,18 @@ class GcmController : public sdk::Controller {
     cmd.planned = 1;
     cmd.plan_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - w0).count();
     cmd.plan_ok = p.ok();
+    note_ = p.reason;
+    cmd.plan_note = note_.c_str();
+    const bool chasing = has_plan_ && !refuge_;
+    if (p.status == PlanStatus::refuge) {
+      // No target yet: wait where it is safest, and look for a target again soon.
+      next_try_ = obs.t + retry_;
+      pending_ = Pending{t0, std::move(p), std::move(objs)};
+      if (latency_ <= 0) adopt();
+      return;
+    }
     if (!p.ok()) {  // keep following the previous plan, if any; else look again soon
-      next_try_ = obs.t + (has_plan_ ? (replan_period_ > 0 ? replan_period_ : 1e9) : retry_);
+      next_try_ = obs.t + (chasing ? (replan_period_ > 0 ? replan_period_ : 1e9) : retry_);
       return;
     }
     next_try_ = obs.t + (replan_period_ > 0 ? replan_period_ : 1e9);
@@ -131,7 +198,11 @@ class GcmController : public sdk::Controller {
   void adopt() {
     Pending pd = std::move(*pending_);
     pending_.reset();
-    if (has_plan_ && still_valid(pd.objects, pd.t0)) return;
+    const bool to_refuge = pd.plan.status == PlanStatus::refuge;
+    // A moving limb keeps a plan to a target while it stays valid (also against a refuge).
+    if (has_plan_ && !refuge_ && still_valid(pd.objects, pd.t0)) return;
+    if (to_refuge && !has_plan_ && pd.plan.trajectory.points.size() <= 1) return;  // holding still already
+    refuge_ = to_refuge;
     plan_ = std::move(pd.plan);
     plan_objects_ = std::move(pd.objects);
     plan_t0_ = pd.t0;
@@ -167,10 +238,18 @@ class GcmController : public sdk::Controller {
     return touched;
   }
 
+  static constexpr double kCheckStep = 0.0025;     // s: sampling of the plan checks (as still_valid)
+  static constexpr double kMissedContact = 0.01;   // s: a planned contact this long past did not happen
+  static constexpr double kKnockedFactor = 2.5;    // × replan_tolerance: a target knocked off its path
+
   Scenario scene_;
   sdk::ObservationTracker tracker_;
   int target_ = -1;
   double replan_period_ = 0.1, replan_tol_ = 0.02, commit_ = 0.05, retry_ = 0.02, latency_ = 0.0;
+  bool extended_ = true;
+  double threat_horizon_ = 0.3;
+  bool refuge_ = false;     // the plan being followed leads to a refuge, not to a target
+  double last_plan_ = -1e9;  // sim time of the last plan, s
   struct Pending {
     double t0 = 0;  // when it starts (its time 0), s
     Plan plan;
@@ -184,6 +263,7 @@ class GcmController : public sdk::Controller {
   double plan_t0_ = 0, next_try_ = 0;
   JointVec hold_;
   std::vector<double> path_;
+  std::string note_;
 };
 
 }  // namespace

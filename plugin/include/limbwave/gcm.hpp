@@ -17,7 +17,8 @@
 namespace limbwave {
 
 enum class StopReason { horizon, front_died, covered, step_limit };
-enum class PlanStatus { ok, no_target, start_invalid, start_in_collision };
+/// ok: a trajectory to a target; refuge: no target, a trajectory to a cell to wait in (extended mode).
+enum class PlanStatus { ok, no_target, start_invalid, refuge };
 const char* stop_reason_name(StopReason s);
 const char* plan_status_name(PlanStatus s);
 
@@ -72,6 +73,12 @@ struct GcmWorkspace {
   std::vector<uint64_t> tile_steppable;                 ///< tiles with an open cell, off the padding rows
   std::vector<uint32_t> active_words;                   ///< words of tile_active that are not zero
   std::vector<uint32_t> frozen_now;           ///< cells frozen in the current step
+  std::vector<uint32_t> frozen_obstacles;     ///< effective obstacles that may open again (extended mode)
+  std::vector<uint32_t> reopened_now;         ///< of those, opened again in the current step
+  /// Extended mode, after the build: 1 where a chain of neighbours with ever smaller b leads to the
+  /// start (mark_descendable); empty: every reached cell counts.
+  std::vector<uint8_t> descendable;
+  std::vector<uint32_t> order;                ///< scratch of mark_descendable
   size_t bytes() const;
   size_t parts_bytes() const;
 };
@@ -115,6 +122,7 @@ struct GcmInfo {
   double gamma_eff = 0;        ///< α coupling used
   size_t start_cell = Lattice::npos;
   size_t source_cells = 0, reached = 0, n_target = 0, n_obstacle = 0, queries = 0;
+  size_t reopened = 0;         ///< effective-obstacle cells opened again after their object left (extended mode)
   size_t cell_updates = 0;     ///< cell updates of eq. (19) actually computed
   double build_ms = 0;
 };
@@ -146,7 +154,12 @@ struct Trajectory {
 struct Plan {
   PlanStatus status = PlanStatus::no_target;
   std::string reason;  ///< why there is no trajectory (empty when ok)
-  Trajectory trajectory;
+  Trajectory trajectory;  ///< ok: to the contact; refuge: to the refuge, then held
+  bool late = false;      ///< ok: the target is a late one (the limb waits at the cell from wait_from)
+  double wait_from = 0;   ///< late: arrival at the cell, plan-relative s
+  double clear_until = 0; ///< refuge: its first predicted obstacle contact (the horizon if none), s
+  int late_checked = 0;   ///< late-target candidates whose wait was checked
+  double descend_ms = 0, late_ms = 0, refuge_ms = 0;  ///< wall time of those stages (after the wave), ms
   GcmInfo info;
   double margin_used = 0;  ///< obstacle margin of this plan (less than asked when the start is close), m
   bool ok() const { return status == PlanStatus::ok; }
@@ -156,11 +169,20 @@ struct Plan {
 /// solver's fixed order; gamma is the α weight. Exposed for the reference solver in the tests.
 float conduction_sum(const Lattice& lat, const std::vector<uint8_t>& conducts, size_t i, StencilKind st, float gamma);
 
+/// Fills ws.descendable: the reached cells from which a chain of neighbours with ever smaller b
+/// leads to a source cell (the start); descend() then walks only on those.
+void mark_descendable(const Lattice& lat, GcmWorkspace& ws, const GcmInfo& info);
+
 /// The effective-target cell the policy prefers, or Lattice::npos when Ω has no target.
 size_t choose_target(const Lattice& lat, const GcmWorkspace& ws, const PlannerSettings& ps, const JointVec& q0);
+/// The n effective-target cells the policy prefers most, best first (fewer if Ω has fewer).
+std::vector<size_t> rank_targets(const Lattice& lat, const GcmWorkspace& ws, const PlannerSettings& ps, const JointVec& q0,
+                                 size_t n);
 
-/// Descends G from the target cell to the start with sub-cell (multi-linear) interpolation; the
-/// points carry their real arrival times. Empty points if the descent fails.
+/// Descends G from a cell to the start with sub-cell (multi-linear) interpolation; the points
+/// carry their real arrival times. From an effective target (frozen) the path ends at its freezing
+/// time, the contact; from a reached cell it ends at t(b) there (contact_time is then that arrival;
+/// the caller adds any wait). Empty points if the descent fails.
 Trajectory descend(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& info, size_t target_cell,
                    const Vec2& xh0, double alpha0);
 
@@ -186,6 +208,10 @@ class GcmPlanner {
   WaveConfig cfg_;
   const FrontCalibration* cal_;
   GcmWorkspace ws_;
+  std::vector<uint8_t> wait_done_;  // scratch of find_late_target
+  static constexpr size_t kTargetTries = 64;       // effective targets an extended plan tries, best first
+  static constexpr double kReachTolerance = 0.005;  // m: a checked path's reach towards the target
+  static constexpr double kContactSlack = 0.01;     // s: a checked path may meet the target this much late
 };
 
 /// The τ → t map of a lattice fitted on the lattice itself: a free-space wave from a reference

@@ -26,7 +26,11 @@ struct WaveConfig {
   double u_th = 0.5;          ///< b_I threshold (eq. 21)
   double gamma = 0.0;         ///< α-coupling actually used in Δα (0 in H2); see FrontCalibration
   double start_radius = 2.5;  ///< radius of L in x, cells; in α it is start_radius·√γ_model
-  double front_lo = 0.4, front_hi = 0.7;  ///< the front band of eq. (22)
+  double front_lo = 0.4, front_hi = 0.7;  ///< the front band of eq. (22): cells queried against the objects
+  /// Extended mode (> 0): every reopen_dt s of real time, effective-obstacle cells whose object has
+  /// left them and behind which the front waits open again (GcmInfo::reopened); 0 = eqs. 22–23 as
+  /// printed, Ω only grows.
+  double reopen_dt = 0;
   /// After each step u < snap becomes 0 and u > 1 − snap becomes 1, so the resting and excited
   /// regions stop changing and the solver can skip them. The calibration uses the same rule; the
   /// effect on b is measured in tests/test_wave.cpp (0 = pure eq. 19).
