@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -405,6 +406,8 @@ TEST(Bench, BadInputIsRefusedWithExitTwo) {
       {"--suite " + suite + " --controllers test-hold --set world.durashun=1" + out, "--set:1:7"},
       {"--suite " + suite + " --controllers test-hold,test-hold" + out, "listed twice"},
       {"--controllers test-hold" + out, "--suite"},
+      {"--suite " + suite + " --controllers test-hold --trials 0" + out, "--trials must be >= 1"},
+      {"--suite " + suite + " --controllers test-hold --config 'test-hold={\"a\": 1, \"a\": 2}'" + out, "names the key 'a' twice"},
       {"--resume --out " + (temp_dir() / "never_ran").string(), "nothing to resume"},
       {"merge " + (temp_dir() / "never_ran").string() + " --out " + (temp_dir() / "m").string(), "no campaign here"},
   };
@@ -421,4 +424,23 @@ TEST(Bench, BadInputIsRefusedWithExitTwo) {
   EXPECT_EQ(other.status, 2);
   EXPECT_NE(other.out.find("seed differs"), std::string::npos) << other.out;
   EXPECT_EQ(bench("--help").status, 0);
+}
+
+TEST(Bench, ACampaignFolderHasOneWriterAtATime) {
+  // Two campaigns into one --out used to rewrite trials.csv with only their own rows, both exit 0.
+  // Here the first one is this test, holding the folder's lock: the second must refuse, and say why.
+  tiny_suites();
+  const std::string suite = (temp_dir() / "tiny.yaml").string();
+  const fs::path d = temp_dir() / "locked";
+  fs::create_directories(d);
+  const int fd = ::open(d.c_str(), O_RDONLY | O_DIRECTORY);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+  const BenchRun second = bench("--suite " + suite + " --controllers test-hold --trials 1 --no-progress --out " + d.string());
+  EXPECT_EQ(second.status, 2) << second.out;
+  EXPECT_NE(second.out.find("another limbwave bench is writing into it"), std::string::npos) << second.out;
+  EXPECT_FALSE(fs::exists(d / "trials.csv"));
+  ::close(fd);  // released: the same command now runs
+  EXPECT_EQ(bench("--suite " + suite + " --controllers test-hold --trials 1 --no-progress --out " + d.string()).status, 0);
+  EXPECT_EQ(rows_of(d).size(), 1u);
 }

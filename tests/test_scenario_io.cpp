@@ -5,6 +5,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <sys/stat.h>
+
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
@@ -466,6 +468,107 @@ TEST(ScenarioIo, ValidateScenarioChecksCodeBuiltScenarios) {
   s.world.control_rate = 300;
   ASSERT_EQ(validate_scenario(s).size(), 1u);
   EXPECT_NE(validate_scenario(s)[0].str().find("must divide"), std::string::npos);
+}
+
+// ---------------------------------------------------------------- limits (issue 19)
+
+TEST(ScenarioIo, StepCountBeyondAnIntIsRefusedNamingTheKey) {
+  // 3e6 s at 1000 Hz is 3e9 steps: run_trial's int would wrap to a trial of no steps, "missed".
+  const LoadResult r = load_scenario_file(kFig2, {"world.duration=3e6"});
+  EXPECT_FALSE(r.ok());
+  EXPECT_TRUE(has(r, 1, "world.duration x world.physics_rate = 3e+09 physics steps, more than the", "--set")) << r.report();
+  EXPECT_TRUE(load_scenario_file(kFig2, {"world.duration=1e6"}).ok());  // 1e9 steps still count
+}
+
+TEST(ScenarioIo, PlannerHAboveTheMonotoneBoundIsRefused) {
+  // fig2 (H3, isotropic, d0 = 0.3, r = 64, K = 32 over 120 deg): gamma ≈ 0.41, bound ≈ 0.445.
+  const LoadResult r = load_scenario_file(kFig2, {"planner.h=2"});
+  EXPECT_FALSE(r.ok());
+  EXPECT_TRUE(has(r, 1, "planner.h = 2 is above the monotone bound", "--set")) << r.report();
+  EXPECT_NE(r.report().find("use planner.h <= 0.445"), std::string::npos) << r.report();
+  EXPECT_FALSE(load_scenario_file(kFig2, {"planner.h=100"}).ok());
+  // In H2 the isotropic stencil's bound is 1/(0.3 · 10/3 + 1) = 0.5, the compact one's 1/2.2.
+  EXPECT_TRUE(load_scenario_file(kFig2, {"planner.space=H2", "planner.stencil=isotropic", "planner.h=0.5"}).ok());
+  EXPECT_FALSE(load_scenario_file(kFig2, {"planner.space=H2", "planner.stencil=compact", "planner.h=0.5"}).ok());
+  EXPECT_TRUE(load_scenario_file(kFig2, {"planner.space=H2", "planner.stencil=compact", "planner.h=0.45"}).ok());
+}
+
+TEST(ScenarioIo, LatticeMemoryAndThreadsAreCapped) {
+  const LoadResult r = load_scenario_file(kFig2, {"planner.r=100000"});
+  EXPECT_FALSE(r.ok());
+  EXPECT_TRUE(has(r, 1, "GB of memory, the limit is 4.0 GB (lower planner.r or planner.K)", "--set")) << r.report();
+  EXPECT_TRUE(load_scenario_file(kFig2, {"planner.r=200"}).ok()) << load_scenario_file(kFig2, {"planner.r=200"}).report();
+  const LoadResult t = load_scenario_file(kFig2, {"planner.threads=1000"});
+  EXPECT_TRUE(has(t, 1, "planner.threads must lie in [1, 64] (got 1000", "--set")) << t.report();
+}
+
+TEST(ScenarioIo, AliasBombIsRefusedNamingTheLimit) {
+  // 1.5 KB standing for 10^9 nodes; the loader must say so instead of copying them (the count stops
+  // at the limit, so the refusal costs at most 10^6 node visits whatever the file stands for).
+  std::ostringstream yaml;  // (a stream: GCC 12's -Wrestrict misfires on chains of string +)
+  yaml << "a0: &a0 [x, x, x, x, x, x, x, x, x, x]\n";
+  for (int i = 1; i <= 9; ++i) {
+    yaml << 'a' << i << ": &a" << i << " [*a" << i - 1;
+    for (int k = 1; k < 10; ++k) yaml << ", *a" << i - 1;
+    yaml << "]\n";
+  }
+  const LoadResult r = load_scenario_text(yaml.str(), "case.yaml");
+  EXPECT_TRUE(has(r, 1, "the YAML expands to more than 1000000 nodes")) << r.report();
+}
+
+TEST(ScenarioIo, IncludeOfADirectoryOrFifoIsRefusedAndNeverEchoed) {
+  const LoadResult dir = load_scenario_file(kFig2, {"limb.include=."});
+  EXPECT_FALSE(dir.ok());  // used to give the default limb silently
+  EXPECT_TRUE(has(dir, 1, "is a directory, not a file", "--set")) << dir.report();
+  const fs::path fifo = limbwave::testing_files::temp_dir() / "limb.fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const LoadResult f = load_scenario_file(kFig2, {"limb.include=" + fifo.string()});  // used to block forever
+  EXPECT_TRUE(has(f, 1, "is not a regular file", "--set")) << f.report();
+  EXPECT_TRUE(has(load_scenario_file(kFig2, {"limb.include=/dev/zero"}), 1, "is not a regular file", "--set"));
+  // Any readable file that is not a limb file (/etc/passwd, say): its text stays out of the message.
+  const fs::path secret = limbwave::testing_files::temp_dir() / "accounts.txt";
+  std::ofstream(secret) << "alice:x:1000:1000:secret-one\nbob:x:1001:1001:secret-two\n";
+  const LoadResult e = load_scenario_file(kFig2, {"limb.include=" + secret.string()});
+  EXPECT_FALSE(e.ok());
+  EXPECT_NE(e.report().find("a limb file must be a map of limb fields, got a single value"), std::string::npos) << e.report();
+  EXPECT_EQ(e.report().find("secret-"), std::string::npos) << e.report();
+  EXPECT_EQ(e.report().find("alice"), std::string::npos) << e.report();
+  // A scenario path that is a directory says so too.
+  const LoadResult d = load_scenario_file(kScenarios);
+  ASSERT_EQ(d.diagnostics.size(), 1u);
+  EXPECT_EQ(d.diagnostics[0].message, "is a directory, not a file");
+}
+
+TEST(ScenarioIo, ObjectsOverlappingAtTheStartAreRefusedNamingBoth) {
+  // The fig4 ball moved into the bar (x = 0.45, 1 cm wide): Bullet would let it fall through.
+  const std::string fig4 = kScenarios + "/fig4_hidden_ball.yaml";
+  const LoadResult r = load_scenario_file(fig4, {"objects.ball.motion.position=[0.45,0.5]"});
+  EXPECT_FALSE(r.ok());
+  EXPECT_TRUE(has(r, 1, "objects.ball starts inside objects.bar", "--set")) << r.report();
+  // Two balls half inside each other; and a touching-free pair is fine.
+  const std::string two = kScenarios + "/two_balls.yaml";
+  EXPECT_TRUE(has(load_scenario_file(two, {"objects.other.motion.position=[0.58, 0.55]"}), 1,
+                  "objects.other starts inside objects.ball", "--set"));
+  EXPECT_TRUE(load_scenario_file(two, {"objects.other.motion.position=[0.58, 0.52]"}).ok());
+  // Static and kinematic bodies are never pushed: two overlapping walls are a wall.
+  const LoadResult walls = load_scenario_text(R"(objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+  - {name: w1, role: obstacle, shape: {type: box, size: [0.1, 0.1]}, motion: {type: static, position: [1.5, 0.5]}}
+  - {name: w2, role: obstacle, shape: {type: box, size: [0.1, 0.1]}, motion: {type: static, position: [1.55, 0.5]}}
+)", "case.yaml");
+  EXPECT_TRUE(walls.ok()) << walls.report();
+}
+
+TEST(ScenarioIo, TabsAndEmptyFilesAreNamed) {
+  const LoadResult tab = load_scenario_text("world:\n\tduration: 1\n", "case.yaml");
+  EXPECT_FALSE(tab.ok());
+  EXPECT_NE(tab.report().find("line 2 has a tab at column 1: YAML indents with spaces only"), std::string::npos)
+      << tab.report();
+  for (const char* empty : {"", "# only a comment\n"}) {
+    const LoadResult e = load_scenario_text(empty, "case.yaml");
+    ASSERT_EQ(e.diagnostics.size(), 1u) << e.report();
+    EXPECT_EQ(e.diagnostics[0].str(), "case.yaml:1:1: the file is empty (a scenario needs at least an object with role target)");
+  }
 }
 
 // ---------------------------------------------------------------- the command

@@ -78,12 +78,12 @@ TEST(Suite, EveryAssetSuiteLoadsAndDrawsValidScenarios) {
     }
   }
   EXPECT_GE(n, 6);
-  for (const char* want : {"free-fall", "hidden-ball", "thrown", "moving-obstacle", "two-balls", "tuning"})
+  for (const char* want : {"free-fall", "hidden-ball", "thrown", "moving-obstacle", "two-balls", "dodge", "tuning"})
     EXPECT_TRUE(names.count(want)) << want;
 }
 
 TEST(Suite, SameTrialGivesTheSameScenarioOthersDiffer) {
-  for (const char* name : {"free-fall", "thrown", "two-balls", "tuning"}) {
+  for (const char* name : {"free-fall", "thrown", "two-balls", "dodge", "tuning"}) {
     SCOPED_TRACE(name);
     const Suite s = load(kSuites + "/" + name + ".yaml");
     const Suite again = load(kSuites + "/" + name + ".yaml");

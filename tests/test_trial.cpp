@@ -2,10 +2,16 @@
 // the plugin host's errors, determinism, the paper's figure outcomes, tracking, the result record.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <opencv2/videoio.hpp>
+#include <sstream>
 
 #include "limbwave/sim/scenario_io.hpp"
 #include "limbwave/motion.hpp"
@@ -252,4 +258,125 @@ TEST(Trial, ModelledPlanLatencyDelaysEveryPlan) {
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("plan_latency must be >= 0"), std::string::npos) << e.what();
   }
+}
+
+// ---------------------------------------------------------------- issue 19: faults of `limbwave run`
+
+namespace {
+
+struct RunResult {
+  int status = -1;
+  std::string out, err;
+  double seconds = 0;
+};
+
+// `limbwave run` on fig2 with `args`; stdout and stderr apart.
+RunResult limbwave_run(const std::string& args) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("limbwave_trial_run_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string out = (dir / "out.txt").string(), err = (dir / "err.txt").string();
+  const std::string cmd = std::string(LIMBWAVE_BINARY_DIR) + "/bin/limbwave run --scenario " + LIMBWAVE_SOURCE_DIR +
+                          "/assets/scenarios/fig2_falling_ball.yaml " + args + " >" + out + " 2>" + err;
+  const auto t0 = std::chrono::steady_clock::now();
+  const int raw = std::system(cmd.c_str());
+  RunResult r;
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  auto slurp = [](const std::string& p) {
+    std::ifstream in(p);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+  };
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}
+
+std::string scratch(const std::string& name) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("limbwave_trial_files_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  return (dir / name).string();
+}
+
+nlohmann::json read_json(const std::string& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
+}  // namespace
+
+TEST(Trial, NonFiniteObjectStateIsAPhysicsError) {
+  // A ball of 1e308 kg: Bullet's state of it turns non-finite; that is no ordinary miss.
+  const TrialResult r = run_trial(load("fig2_falling_ball.yaml", {"objects.ball.mass=1e308"}), "test-hold");
+  EXPECT_EQ(r.outcome, Outcome::physics_error) << outcome_name(r.outcome) << ": " << r.reason;
+  EXPECT_NE(r.reason.find("'ball' became non-finite"), std::string::npos) << r.reason;
+}
+
+TEST(Trial, RunReportsAResultThatCannotBeWritten) {
+  const RunResult full = limbwave_run("--controller test-hold --out /dev/full");
+  EXPECT_EQ(full.status, 1) << full.out << full.err;
+  EXPECT_NE(full.err.find("cannot write the result to /dev/full"), std::string::npos) << full.err;
+  EXPECT_EQ(full.out.find("result:"), std::string::npos) << full.out;
+  const RunResult missing = limbwave_run("--controller test-hold --out /no/such/folder/r.json");
+  EXPECT_EQ(missing.status, 1);
+  EXPECT_NE(missing.err.find("No such file or directory"), std::string::npos) << missing.err;
+  // A good file is replaced whole, and no temporary is left beside it.
+  const std::string path = scratch("good.json");
+  ASSERT_EQ(limbwave_run("--controller test-hold --out " + path).status, 0);
+  EXPECT_TRUE(read_json(path)["outcome"].is_string());
+  for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(path).parent_path()))
+    EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
+  EXPECT_EQ(limbwave_run("--controller test-hold --out ''").status, 2);
+}
+
+TEST(Trial, RunIsolatesACrashingController) {
+  // The plugin raises SIGSEGV in its first step: run itself survives, says so and writes the record.
+  const std::string path = scratch("crash.json");
+  const RunResult r = limbwave_run("--controller test-faulty --config '{\"mode\":\"crash\"}' --out " + path);
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("controller-error"), std::string::npos) << r.out;
+  const nlohmann::json j = read_json(path);
+  EXPECT_EQ(j["outcome"], "controller-error");
+  EXPECT_NE(j["reason"].get<std::string>().find("SIGSEGV"), std::string::npos) << j.dump();
+  EXPECT_EQ(j["controller"], "test-faulty");
+  EXPECT_TRUE(j["final_state_hash"].is_null());
+}
+
+TEST(Trial, RunTimeoutEndsAControllerHungInsideAStep) {
+  const std::string path = scratch("hang.json");
+  const RunResult r = limbwave_run("--controller test-faulty --config '{\"mode\":\"hang\"}' --timeout 1 --out " + path);
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_LT(r.seconds, 10.0);
+  const nlohmann::json j = read_json(path);
+  EXPECT_EQ(j["outcome"], "timeout");
+  EXPECT_NE(j["reason"].get<std::string>().find("killed"), std::string::npos) << j.dump();
+}
+
+TEST(Trial, RunRecordsOverridesAndComparesWithoutTiming) {
+  const std::string a = scratch("a.json"), b = scratch("b.json");
+  const std::string args = "--controller gcm-h2 --set world.duration=0.5 --no-timing --out ";
+  ASSERT_EQ(limbwave_run(args + a).status, 0);
+  ASSERT_EQ(limbwave_run(args + b).status, 0);
+  std::ifstream fa(a), fb(b);
+  std::ostringstream ta, tb;
+  ta << fa.rdbuf();
+  tb << fb.rdbuf();
+  EXPECT_EQ(ta.str(), tb.str());  // cmp-equal
+  const nlohmann::json j = nlohmann::json::parse(ta.str());
+  EXPECT_FALSE(j.contains("timing"));
+  EXPECT_EQ(j["overrides"], nlohmann::json::array({"world.duration=0.5"}));
+  EXPECT_EQ(j["config"], "{}");
+  EXPECT_NE(limbwave_run("--help").out.find("--no-timing"), std::string::npos);
+}
+
+TEST(Trial, RunRefusesAmbiguousInputAndSaysWhenNoStepRan) {
+  const RunResult dup = limbwave_run("--controller gcm-h2 --config '{\"replan_period\": 0.1, \"replan_period\": 0.2}'");
+  EXPECT_EQ(dup.status, 2);
+  EXPECT_NE(dup.err.find("names the key 'replan_period' twice"), std::string::npos) << dup.err;
+  // A controller failing in its first step: no clearance was measured, so none is printed.
+  const RunResult err = limbwave_run("--controller test-faulty --config '{\"mode\":\"error\",\"at\":0}'");
+  EXPECT_EQ(err.status, 0) << err.err;
+  EXPECT_NE(err.out.find("min clearance n/a"), std::string::npos) << err.out;
+  EXPECT_EQ(err.out.find("-1.0 mm"), std::string::npos) << err.out;
 }

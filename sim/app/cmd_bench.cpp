@@ -108,6 +108,11 @@ void add_bench(CLI::App& app, int& exit_code) {
       return;
     }
     sim::CampaignArgs& a = o->args;
+    if (trials->count() && o->trials < 1) {  // as a suite's `trials: 0` is refused
+      std::cerr << "limbwave bench: --trials must be >= 1 (got " << o->trials << ")\n";
+      exit_code = 2;
+      return;
+    }
     if (trials->count()) a.trials = o->trials;
     if (jobs->count()) a.jobs = o->jobs;
     if (seed->count()) a.seed = o->seed;

@@ -71,7 +71,11 @@ int run_map(const MapArgs& a) {
     return 2;
   }
   Scenario sc = *lr.scenario;
-  if (a.at < 0 || a.at >= sc.world.duration) {
+  if (a.out.empty()) {
+    std::cerr << "limbwave map: --out needs a folder name (got an empty one)\n";
+    return 2;
+  }
+  if (!(a.at >= 0 && a.at < sc.world.duration)) {  // written so that NaN fails too
     std::cerr << "limbwave map: --at " << a.at << " is outside the trial (expected 0 <= at < " << sc.world.duration << " s)\n";
     return 2;
   }

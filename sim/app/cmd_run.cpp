@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "limbwave/sim/campaign.hpp"
 #include "limbwave/sim/scenario_io.hpp"
 #include "limbwave/sim/trial.hpp"
 
@@ -18,9 +19,42 @@ struct RunArgs {
   std::vector<std::string> sets;
   uint64_t seed = 0;
   double timeout = 0;
+  bool no_timing = false;
+  bool out_given = false;
 };
 
+// The one-line summary, from the record (the trial ran in another process).
+std::string summary_line(const nlohmann::ordered_json& j) {
+  const auto number = [](const nlohmann::ordered_json& v) { return v.is_number() ? v.get<double>() : std::nan(""); };
+  std::ostringstream line;
+  line << std::fixed << std::setprecision(3) << j.value("scenario", "") << " / " << j.value("controller", "")
+       << " (seed " << j.value("seed", uint64_t{0}) << "): " << j.value("outcome", "");
+  const double contact = number(j["contact"]["time"]);
+  if (std::isfinite(contact))
+    line << " at t = " << contact << " s, hand angle " << std::setprecision(1)
+         << number(j["contact"]["hand_angle"]) * 180 / M_PI << " deg";
+  line << std::setprecision(1) << "; " << j["plans"].value("count", 0) << " plan(s)";
+  double mx = -1;
+  if (j.contains("timing"))
+    for (const auto& m : j["timing"]["plan_ms"]) mx = std::max(mx, number(m));
+  if (mx >= 0) line << ", max " << mx << " ms";
+  // No clearance when no control step ran (a trial that failed at once): say so, not "-1 mm".
+  const double clear = number(j["min_clearance"]);
+  if (std::isfinite(clear)) line << ", min clearance " << clear * 1000 << " mm";
+  else line << ", min clearance n/a";
+  line << ", max tracking error " << number(j["tracking"]["max_wrist_error"]) * 1000 << " mm — " << j.value("reason", "");
+  return line.str();
+}
+
 int run(const RunArgs& a) {
+  if (a.out_given && a.out.empty()) {
+    std::cerr << "limbwave run: --out needs a file name (got an empty one)\n";
+    return 2;
+  }
+  if (const std::string dup = sim::duplicate_json_key(a.config); !dup.empty()) {
+    std::cerr << "limbwave run: --config names the key '" << dup << "' twice (JSON keeps only the last; say it once)\n";
+    return 2;
+  }
   const sim::LoadResult lr = sim::load_scenario_file(a.scenario, a.sets);
   if (!lr.ok()) {
     std::cerr << lr.report();
@@ -31,42 +65,29 @@ int run(const RunArgs& a) {
   opt.config = a.config;
   opt.video = a.video;
   opt.wall_timeout = a.timeout;
-  sim::TrialResult r;
-  try {
-    r = sim::run_trial(*lr.scenario, a.controller, opt);
-  } catch (const sim::PluginError& e) {
-    std::cerr << "limbwave run: " << e.what() << "\n";
-    return 2;
-  } catch (const std::exception& e) {
-    std::cerr << "limbwave run: " << e.what() << "\n";
+  opt.overrides = a.sets;
+  // In a child process, as bench runs its trials: a crashing or hanging plugin ends the trial
+  // (controller-error, timeout) instead of this process, and the record is still written.
+  const sim::IsolatedTrial t = sim::run_trial_isolated(*lr.scenario, a.controller, opt);
+  if (!t.started) {
+    std::cerr << "limbwave run: " << t.error << "\n";
     return 2;
   }
-  std::ostringstream line;
-  line << std::fixed << std::setprecision(3) << r.scenario << " / " << r.controller << " (seed " << r.seed
-       << "): " << sim::outcome_name(r.outcome);
-  if (std::isfinite(r.contact_time))
-    line << " at t = " << r.contact_time << " s, hand angle " << std::setprecision(1) << r.hand_angle * 180 / M_PI << " deg";
-  line << std::setprecision(1) << "; " << r.plans << " plan(s)";
-  if (!r.plan_ms.empty()) {
-    double mx = 0;
-    for (double m : r.plan_ms) mx = std::max(mx, m);
-    line << ", max " << mx << " ms";
-  }
-  line << std::setprecision(1) << ", min clearance " << (std::isfinite(r.min_clearance) ? r.min_clearance * 1000 : -1)
-       << " mm, max tracking error " << r.max_tracking_error * 1000 << " mm — " << r.reason;
-  std::cout << line.str() << "\n";
+  nlohmann::ordered_json record = t.record;
+  std::cout << summary_line(record) << "\n";
+  if (a.no_timing) record.erase("timing");
   if (!a.out.empty()) {
-    std::ofstream f(a.out);
-    f << sim::result_json(r).dump(2) << "\n";
-    if (!f) {
-      std::cerr << "limbwave run: cannot write " << a.out << "\n";
+    std::string why;
+    if (!sim::write_file_checked(a.out, record.dump(2) + "\n", why)) {
+      std::cerr << "limbwave run: cannot write the result to " << a.out << ": " << why << "\n";
       return 1;
     }
     std::cout << "  result: " << a.out << "\n";
   }
-  if (!a.video.empty()) std::cout << "  video: " << a.video << " (" << r.video_frames << " frames)\n";
-  if (!a.expect.empty() && a.expect != sim::outcome_name(r.outcome)) {
-    std::cerr << "limbwave run: expected outcome '" << a.expect << "', got '" << sim::outcome_name(r.outcome) << "'\n";
+  if (!a.video.empty()) std::cout << "  video: " << a.video << " (" << t.video_frames << " frames)\n";
+  const std::string outcome = record.value("outcome", "");
+  if (!a.expect.empty() && a.expect != outcome) {
+    std::cerr << "limbwave run: expected outcome '" << a.expect << "', got '" << outcome << "'\n";
     return 1;
   }
   return 0;
@@ -83,13 +104,24 @@ void add_run(CLI::App& app, int& exit_code) {
   sub->add_option("--set", a->sets, "Override a scenario field, key.path=value (repeatable)");
   sub->add_option("--seed", a->seed, "Seed of the observation noise");
   sub->add_option("--config", a->config, "Controller config, a JSON object (default {})");
-  sub->add_option("--out", a->out, "Write the result JSON here");
+  CLI::Option* out = sub->add_option("--out", a->out, "Write the result JSON here (through a temporary file and a rename)");
   sub->add_option("--video", a->video, "Write the workspace over time (.mp4 or .avi)");
-  sub->add_option("--timeout", a->timeout, "End the trial as 'timeout' after this many wall seconds (0 = never)");
+  sub->add_option("--timeout", a->timeout,
+                  "End the trial as 'timeout' after this many wall seconds, even inside a hung controller step (0 = never)")
+      ->check(CLI::NonNegativeNumber);
+  sub->add_flag("--no-timing", a->no_timing,
+                "Leave the 'timing' member out of the result JSON, so that two runs of one trial compare byte for byte");
   sub->add_option("--expect", a->expect, "Exit 1 unless the outcome is this one")
       ->check(CLI::IsMember({"caught", "collided", "missed", "controller-error", "physics-error", "timeout"}));
-  sub->footer("Exit status: 0 when the trial ran (whatever its outcome, unless --expect), 2 for bad input.");
-  sub->callback([a, &exit_code] { exit_code = run(*a); });
+  sub->footer(
+      "The trial runs in a child process: a controller that crashes ends it as controller-error, one that hangs as "
+      "timeout (with --timeout), and the result JSON is written either way.\n"
+      "Exit status: 0 when the trial ran (whatever its outcome, unless --expect), 1 when --expect fails or the result "
+      "cannot be written, 2 for bad input.");
+  sub->callback([a, out, &exit_code] {
+    a->out_given = out->count() > 0;
+    exit_code = run(*a);
+  });
 }
 
 }  // namespace limbwave::app

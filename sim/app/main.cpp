@@ -1,6 +1,7 @@
 // The limbwave command: run (one trial), bench (a campaign), map (GCM pictures), validate.
 #include <CLI/CLI.hpp>
 #include <iostream>
+#include <new>
 
 #include "commands.hpp"
 
@@ -19,6 +20,12 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 2;  // usage errors are bad input
+  } catch (const std::bad_alloc&) {
+    // The loaders and the planner refuse what they know to be too big; this is for the rest,
+    // which would otherwise abort with "terminate called" and no word of what ran out.
+    std::cerr << "limbwave: out of memory (the input asks for more than this machine has; "
+                 "a smaller planner.r, planner.K or scene?)\n";
+    return 1;
   }
   return exit_code;
 }

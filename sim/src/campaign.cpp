@@ -7,6 +7,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <sched.h>
+#include <sys/file.h>
 #include <sys/prctl.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
@@ -177,6 +178,37 @@ void fsync_dir(const fs::path& dir) {
     ::close(fd);
   }
 }
+
+// The exclusive lock of a campaign folder, held while this process (and its trial children) write
+// into it: two campaigns appending to one trials.csv would each rewrite it with only its own rows.
+// flock on the folder itself: nothing to clean up, and the kernel drops it with the last holder.
+class FolderLock {
+ public:
+  explicit FolderLock(const fs::path& dir) {
+    fd_ = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (fd_ < 0) {
+      why_ = std::strerror(errno);
+      return;
+    }
+    if (::flock(fd_, LOCK_EX | LOCK_NB) == 0) return;
+    why_ = errno == EWOULDBLOCK ? "another limbwave bench is writing into it (one campaign folder has one writer at a time: "
+                                  "wait for that one to finish, or use another --out)"
+                                : std::strerror(errno);
+    ::close(fd_);
+    fd_ = -1;
+  }
+  ~FolderLock() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  FolderLock(const FolderLock&) = delete;
+  FolderLock& operator=(const FolderLock&) = delete;
+  bool held() const { return fd_ >= 0; }
+  const std::string& why() const { return why_; }
+
+ private:
+  int fd_ = -1;
+  std::string why_;
+};
 
 // Writes the file through a temporary and a rename, so a reader (or a kill) sees the old or the new.
 bool write_atomic(const fs::path& path, const std::string& text) {
@@ -961,6 +993,10 @@ std::optional<std::string> normalise_config(const std::string& text, std::string
       why = "must be a JSON object, e.g. {\"replan_period\": 0.05}";
       return std::nullopt;
     }
+    if (const std::string dup = duplicate_json_key(text); !dup.empty()) {
+      why = "names the key '" + dup + "' twice (JSON keeps only the last; say it once)";
+      return std::nullopt;
+    }
     return j.dump();
   } catch (const std::exception& e) {
     why = std::string("is not valid JSON: ") + e.what();
@@ -1168,6 +1204,20 @@ int run_campaign(const CampaignArgs& a, std::ostream& out, std::ostream& err) {
   if (ec) {
     err << me << "cannot create " << dir.string() << ": " << ec.message() << "\n";
     return 2;
+  }
+  const FolderLock lock(dir);
+  if (!lock.held()) {
+    err << me << "cannot use " << dir.string() << ": " << lock.why() << "\n";
+    return 2;
+  }
+  if (!old && fs::exists(dir / "campaign.json", ec)) {
+    // Written by a campaign that finished between our first look and the lock: judge it as well.
+    std::string why;
+    old = read_manifest(dir, why);
+    if (!old) {
+      err << me << why << "\n";
+      return 2;
+    }
   }
   Manifest now;
   now.seed = seed;
@@ -1464,6 +1514,11 @@ int merge_campaigns(const std::vector<std::string>& dirs, const std::string& out
     err << me << "cannot create " << out_dir << ": " << ec.message() << "\n";
     return 2;
   }
+  const FolderLock lock(out_dir);
+  if (!lock.held()) {
+    err << me << "cannot use " << out_dir << ": " << lock.why() << "\n";
+    return 2;
+  }
   const fs::path o = out_dir;
   if (!write_atomic(o / "campaign.json", manifest_json(*all).dump(2) + "\n") || !write_sorted_csv(o / "trials.csv", v)) {
     err << me << "cannot write into " << out_dir << "\n";
@@ -1474,6 +1529,158 @@ int merge_campaigns(const std::vector<std::string>& dirs, const std::string& out
   if (v.size() < expected)
     err << me << "note: " << v.size() << " of " << expected << " trials present (a shard is missing or unfinished)\n";
   return write_summary(o, v, all->seed, out, err) ? 0 : 1;
+}
+
+// ---------------------------------------------------------------- one trial, isolated (limbwave run)
+
+std::string duplicate_json_key(const std::string& text) {
+  std::vector<std::set<std::string>> open;  // the keys of each object being parsed, innermost last
+  std::string dup;
+  try {
+    const nlohmann::json parsed = nlohmann::json::parse(text, [&](int, nlohmann::json::parse_event_t ev, nlohmann::json& v) {
+      if (ev == nlohmann::json::parse_event_t::object_start) open.emplace_back();
+      else if (ev == nlohmann::json::parse_event_t::object_end && !open.empty()) open.pop_back();
+      else if (ev == nlohmann::json::parse_event_t::key && !open.empty() && !open.back().insert(v.get<std::string>()).second &&
+               dup.empty())
+        dup = v.get<std::string>();
+      return true;
+    });
+    (void)parsed;  // only the keys mattered
+  } catch (const std::exception&) {
+    return {};  // not JSON: the caller's parse says so
+  }
+  return dup;
+}
+
+bool write_file_checked(const std::string& path, const std::string& text, std::string& why) {
+  struct stat st{};
+  const bool exists = ::stat(path.c_str(), &st) == 0;
+  if (exists && S_ISDIR(st.st_mode)) {
+    why = "is a directory";
+    return false;
+  }
+  if (exists && !S_ISREG(st.st_mode)) {
+    // A device or a FIFO cannot be replaced by a rename (nor should it be, as root): write into it.
+    const int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC);
+    const bool ok = fd >= 0 && write_all(fd, text);
+    why = std::strerror(errno);
+    if (fd >= 0 && ::close(fd) != 0 && ok) {
+      why = std::strerror(errno);
+      return false;
+    }
+    return ok;
+  }
+  // The temporary is this process's own, so two runs writing the same file cannot mix their bytes.
+  const fs::path tmp = path + ".tmp." + std::to_string(::getpid());
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    why = std::strerror(errno);
+    return false;
+  }
+  bool ok = write_all(fd, text) && ::fsync(fd) == 0;
+  if (!ok) why = std::strerror(errno);
+  if (::close(fd) != 0 && ok) {
+    ok = false;
+    why = std::strerror(errno);
+  }
+  if (ok && ::rename(tmp.c_str(), path.c_str()) != 0) {
+    ok = false;
+    why = std::strerror(errno);
+  }
+  if (!ok) {
+    ::unlink(tmp.c_str());
+    return false;
+  }
+  fsync_dir(fs::path(path).parent_path());
+  return true;
+}
+
+IsolatedTrial run_trial_isolated(const Scenario& s, const std::string& controller, const TrialOptions& opt) {
+  // The child's message: {"record": …, "video_frames": n} or {"error": "…"} for a trial that
+  // could not start (a bad controller name or config: bad input, not an outcome).
+  auto child = spawn([&]() {
+    nlohmann::ordered_json m;
+    try {
+      const TrialResult r = run_trial(s, controller, opt);
+      m["record"] = result_json(r, true);
+      m["video_frames"] = r.video_frames;
+    } catch (const std::exception& e) {
+      m = nlohmann::ordered_json();
+      m["error"] = e.what();
+    }
+    return m.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+  });
+  IsolatedTrial out;
+  if (!child) {
+    out.error = std::string("cannot fork: ") + std::strerror(errno);
+    return out;
+  }
+  // The child checks the timeout itself between steps (and then reports a proper timeout with
+  // what it measured); this deadline is for a step that never returns.
+  const double deadline = opt.wall_timeout > 0 ? opt.wall_timeout + 1.0 : 0.0;
+  int status = 0;
+  bool timed_out = false;
+  ::fcntl(child->fd, F_SETFL, O_NONBLOCK);
+  while (!child->eof) {
+    double wait_ms = 1000;
+    if (deadline > 0) {
+      const double left = deadline - std::chrono::duration<double>(Clock::now() - child->start).count();
+      if (left <= 0) {
+        timed_out = true;
+        break;
+      }
+      wait_ms = std::min(wait_ms, left * 1000);
+    }
+    pollfd pfd{child->fd, POLLIN, 0};
+    ::poll(&pfd, 1, static_cast<int>(std::ceil(wait_ms)));
+    child->eof = drain(*child);
+  }
+  if (timed_out) ::kill(child->pid, SIGKILL);
+  ::close(child->fd);
+  ::waitpid(child->pid, &status, 0);
+
+  TrialResult fault;  // the record of a trial whose process gave none
+  fault.scenario = s.name;
+  fault.controller = controller;
+  fault.config = opt.config;
+  fault.seed = opt.seed;
+  fault.overrides = opt.overrides;
+  fault.outcome = Outcome::controller_error;
+  fault.wall_ms = std::chrono::duration<double, std::milli>(Clock::now() - child->start).count();
+  const auto line_end = child->buf.find('\n');
+  if (timed_out) {
+    fault.outcome = Outcome::timeout;
+    std::ostringstream why;
+    why << "no result after the timeout of " << opt.wall_timeout
+        << " s of wall time: the trial process was killed (the controller or the simulation hangs inside a step)";
+    fault.reason = why.str();
+  } else if (WIFSIGNALED(status)) {
+    fault.reason = "the trial process was killed by " + signal_text(WTERMSIG(status)) +
+                   ": a crash in the controller (or in the simulation)";
+  } else if (line_end == std::string::npos || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    fault.reason = "the trial process exited with status " + std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) +
+                   " without a result (a controller that calls exit()?)";
+  } else {
+    try {
+      const nlohmann::ordered_json m = nlohmann::ordered_json::parse(child->buf.substr(0, line_end));
+      if (m.contains("error")) {
+        out.error = m["error"].get<std::string>();
+        return out;
+      }
+      out.started = true;
+      out.record = m.at("record");
+      out.video_frames = m.value("video_frames", 0);
+      return out;
+    } catch (const std::exception& e) {
+      fault.reason = std::string("the trial process sent a garbled result: ") + e.what();
+    }
+  }
+  out.started = true;
+  out.record = result_json(fault, true);
+  out.record["steps"] = nullptr;  // unknown: the process that counted them is gone
+  out.record["sim_time"] = nullptr;
+  out.record["final_state_hash"] = nullptr;
+  return out;
 }
 
 }  // namespace limbwave::sim

@@ -6,6 +6,7 @@
 #include "limbwave/sim/scenario_io.hpp"
 
 #include "text.hpp"
+#include "yaml_limits.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -22,6 +23,7 @@
 
 #include "limbwave/geometry2d.hpp"
 #include "limbwave/motion.hpp"
+#include "limbwave/wave.hpp"
 
 namespace limbwave::sim {
 
@@ -131,12 +133,35 @@ Tree convert(const YAML::Node& n, const Origin& o, const Where& fallback, Sink& 
   return t;
 }
 
+// yaml-cpp reports a tab in the indentation as whatever it expected there ("illegal map value"):
+// name the tab, the usual cause, when one stands in the leading blanks of a line up to the error.
+std::string tab_hint(const std::string& text, const YAML::Mark& m) {
+  int line = 1;
+  for (size_t i = 0, bol = 0; i <= text.size() && (m.line < 0 || line <= m.line + 1); ++i) {
+    if (i < text.size() && text[i] != '\n') continue;
+    const size_t lead = text.find_first_not_of(" \t", bol);
+    const size_t tab = text.find('\t', bol);
+    if (tab < std::min(lead, i)) {
+      return " (line " + std::to_string(line) + " has a tab at column " + std::to_string(tab - bol + 1) +
+             ": YAML indents with spaces only)";
+    }
+    bol = i + 1;
+    ++line;
+  }
+  return {};
+}
+
 std::optional<Tree> parse_yaml(const std::string& text, const Origin& o, Sink& sink) {
   const Where start{o.file, o.line ? o.line : 1, o.col_offset + 1};
   try {
-    return convert(YAML::Load(text), o, start, sink);
+    const YAML::Node root = YAML::Load(text);
+    if (!yaml_limits::within_limits(root)) {
+      sink.error(start, yaml_limits::too_big_message());
+      return std::nullopt;
+    }
+    return convert(root, o, start, sink);
   } catch (const YAML::Exception& e) {
-    sink.error(where(e.mark, o, start), "YAML syntax error: " + e.msg);
+    sink.error(where(e.mark, o, start), "YAML syntax error: " + e.msg + tab_hint(text, e.mark));
     return std::nullopt;
   }
 }
@@ -154,7 +179,11 @@ std::string fmt_deg(double rad) { return fmt(rad2deg(rad)); }
 std::string describe(const Tree& t) {
   switch (t.kind) {
     case Tree::Kind::null: return "nothing";
-    case Tree::Kind::scalar: return (t.quoted ? "the string '" : "'") + t.text + "'";
+    case Tree::Kind::scalar:
+      // A long or multi-line value is described, not echoed: it may be a whole file read by mistake.
+      if (t.text.size() > 80 || t.text.find('\n') != std::string::npos)
+        return std::string(t.quoted ? "a string" : "a text") + " of " + std::to_string(t.text.size()) + " characters";
+      return (t.quoted ? "the string '" : "'") + t.text + "'";
     case Tree::Kind::seq: {
       std::vector<std::string> parts;
       for (const Tree& i : t.items) {
@@ -688,9 +717,11 @@ void resolve_include(Tree& section, const fs::path& base_dir, Sink& sink, int de
     return;
   }
   const fs::path file = (base_dir / inc.text).lexically_normal();
-  const auto text = text::read_file(file.string());
+  std::string why;
+  const auto text = text::read_input_file(file.string(), why);
   if (!text) {
-    sink.error(inc.at, "limb.include: cannot read limb file '" + file.string() + "'");
+    sink.error(inc.at, why.rfind("cannot", 0) == 0 ? "limb.include: cannot read limb file '" + file.string() + "'"
+                                                   : "limb.include: the limb file '" + file.string() + "' " + why);
     return;
   }
   const size_t before = sink.out.size();
@@ -698,7 +729,9 @@ void resolve_include(Tree& section, const fs::path& base_dir, Sink& sink, int de
   if (!included || sink.out.size() != before) return;
   if (included->kind == Tree::Kind::null) included->kind = Tree::Kind::map;
   if (included->kind != Tree::Kind::map) {
-    sink.error(included->at, "a limb file must be a map of limb fields, got " + describe(*included));
+    // Not describe(): the file may be any file (/etc/passwd), whose text has no place in a message.
+    sink.error(included->at, std::string("a limb file must be a map of limb fields, got ") +
+                                 (included->kind == Tree::Kind::seq ? "a list" : "a single value"));
     return;
   }
   resolve_include(*included, file.parent_path(), sink, depth + 1);
@@ -880,6 +913,8 @@ void check_limb(const Scenario& s, Checker& c) {
   }
 }
 
+constexpr int kMaxSteps = std::numeric_limits<int>::max() - 1;  // steps of a trial (run_trial counts in int)
+
 void check_world(const World& w, Checker& c) {
   c.expect(w.duration > 0, {"world.duration", "world"}, "world.duration must be > 0 s (got " + fmt(w.duration) + ")");
   c.expect(w.physics_rate > 0, {"world.physics_rate", "world"}, "world.physics_rate must be > 0 Hz (got " + fmt(w.physics_rate) + ")");
@@ -892,6 +927,11 @@ void check_world(const World& w, Checker& c) {
   }
   c.expect(w.workspace_radius > 0, {"world.workspace_radius", "world"},
            "world.workspace_radius must be > 0 m (got " + fmt(w.workspace_radius) + ")");
+  // A trial counts its physics steps in an int: a longer one would wrap to a trial of no steps.
+  const double steps = w.duration * w.physics_rate;
+  c.expect(!(steps > kMaxSteps), {"world.duration", "world.physics_rate", "world"},
+           "world.duration x world.physics_rate = " + fmt(steps) + " physics steps, more than the " +
+               std::to_string(kMaxSteps) + " a trial can count (shorten world.duration or lower world.physics_rate)");
 }
 
 // Convex, counter-clockwise and winding once: every turn is left and the turns add up to 360°.
@@ -964,7 +1004,62 @@ std::vector<std::string> start_paths(const std::string& p) {
   return {p + ".motion.position", p + ".motion.waypoints", p + ".motion", p};
 }
 
+// How far two placed shapes are apart (< 0: they overlap by that much; 0 for overlapping polygons,
+// whose depth the geometry does not measure), m. A round shape is its core segment (a point for a
+// sphere) grown by its radius.
+double shape_gap(const PlacedShape& a, const PlacedShape& b) {
+  const auto round = [](const PlacedShape& p) { return p.type == ShapeType::sphere || p.type == ShapeType::capsule; };
+  const auto core = [](const PlacedShape& p) {
+    return p.type == ShapeType::capsule ? std::pair(p.cap_a, p.cap_b) : std::pair(p.center, p.center);
+  };
+  if (round(a) && round(b)) {
+    const auto [a0, a1] = core(a);
+    const auto [b0, b1] = core(b);
+    return segment_segment_distance(a0, a1, b0, b1) - a.radius - b.radius;
+  }
+  if (round(a) || round(b)) {
+    const PlacedShape& r = round(a) ? a : b;
+    const auto [r0, r1] = core(r);
+    return segment_polygon_distance(r0, r1, (round(a) ? b : a).polygon) - r.radius;
+  }
+  double d = std::numeric_limits<double>::infinity();
+  for (size_t i = 0, n = a.polygon.size(); i < n; ++i)
+    d = std::min(d, segment_polygon_distance(a.polygon[i], a.polygon[(i + 1) % n], b.polygon));
+  return d;
+}
+
+struct Placed {
+  size_t index;
+  PlacedShape shape;
+};
+
+// Objects that start inside each other: Bullet would throw them apart in the first steps (a ball
+// inside a bar falls through it), which no scene means. Only pairs with a dynamic body matter (static
+// and kinematic bodies are never pushed). Sweeps along x so that many objects stay cheap.
+void check_overlaps(const Scenario& s, std::vector<Placed> placed, Checker& c) {
+  std::sort(placed.begin(), placed.end(), [](const Placed& a, const Placed& b) { return a.shape.box.lo.x() < b.shape.box.lo.x(); });
+  const auto label = [&s](size_t i) { return "objects." + s.objects[i].name; };
+  for (size_t i = 0; i < placed.size(); ++i)
+    for (size_t j = i + 1; j < placed.size() && placed[j].shape.box.lo.x() <= placed[i].shape.box.hi.x(); ++j) {
+      const PlacedShape &a = placed[i].shape, &b = placed[j].shape;
+      if (b.box.lo.y() > a.box.hi.y() || a.box.lo.y() > b.box.hi.y()) continue;
+      // Named first (and pointed at) is the body that would be thrown: the dynamic one, the later if both are.
+      size_t mover = std::max(placed[i].index, placed[j].index), other = std::min(placed[i].index, placed[j].index);
+      if (s.objects[mover].motion.type != MotionType::dynamic) std::swap(mover, other);
+      if (s.objects[mover].motion.type != MotionType::dynamic) continue;
+      const double gap = shape_gap(a, b);
+      const bool polygons = a.type != ShapeType::sphere && a.type != ShapeType::capsule && b.type != ShapeType::sphere &&
+                            b.type != ShapeType::capsule;
+      if (polygons ? gap > 0 : gap >= -1e-9) continue;
+      c.expect(false, start_paths("objects." + std::to_string(mover)),
+               label(mover) + " starts inside " + label(other) +
+                   (polygons ? "" : " (overlap " + fmt(-gap * 1000) + " mm)") +
+                   ": the physics would throw them apart at the first step; move one of them");
+    }
+}
+
 void check_objects(const Scenario& s, bool limb_ok, Checker& c) {
+  std::vector<Placed> placed_all;
   std::map<std::string, size_t> names;
   bool roles_known = true;
   int targets = 0;
@@ -990,6 +1085,7 @@ void check_objects(const Scenario& s, bool limb_ok, Checker& c) {
 
     const ObjectState st = predict(o, 0.0, s.world.gravity);
     const PlacedShape placed = place(o.shape, st);
+    placed_all.push_back({i, placed});
     c.expect(placed.box.lo.y() >= s.world.ground_z, start_paths(p),
              label + " starts below the ground: its lowest point is at z = " + fmt(placed.box.lo.y()) +
                  " m, under world.ground_z = " + fmt(s.world.ground_z) + " m");
@@ -1010,8 +1106,46 @@ void check_objects(const Scenario& s, bool limb_ok, Checker& c) {
              label + " starts inside the limb: at the initial pose it touches the " + join(touching, " and ") +
                  " (penetration " + fmt(-clearance * 1000) + " mm, capsule radius " + fmt(s.limb.radius * 1000) + " mm)");
   }
+  check_overlaps(s, std::move(placed_all), c);
   if (roles_known)
     c.expect(targets > 0, {"objects", ""}, "no object has role target (a scenario needs at least one target)");
+}
+
+constexpr int kMaxThreads = 64;
+constexpr double kMaxLatticeBytes = 4.0 * (1u << 30);  // the planner's memory, for any scenario on any host
+
+// The lattice's size and the wave's step: what the planner will allocate (the lattice, its
+// workspace and the per-thread planes, about the bytes counted by GcmWorkspace::bytes), and the
+// monotone bound on h (wave.hpp, max_monotone_h) above which u leaves [0, 1] and the fronts lie.
+void check_lattice(const Scenario& s, Checker& c) {
+  const PlannerSettings& p = s.planner;
+  const bool h3 = p.space == Space::H3;
+  if (h3 && (p.K < 2 || !(s.limb.wrist.width() > 0))) return;  // said above
+  const double r = p.r ? p.r : default_r(p.space);
+  const double nx = std::ceil((2 * r + 3) / 8) * 8, ny = 2 * r + 3, nz = h3 ? p.K + 2.0 : 1.0;
+  const double plane = nx * ny, cells = plane * nz;
+  const double bytes = cells * 60 + plane * (80 + 14.0 * std::max(1, p.threads));
+  const auto gb = [](double b) {
+    char t[32];
+    std::snprintf(t, sizeof t, "%.1f GB", b / (1u << 30));
+    return std::string(t);
+  };
+  c.expect(cells < 4294967296.0 && bytes <= kMaxLatticeBytes, {"planner.r", "planner.K", "planner"},
+           "the lattice (r = " + fmt(r) + (h3 ? ", K = " + std::to_string(p.K) : std::string()) + ") has " + fmt(cells) +
+               " cells and needs about " + gb(bytes) + " of memory, the limit is " + gb(kMaxLatticeBytes) +
+               " (lower planner.r" + (h3 ? " or planner.K" : std::string()) + ")");
+  if (!(p.d0 > 0 && p.h > 0)) return;
+  double gamma = 0;
+  if (h3) {
+    const double cell = (s.limb.upper_arm + s.limb.forearm) / r, dalpha = s.limb.wrist.width() / p.K;
+    gamma = cell * cell / (s.limb.gamma0 * dalpha * dalpha);  // Lattice::gamma()
+  }
+  const double h_max = max_monotone_h(p.stencil, p.d0, gamma, h3);
+  c.expect(p.h <= h_max * (1 + 1e-12), {"planner.h", "planner"},
+           "planner.h = " + fmt(p.h) + " is above the monotone bound 1/(d0 x sum of the stencil weights + 1) = " +
+               fmt(h_max) + " (" + stencil_name(p.stencil) + " stencil, d0 = " + fmt(p.d0) +
+               (h3 ? ", gamma = " + fmt(gamma) : std::string()) +
+               "): the wave would leave [0, 1] and its fronts would arrive at the wrong times; use planner.h <= " + fmt(h_max));
 }
 
 void check_planner(const Scenario& s, bool limb_ok, Checker& c) {
@@ -1038,7 +1172,10 @@ void check_planner(const Scenario& s, bool limb_ok, Checker& c) {
   c.expect(p.target_margin >= 0, {"planner.target_margin", "planner"}, "planner.target_margin must be >= 0 m (got " + fmt(p.target_margin) + ")");
   c.expect(p.replan_period >= 0, {"planner.replan_period", "planner"}, "planner.replan_period must be >= 0 s (0 = never; got " + fmt(p.replan_period) + ")");
   c.expect(p.replan_tolerance >= 0, {"planner.replan_tolerance", "planner"}, "planner.replan_tolerance must be >= 0 m (got " + fmt(p.replan_tolerance) + ")");
-  c.expect(p.threads >= 1, {"planner.threads", "planner"}, "planner.threads must be >= 1 (got " + std::to_string(p.threads) + ")");
+  c.expect(p.threads >= 1 && p.threads <= kMaxThreads, {"planner.threads", "planner"},
+           "planner.threads must lie in [1, " + std::to_string(kMaxThreads) + "] (got " + std::to_string(p.threads) +
+               "; the planner's team splits one lattice, and more threads than that only wait on each other)");
+  if (limb_ok && (p.r == 0 || p.r >= 2)) check_lattice(s, c);
   if (limb_ok && (p.r == 0 || p.r >= 2)) {
     const int r = p.r ? p.r : default_r(p.space);
     const double span = s.limb.upper_arm + s.limb.forearm;
@@ -1051,12 +1188,14 @@ void check_planner(const Scenario& s, bool limb_ok, Checker& c) {
   }
 }
 
-void check_noise(const ObservationNoise& n, Checker& c) {
+void check_noise(const ObservationNoise& n, double physics_rate, Checker& c) {
   c.expect(n.position_sigma >= 0, {"observation.position_sigma", "observation"}, "observation.position_sigma must be >= 0 m (got " + fmt(n.position_sigma) + ")");
   c.expect(n.velocity_sigma >= 0, {"observation.velocity_sigma", "observation"}, "observation.velocity_sigma must be >= 0 m/s (got " + fmt(n.velocity_sigma) + ")");
   c.expect(n.drop_probability >= 0 && n.drop_probability < 1, {"observation.drop_probability", "observation"},
            "observation.drop_probability must lie in [0, 1) (got " + fmt(n.drop_probability) + ")");
   c.expect(n.latency >= 0, {"observation.latency", "observation"}, "observation.latency must be >= 0 s (got " + fmt(n.latency) + ")");
+  c.expect(!(n.latency * physics_rate > kMaxSteps), {"observation.latency", "observation"},
+           "observation.latency = " + fmt(n.latency) + " s is more physics steps than a trial can count");
 }
 
 void check_scenario(const Scenario& s, Checker& c) {
@@ -1066,7 +1205,7 @@ void check_scenario(const Scenario& s, Checker& c) {
   check_world(s.world, c);
   check_objects(s, limb_ok, c);
   check_planner(s, limb_ok, c);
-  check_noise(s.noise, c);
+  check_noise(s.noise, s.world.physics_rate, c);
 }
 
 // Reads like the files: files in order of first mention, then by line and column.
@@ -1087,6 +1226,10 @@ LoadResult load_scenario_text(const std::string& yaml, const std::string& displa
   LoadResult result;
   Sink sink;
   auto root = parse_yaml(yaml, Origin{display_name}, sink);
+  if (root && root->kind == Tree::Kind::null && overrides.empty()) {
+    sink.error(root->at, "the file is empty (a scenario needs at least an object with role target)");
+    root.reset();
+  }
   if (root) {
     // Overrides go first so that they may also replace `limb.include`; the include merge keeps
     // them because keys beside an include win over the included file.
@@ -1106,10 +1249,11 @@ LoadResult load_scenario_text(const std::string& yaml, const std::string& displa
 }
 
 LoadResult load_scenario_file(const std::string& path, const std::vector<std::string>& overrides) {
-  const auto text = text::read_file(path);
+  std::string why;
+  const auto text = text::read_input_file(path, why);
   if (!text) {
     LoadResult r;
-    r.diagnostics.push_back({path, 0, 0, "cannot read the file"});
+    r.diagnostics.push_back({path, 0, 0, why});
     return r;
   }
   std::string base = fs::path(path).parent_path().string();

@@ -6,6 +6,7 @@
 #include "limbwave/sim/suite.hpp"
 
 #include "text.hpp"
+#include "yaml_limits.hpp"
 
 #include "limbwave/scenario_json.hpp"
 
@@ -382,9 +383,13 @@ std::optional<std::string> resolve_base(Parser& p, const YAML::Node& b, const YA
     return std::nullopt;
   }
   const fs::path path = (dir / b.Scalar()).lexically_normal();
-  const auto t = text::read_file(path.string());
+  std::string why;
+  const auto t = text::read_input_file(path.string(), why);
   if (!t) {
-    p.error(b, "base: cannot read the scenario file '" + path.string() + "' (paths are relative to the suite file)");
+    if (why.rfind("cannot", 0) == 0)
+      p.error(b, "base: cannot read the scenario file '" + path.string() + "' (paths are relative to the suite file)");
+    else
+      p.error(b, "base: the scenario file '" + path.string() + "' " + why);
     return std::nullopt;
   }
   if (is_suite_file(path.string())) {
@@ -553,7 +558,8 @@ uint64_t suite_stream_seed(const std::string& name, uint64_t seed, int trial, in
 }
 
 bool is_suite_file(const std::string& path) {
-  const auto text = text::read_file(path);
+  std::string why;
+  const auto text = text::read_input_file(path, why);
   if (!text) return false;
   try {
     const YAML::Node n = YAML::Load(*text);
@@ -566,9 +572,10 @@ bool is_suite_file(const std::string& path) {
 LoadSuiteResult load_suite_file(const std::string& path, const std::vector<std::string>& overrides) {
   LoadSuiteResult result;
   Parser p{path, {}};
-  const auto text = text::read_file(path);
+  std::string why;
+  const auto text = text::read_input_file(path, why);
   if (!text) {
-    result.diagnostics.push_back({path, 0, 0, "cannot read the suite file"});
+    result.diagnostics.push_back({path, 0, 0, why.rfind("cannot", 0) == 0 ? "cannot read the suite file" : why});
     return result;
   }
   YAML::Node root;
@@ -576,6 +583,10 @@ LoadSuiteResult load_suite_file(const std::string& path, const std::vector<std::
     root = YAML::Load(*text);
   } catch (const YAML::Exception& e) {
     result.diagnostics.push_back({path, e.mark.line + 1, e.mark.column + 1, "YAML syntax error: " + e.msg});
+    return result;
+  }
+  if (!yaml_limits::within_limits(root)) {
+    result.diagnostics.push_back({path, 1, 1, yaml_limits::too_big_message()});
     return result;
   }
   if (!root.IsMap()) {

@@ -57,6 +57,16 @@ std::string object_name(const Scenario& s, int i) {
 
 bool finite(const JointVec& v) { return v.allFinite(); }
 
+// The first object whose pose or velocity is not finite, or -1.
+int non_finite_object(const World& w, const Scenario& s) {
+  for (int i = 0; i < static_cast<int>(s.objects.size()); ++i) {
+    const ObjectState o = w.object(i);
+    if (!o.position.allFinite() || !o.velocity.allFinite() || !std::isfinite(o.angle) || !std::isfinite(o.angular_velocity))
+      return i;
+  }
+  return -1;
+}
+
 // Distance between the limb surface and every object it must not touch (obstacles with any segment,
 // targets with the upper arm and forearm), m, clamped at 0.
 double clearance(const Scenario& s, const LimbPose& p, const std::vector<ObjectState>& st) {
@@ -137,6 +147,7 @@ TrialResult run_trial(const Scenario& s, const std::string& controller, const Tr
   TrialResult r;
   r.scenario = s.name;
   r.config = opt.config;
+  r.overrides = opt.overrides;
   r.seed = opt.seed;
   auto plugin = ControllerPlugin::load(controller);
   r.controller = plugin->name();
@@ -286,6 +297,13 @@ TrialResult run_trial(const Scenario& s, const std::string& controller, const Tr
       finish(Outcome::physics_error, "the physics state became non-finite at t = " + std::to_string(world.time()) + " s");
       break;
     }
+    // An object's state too: a NaN ball touches nothing and is never lost, so the trial would
+    // only run out of time and pass for an ordinary miss.
+    if (const int bad = non_finite_object(world, s); bad >= 0) {
+      finish(Outcome::physics_error, "the physics state of " + object_name(s, bad) + " became non-finite at t = " +
+                                         std::to_string(world.time()) + " s (extreme mass, speed or size?)");
+      break;
+    }
     r.peak_speed = r.peak_speed.cwiseMax(qd.cwiseAbs());
     r.peak_torque = r.peak_torque.cwiseMax(tau.cwiseAbs());
     // Outcome from Bullet's contacts: a forbidden contact in the same step as a catch wins.
@@ -353,6 +371,7 @@ nlohmann::ordered_json result_json(const TrialResult& r, bool with_timing) {
   j["scenario"] = r.scenario;
   j["controller"] = r.controller;
   j["config"] = r.config;
+  j["overrides"] = r.overrides;
   j["seed"] = r.seed;
   j["outcome"] = outcome_name(r.outcome);
   j["reason"] = r.reason;

@@ -1,7 +1,9 @@
 // Catch-rate campaigns (`limbwave bench`): suites × controllers × trials, each trial in its own
 // child process, one CSV row per finished trial, and a summary with 95% Wilson intervals.
 //
-// Campaign directory (--out DIR):
+// Campaign directory (--out DIR), owned by one process at a time (an flock on DIR, held from
+// before campaign.json is written until the campaign ends; a second bench or merge into DIR is
+// refused with exit 2 instead of rewriting trials.csv with only its own rows):
 //   campaign.json  what the campaign is: seed, user --set, suites (name, file, fingerprint, trials),
 //                  controllers (label, plugin, config JSON), shard. Re-running into DIR checks that
 //                  the new command describes the same campaign (same seed, --set, suite contents
@@ -45,6 +47,8 @@
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "limbwave/sim/trial.hpp"
 
 namespace limbwave::sim {
 
@@ -173,5 +177,26 @@ int run_campaign(const CampaignArgs& args, std::ostream& out, std::ostream& err)
 /// sorted and the summary recomputed. Exit status as run_campaign.
 int merge_campaigns(const std::vector<std::string>& dirs, const std::string& out_dir, std::ostream& out,
                     std::ostream& err);
+
+/// The first key that some object of the JSON text names twice ("" if none, or if it is not JSON):
+/// a parser keeps the last silently, so `{"h": 1, "h": 2}` would look like a config that took 1.
+std::string duplicate_json_key(const std::string& text);
+
+/// One trial as `limbwave run` runs it: run_trial() in a child process, as bench runs each trial,
+/// so that a controller that crashes the process ends the trial as `controller-error` (the signal
+/// named) and one that hangs inside a step is killed shortly after `opt.wall_timeout` (when > 0)
+/// and ends it as `timeout`. Either way there is a record (steps and state hash then unknown).
+struct IsolatedTrial {
+  bool started = false;  ///< false: the controller or scenario could not be set up (`error` says why)
+  std::string error;
+  nlohmann::ordered_json record;  ///< result_json(…, with timing) of the trial
+  int video_frames = 0;
+};
+IsolatedTrial run_trial_isolated(const Scenario& s, const std::string& controller, const TrialOptions& opt);
+
+/// Writes `text` to `path` so that a failure is seen and leaves no half-written file in place of a
+/// good one: a regular file (or a new one) through a temporary in the same folder, fsync and rename;
+/// anything else (/dev/stdout, a FIFO) directly, every write checked. False with `why` on failure.
+bool write_file_checked(const std::string& path, const std::string& text, std::string& why);
 
 }  // namespace limbwave::sim

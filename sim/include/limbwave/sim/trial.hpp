@@ -23,6 +23,8 @@ struct TrialOptions {
   double video_fps = 25;        ///< frames per second of the file
   double video_slowdown = 4;    ///< simulated seconds play this many times slower
   double wall_timeout = 0;      ///< end the trial as `timeout` after this many wall seconds (0 = never)
+  /// The --set overrides the scenario was loaded with: recorded in the result, not applied here.
+  std::vector<std::string> overrides;
 };
 
 struct TrialResult {
@@ -52,6 +54,7 @@ struct TrialResult {
   double wall_ms = 0;                 ///< timing, not compared
   int video_frames = 0;
   std::string scenario, controller, controller_path, config;
+  std::vector<std::string> overrides;  ///< TrialOptions::overrides
   uint64_t seed = 0;
 };
 
