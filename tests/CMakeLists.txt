@@ -41,6 +41,7 @@ add_dependencies(test_oracle limbwave)  # runs trials with the oracle plugin
 limbwave_test(test_kalman SOURCES test_kalman.cpp LIBS limbwave::core)
 limbwave_test(test_suite SOURCES test_suite.cpp LIBS limbwave::sim)
 add_dependencies(test_suite limbwave)  # runs `limbwave validate` on suite files
+target_include_directories(test_suite PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)  # portable_rng.hpp
 limbwave_test(test_bench SOURCES test_bench.cpp LIBS limbwave::sim)
 add_dependencies(test_bench limbwave)  # runs `limbwave bench` (and its controller plugins)
 limbwave_test(test_baselines SOURCES test_baselines.cpp LIBS limbwave::sim)

@@ -16,6 +16,7 @@
 #include "test_files.hpp"
 #include "limbwave/sim/scenario_io.hpp"
 #include "limbwave/sim/suite.hpp"
+#include "portable_rng.hpp"
 
 using namespace limbwave;
 using namespace limbwave::sim;
@@ -291,4 +292,31 @@ TEST(Suite, ValidateCommandChecksSuites) {
   // A user --set that is wrong is reported as --set:N:COL, like for scenarios.
   EXPECT_EQ(run(kBin + " validate " + kSuites + "/free-fall.yaml --set world.durashun=1", &out), 2);
   EXPECT_NE(out.find("--set:1:7"), std::string::npos) << out;
+}
+
+TEST(PortableRng, SplitmixMatchesTheReferenceAndNormalIsBoxMuller) {
+  // The reference outputs of splitmix64 from state 0 (Vigna's splitmix64.c): fixed by the
+  // algorithm, not by a standard library, which is the point of not using <random>'s distributions.
+  limbwave::sim::Rng r{0};
+  EXPECT_EQ(r.next(), 0xe220a8397b1dcdafull);
+  EXPECT_EQ(r.next(), 0x6e789e6aa1b965f4ull);
+  EXPECT_EQ(r.next(), 0x06c45d188009454full);
+  // normal() is Box–Muller on the next two numbers, u1 in (0, 1] and u2 in [0, 1): recompute it
+  // from a copy of the state (the same double operations, so exact equality).
+  limbwave::sim::Rng a{42}, b{42};
+  for (int i = 0; i < 100; ++i) {
+    const double u1 = static_cast<double>((b.next() >> 11) + 1) * 0x1.0p-53, u2 = b.uniform01();
+    ASSERT_EQ(a.normal(), std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2));
+  }
+  // And it is a standard normal: mean 0 and variance 1 of 20 000 draws to within 4 standard errors
+  // (σ/√n = 0.007 for the mean, √(2/n) = 0.01 for the variance).
+  double s = 0, s2 = 0;
+  const int n = 20000;
+  for (int i = 0; i < n; ++i) {
+    const double x = a.normal();
+    s += x;
+    s2 += x * x;
+  }
+  EXPECT_NEAR(s / n, 0.0, 4 * 0.00707);
+  EXPECT_NEAR(s2 / n - (s / n) * (s / n), 1.0, 4 * 0.01);
 }

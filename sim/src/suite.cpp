@@ -5,6 +5,7 @@
 // wrote override N.
 #include "limbwave/sim/suite.hpp"
 
+#include "portable_rng.hpp"
 #include "text.hpp"
 #include "yaml_limits.hpp"
 
@@ -39,30 +40,11 @@ uint64_t fnv1a(std::string_view s, uint64_t h = 0xcbf29ce484222325ull) {
   return h;
 }
 
-uint64_t splitmix_step(uint64_t& state) {
-  uint64_t z = (state += 0x9e3779b97f4a7c15ull);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-  return z ^ (z >> 31);
-}
-
 uint64_t mix(uint64_t h, uint64_t v) {
   uint64_t s = h ^ v;
   uint64_t t = splitmix_step(s);
   return splitmix_step(t);
 }
-
-// splitmix64 with hand-written distributions: the same numbers from every standard library.
-struct Rng {
-  uint64_t state;
-  uint64_t next() { return splitmix_step(state); }
-  double uniform01() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }  // [0, 1)
-  double normal() {  // Box–Muller; always consumes two numbers
-    const double u1 = static_cast<double>((next() >> 11) + 1) * 0x1.0p-53;  // (0, 1]
-    const double u2 = uniform01();
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
-  }
-};
 
 // ---------------------------------------------------------------- text helpers
 

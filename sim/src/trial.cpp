@@ -6,7 +6,7 @@
 #include <deque>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
-#include <random>
+#include "portable_rng.hpp"
 
 #include "limbwave/extended.hpp"
 #include "limbwave/geometry2d.hpp"
@@ -159,9 +159,7 @@ TrialResult run_trial(const Scenario& s, const std::string& controller, const Tr
 
   const int per_ctrl = s.steps_per_control();
   const int total = static_cast<int>(std::llround(s.world.duration * s.world.physics_rate));
-  std::mt19937_64 rng(opt.seed);
-  std::normal_distribution<double> gauss(0.0, 1.0);
-  std::uniform_real_distribution<double> unif(0.0, 1.0);
+  Rng rng{opt.seed};  // portable_rng.hpp: the same noise with every standard library
   const int latency_steps = static_cast<int>(std::llround(s.noise.latency * s.world.physics_rate));
   std::deque<std::vector<ObjectState>> history;  // true object states, newest last (latency)
 
@@ -227,14 +225,14 @@ TrialResult run_trial(const Scenario& s, const std::string& controller, const Tr
         o.role = abi_role(s.objects[i].role);
         o.shape = abi_shape(s.objects[i].shape.type);
         o.motion = abi_motion(s.objects[i].motion.type);
-        const bool drop = s.noise.drop_probability > 0 && unif(rng) < s.noise.drop_probability;
+        const bool drop = s.noise.drop_probability > 0 && rng.uniform01() < s.noise.drop_probability;
         o.visible = !drop;
         if (drop) continue;
         const double pn = s.noise.position_sigma, vn = s.noise.velocity_sigma;
-        o.position[0] = st.position.x() + (pn > 0 ? pn * gauss(rng) : 0.0);
-        o.position[1] = st.position.y() + (pn > 0 ? pn * gauss(rng) : 0.0);
-        o.velocity[0] = st.velocity.x() + (vn > 0 ? vn * gauss(rng) : 0.0);
-        o.velocity[1] = st.velocity.y() + (vn > 0 ? vn * gauss(rng) : 0.0);
+        o.position[0] = st.position.x() + (pn > 0 ? pn * rng.normal() : 0.0);
+        o.position[1] = st.position.y() + (pn > 0 ? pn * rng.normal() : 0.0);
+        o.velocity[0] = st.velocity.x() + (vn > 0 ? vn * rng.normal() : 0.0);
+        o.velocity[1] = st.velocity.y() + (vn > 0 ? vn * rng.normal() : 0.0);
         o.angle = st.angle;
         o.angular_velocity = st.angular_velocity;
       }
