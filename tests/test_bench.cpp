@@ -217,6 +217,35 @@ TEST(Campaign, SummaryCountsOutcomesFeasibilityAndTheOracleGap) {
   EXPECT_TRUE(su2[0].oracle.empty());
   EXPECT_TRUE(su2[0].oracle_gap.empty());
   EXPECT_EQ(su2[0].feasible, 3);  // 0, 1, 4
+  // Pairs, by label: (a, b): a alone caught 1 and 4, b alone none; (a, oracle): a alone 4, the
+  // oracle alone 2; (b, oracle): the oracle alone 1 and 2.
+  ASSERT_EQ(su[0].pairs.size(), 3u);
+  EXPECT_EQ(su[0].pairs[0].a, "a");
+  EXPECT_EQ(su[0].pairs[0].b, "b");
+  EXPECT_EQ(su[0].pairs[0].both_ran, 5);
+  EXPECT_EQ(su[0].pairs[0].only_a, 2);
+  EXPECT_EQ(su[0].pairs[0].only_b, 0);
+  EXPECT_DOUBLE_EQ(su[0].pairs[0].p, 0.5);  // 2 · (1/2)^2
+  EXPECT_EQ(su[0].pairs[1].b, "oracle");
+  EXPECT_EQ(su[0].pairs[1].only_a, 1);
+  EXPECT_EQ(su[0].pairs[1].only_b, 1);
+  EXPECT_EQ(su[0].pairs[2].only_a, 0);
+  EXPECT_EQ(su[0].pairs[2].only_b, 2);
+  EXPECT_EQ(j["suites"][0]["pairs"][0]["only_a"], 2);
+  EXPECT_NE(md.find("| s | a | b | 5 | 2 | 0 | 0.5000 |"), std::string::npos) << md;
+}
+
+TEST(Campaign, McNemarExactPMatchesTheBinomialTail) {
+  // p = min(1, 2 · Σ_{i ≤ min(b, c)} C(b + c, i) / 2^(b + c)), computed here by hand.
+  EXPECT_DOUBLE_EQ(mcnemar_exact_p(0, 0), 1.0);             // no discordant trial: no evidence
+  EXPECT_DOUBLE_EQ(mcnemar_exact_p(1, 1), 1.0);             // 2 · 3/4 capped at 1
+  EXPECT_DOUBLE_EQ(mcnemar_exact_p(5, 0), 2.0 / 32);        // 2 · 1/2^5
+  EXPECT_DOUBLE_EQ(mcnemar_exact_p(0, 5), 2.0 / 32);        // symmetric
+  EXPECT_NEAR(mcnemar_exact_p(8, 2), 2.0 * (1 + 10 + 45) / 1024, 1e-15);
+  // free-fall of the issue: only gcm-h3 caught 21, only pf-intercept 2: 2 · (1 + 23 + 253) / 2^23.
+  EXPECT_NEAR(mcnemar_exact_p(21, 2), 554.0 / 8388608, 1e-15);
+  // Far in the tail the terms are tiny but finite (lgamma, not factorials): 2 / 2^200.
+  EXPECT_NEAR(mcnemar_exact_p(200, 0) / std::ldexp(2.0, -200), 1.0, 1e-9);
 }
 
 // ---------------------------------------------------------------- the command

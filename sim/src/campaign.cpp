@@ -417,11 +417,48 @@ std::vector<GroupSummary> summarize(const std::vector<TrialRow>& in) {
   return out;
 }
 
+double mcnemar_exact_p(int only_a, int only_b) {
+  const int n = only_a + only_b, k = std::min(only_a, only_b);
+  if (n <= 0) return 1.0;
+  // Σ_{i ≤ k} C(n, i) / 2^n in logarithms (n is a few hundred at most; lgamma keeps it finite).
+  double tail = 0;
+  for (int i = 0; i <= k; ++i)
+    tail += std::exp(std::lgamma(n + 1.0) - std::lgamma(i + 1.0) - std::lgamma(n - i + 1.0) - n * std::log(2.0));
+  return std::min(1.0, 2.0 * tail);
+}
+
+namespace {
+
+// The pairs of a suite: controller → trial → caught, compared on the trials both ran.
+std::vector<SuiteSummary::Pair> paired(const std::map<std::string, std::map<int, bool>>& by_ctrl) {
+  std::vector<SuiteSummary::Pair> out;
+  for (auto a = by_ctrl.begin(); a != by_ctrl.end(); ++a)
+    for (auto b = std::next(a); b != by_ctrl.end(); ++b) {
+      SuiteSummary::Pair p;
+      p.a = a->first;
+      p.b = b->first;
+      for (const auto& [i, ca] : a->second) {
+        const auto it = b->second.find(i);
+        if (it == b->second.end()) continue;
+        ++p.both_ran;
+        p.only_a += ca && !it->second;
+        p.only_b += !ca && it->second;
+      }
+      p.p = mcnemar_exact_p(p.only_a, p.only_b);
+      out.push_back(p);
+    }
+  return out;
+}
+
+}  // namespace
+
 std::vector<SuiteSummary> summarize_suites(const std::vector<TrialRow>& rows) {
   const std::map<std::string, std::string> oracle_label = oracle_labels(rows);
   std::map<std::string, std::map<int, std::pair<bool, bool>>> at;  // suite → trial → (oracle caught, another caught)
   std::map<std::string, std::set<int>> oracle_ran;
+  std::map<std::string, std::map<std::string, std::map<int, bool>>> caught;  // suite → controller → trial → caught
   for (const TrialRow& r : rows) {
+    caught[r.suite][r.controller][r.trial] = r.outcome == "caught";
     auto& e = at[r.suite][r.trial];
     const auto it = oracle_label.find(r.suite);
     const bool is_oracle = it != oracle_label.end() && it->second == r.controller;
@@ -440,6 +477,7 @@ std::vector<SuiteSummary> summarize_suites(const std::vector<TrialRow>& rows) {
       s.oracle_caught += c.first;
       if (!s.oracle.empty() && oracle_ran[suite].count(i) && !c.first && c.second) s.oracle_gap.push_back(i);
     }
+    s.pairs = paired(caught[suite]);
     out.push_back(s);
   }
   return out;
@@ -478,14 +516,21 @@ nlohmann::ordered_json summary_json(const std::vector<GroupSummary>& groups, con
     j["groups"].push_back(e);
   }
   j["suites"] = nlohmann::ordered_json::array();
-  for (const SuiteSummary& s : suites)
+  for (const SuiteSummary& s : suites) {
+    nlohmann::ordered_json pairs = nlohmann::ordered_json::array();
+    for (const SuiteSummary::Pair& p : s.pairs)
+      pairs.push_back({{"a", p.a}, {"b", p.b}, {"trials", p.both_ran}, {"only_a", p.only_a}, {"only_b", p.only_b},
+                       {"mcnemar_p", p.p}});
     j["suites"].push_back({{"suite", s.suite},
                            {"trials", s.trials},
                            {"feasible", s.feasible},
                            {"oracle", s.oracle.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(s.oracle)},
                            {"oracle_caught", s.oracle_caught},
                            {"oracle_gap", s.oracle_gap.size()},
-                           {"oracle_gap_trials", s.oracle_gap}});
+                           {"oracle_gap_trials", s.oracle_gap},
+                           {"pairs", pairs}});
+  }
+  j["pairs_test"] = "exact two-sided McNemar test on the trials both controllers ran (only_a, only_b: caught by one only)";
   return j;
 }
 
@@ -518,6 +563,17 @@ std::string summary_markdown(const std::vector<GroupSummary>& groups, const std:
       << (s.oracle.empty() ? std::string("–") : std::to_string(s.oracle_gap.size())) << " | " << (list.empty() ? "–" : list)
       << " |\n";
   }
+  o << "\n## Paired comparisons\n\nOn the trials both controllers ran: how many only A caught, only B caught, and "
+       "the exact two-sided McNemar p (the chance of a split at least this uneven if A and B caught equally). "
+       "Paired trials separate controllers whose intervals overlap.\n\n"
+    << "| suite | A | B | trials | only A | only B | p |\n|---|---|---|---:|---:|---:|---:|\n";
+  for (const SuiteSummary& s : suites)
+    for (const SuiteSummary::Pair& p : s.pairs) {
+      char pv[32];
+      std::snprintf(pv, sizeof pv, p.p < 1e-4 ? "%.1e" : "%.4f", p.p);
+      o << "| " << s.suite << " | " << p.a << " | " << p.b << " | " << p.both_ran << " | " << p.only_a << " | " << p.only_b
+        << " | " << pv << " |\n";
+    }
   std::set<std::string> classes;
   for (const GroupSummary& g : groups)
     for (const auto& [k, n] : g.failures) classes.insert(k);

@@ -20,7 +20,9 @@
 //                  oracle's feasible fraction (when a controller whose plugin is `oracle` ran the
 //                  suite), and a "timing" member (medians of plan and wall time) — the only part that
 //                  differs between identical runs. Per suite: trials, feasible, the oracle's catches
-//                  and its gap (the indices another controller caught and the oracle missed).
+//                  and its gap (the indices another controller caught and the oracle missed), and
+//                  every pair of controllers on the trials both ran (only A caught, only B caught,
+//                  exact two-sided McNemar p).
 //   summary.md     the same as a Markdown table.
 //   catch_rates.png  bar chart of the catch rates with interval whiskers (OpenCV).
 //
@@ -102,6 +104,11 @@ struct Interval {
 /// Wilson score interval of k successes in n trials at normal quantile z (1.96 → 95%);
 /// n = 0 gives [0, 1].
 Interval wilson_interval(int k, int n, double z = 1.959963984540054);
+/// Exact two-sided McNemar test of paired outcomes: given the trials only A caught (`only_a`) and
+/// only B caught (`only_b`), the probability under "A and B catch equally" (each discordant trial a
+/// fair coin) of a split at least as uneven: min(1, 2 · P[Binomial(only_a + only_b, ½) ≤ min]).
+/// 1 when there is no discordant trial.
+double mcnemar_exact_p(int only_a, int only_b);
 
 /// One suite × controller of a campaign.
 struct GroupSummary {
@@ -133,6 +140,14 @@ struct SuiteSummary {
   int oracle_caught = 0;
   /// Indices some other controller caught and the oracle did not: where the "ceiling" is not one.
   std::vector<int> oracle_gap;
+  /// Every pair of controllers on the trials both ran (a before b by label): the paired comparison
+  /// that overlapping Wilson intervals cannot make.
+  struct Pair {
+    std::string a, b;
+    int both_ran = 0, only_a = 0, only_b = 0;  ///< trials both ran; caught by a and not b; by b and not a
+    double p = 1;                              ///< mcnemar_exact_p(only_a, only_b)
+  };
+  std::vector<Pair> pairs;
 };
 
 /// Groups sorted by (suite, controller); rows in any order.
