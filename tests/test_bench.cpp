@@ -424,7 +424,7 @@ TEST(Bench, BadInputIsRefusedWithExitTwo) {
     const char* says;
   } cases[] = {
       {"--suite /nonexistent/suite.yaml --controllers test-hold" + out, "unknown suite"},
-      {"--suite no-such-suite --controllers test-hold" + out, "assets/suites/no-such-suite.yaml"},
+      {"--suite no-such-suite --controllers test-hold" + out, "nor no-such-suite.yaml in assets/suites"},
       {"--suite " + suite + " --controllers test-hold,no-such-controller" + out, "unknown controller 'no-such-controller'"},
       {"--suite " + suite + " --controllers test-hold --shard 0/2" + out, "--shard"},
       {"--suite " + suite + " --controllers test-hold --shard 3/2" + out, "--shard"},
@@ -472,4 +472,30 @@ TEST(Bench, ACampaignFolderHasOneWriterAtATime) {
   ::close(fd);  // released: the same command now runs
   EXPECT_EQ(bench("--suite " + suite + " --controllers test-hold --trials 1 --no-progress --out " + d.string()).status, 0);
   EXPECT_EQ(rows_of(d).size(), 1u);
+}
+
+TEST(Bench, SuiteNamesResolveAwayFromTheRepositoryRoot) {
+  // Used to work only from the repository root ("unknown suite" anywhere else): a NAME is looked
+  // for in ./assets/suites, $LIMBWAVE_ASSETS/suites, the installed assets and the source assets.
+  const fs::path here = temp_dir() / "elsewhere";
+  fs::create_directories(here / "mine" / "suites");
+  tiny_suites();
+  fs::copy_file(temp_dir() / "tiny.yaml", here / "mine" / "suites" / "mytiny.yaml", fs::copy_options::overwrite_existing);
+  const auto run_in = [&](const std::string& env, const std::string& args, const fs::path& out) {
+    const std::string cmd = "cd " + here.string() + " && " + env + " " + kBin + " bench --no-progress --jobs 1 " + args +
+                            " --out " + out.string() + " > " + (here / "log").string() + " 2>&1";
+    return std::system(cmd.c_str());
+  };
+  // A shipped suite by name, from a folder without assets: the source tree's copy.
+  ASSERT_EQ(run_in("", "--suite free-fall --controllers test-hold --trials 1 --set world.duration=0.05", here / "a"), 0)
+      << slurp(here / "log");
+  const nlohmann::json a = nlohmann::json::parse(slurp(here / "a" / "campaign.json"));
+  EXPECT_EQ(fs::canonical(a["suites"][0]["file"].get<std::string>()),
+            fs::canonical(fs::path(LIMBWAVE_SOURCE_DIR) / "assets" / "suites" / "free-fall.yaml"));
+  // A user's own folder of suites through LIMBWAVE_ASSETS.
+  ASSERT_EQ(run_in("LIMBWAVE_ASSETS=" + (here / "mine").string(), "--suite mytiny --controllers test-hold --trials 1", here / "b"), 0)
+      << slurp(here / "log");
+  // And an unknown name says where it looked.
+  EXPECT_NE(run_in("", "--suite no-such --controllers test-hold --trials 1", here / "c"), 0);
+  EXPECT_NE(slurp(here / "log").find("nor no-such.yaml in assets/suites"), std::string::npos) << slurp(here / "log");
 }

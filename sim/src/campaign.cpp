@@ -1001,12 +1001,27 @@ std::optional<std::pair<int, int>> parse_shard(const std::string& s) {
   return std::pair(i, n);
 }
 
+// Where a suite NAME is looked for, in order: the current folder's assets/suites (a checkout),
+// $LIMBWAVE_ASSETS/suites, the assets installed next to this executable (PREFIX/share/limbwave), the
+// install prefix it was built for, and the source tree it was built from.
+std::vector<std::string> suite_dirs() {
+  std::vector<std::string> d = {"assets/suites"};
+  if (const char* env = std::getenv("LIMBWAVE_ASSETS"); env && *env) d.push_back(std::string(env) + "/suites");
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) d.push_back((exe.parent_path() / ".." / "share" / "limbwave" / "assets" / "suites").lexically_normal().string());
+  d.push_back(LIMBWAVE_ASSETS_INSTALL_DIR "/suites");
+  d.push_back(LIMBWAVE_ASSETS_SOURCE_DIR "/suites");
+  return d;
+}
+
 std::string resolve_suite(const std::string& arg) {
   std::error_code ec;
   if (fs::is_regular_file(arg, ec)) return arg;
   if (arg.find('/') == std::string::npos) {
-    const std::string p = "assets/suites/" + arg + (fs::path(arg).extension() == ".yaml" ? "" : ".yaml");
-    if (fs::is_regular_file(p, ec)) return p;
+    const std::string name = arg + (fs::path(arg).extension() == ".yaml" ? "" : ".yaml");
+    for (const std::string& dir : suite_dirs())
+      if (const std::string p = dir + "/" + name; fs::is_regular_file(p, ec)) return p;
   }
   return {};
 }
@@ -1163,7 +1178,10 @@ int run_campaign(const CampaignArgs& a, std::ostream& out, std::ostream& err) {
     const std::string file = resolve_suite(arg);
     if (file.empty()) {
       err << me << "unknown suite '" << arg << "': no such file";
-      if (arg.find('/') == std::string::npos) err << " (nor assets/suites/" << arg << ".yaml under the current folder)";
+      if (arg.find('/') == std::string::npos) {
+        err << ", nor " << arg << (fs::path(arg).extension() == ".yaml" ? "" : ".yaml") << " in";
+        for (const std::string& d : suite_dirs()) err << " " << d;
+      }
       err << "\n";
       return 2;
     }
