@@ -31,6 +31,7 @@ add_executable(limbwave
   app/cmd_map.cpp
   app/cmd_run.cpp
   app/cmd_bench.cpp
+  app/cmd_controllers.cpp
 )
 target_link_libraries(limbwave PRIVATE limbwave::sim CLI11::CLI11 limbwave_flags)
 # The command finds its controllers next to it; build them with it.

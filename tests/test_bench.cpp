@@ -499,3 +499,16 @@ TEST(Bench, SuiteNamesResolveAwayFromTheRepositoryRoot) {
   EXPECT_NE(run_in("", "--suite no-such --controllers test-hold --trials 1", here / "c"), 0);
   EXPECT_NE(slurp(here / "log").find("nor no-such.yaml in assets/suites"), std::string::npos) << slurp(here / "log");
 }
+
+TEST(Bench, ControllersCommandListsEveryPluginAndTheUnusableWithWhy) {
+  const fs::path log = temp_dir() / "controllers.log";
+  ASSERT_EQ(std::system((kBin + " controllers --paths > " + log.string() + " 2>&1").c_str()), 0) << slurp(log);
+  const std::string out = slurp(log);
+  // Each built controller by name with its DoF (what the host reads from the plugin's ABI table).
+  for (const char* want : {"gcm-h3  (3 DoF)", "gcm-h2  (2 DoF)", "oracle  (3 DoF, knows the future)", "pf-khatib  (3 DoF)",
+                           "/plugins/limbwave-gcm-h3.so", "search folders, in order:"})
+    EXPECT_NE(out.find(want), std::string::npos) << want << "\n" << out;
+  // The test plugin built for ABI 42 is listed, not hidden, and says why it cannot be used.
+  EXPECT_NE(out.find("test-wrong-abi  (unusable)  "), std::string::npos) << out;
+  EXPECT_NE(out.find("ABI version 42"), std::string::npos) << out;
+}

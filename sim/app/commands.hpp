@@ -10,5 +10,6 @@ void add_validate(CLI::App& app, int& exit_code);
 void add_run(CLI::App& app, int& exit_code);
 void add_map(CLI::App& app, int& exit_code);
 void add_bench(CLI::App& app, int& exit_code);
+void add_controllers(CLI::App& app, int& exit_code);
 
 }  // namespace limbwave::app

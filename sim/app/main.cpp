@@ -1,4 +1,4 @@
-// The limbwave command: run (one trial), bench (a campaign), map (GCM pictures), validate.
+// The limbwave command: run (one trial), bench (a campaign), map (GCM pictures), validate, controllers.
 #include <CLI/CLI.hpp>
 #include <iostream>
 #include <new>
@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   limbwave::app::add_run(app, exit_code);
   limbwave::app::add_map(app, exit_code);
   limbwave::app::add_bench(app, exit_code);
+  limbwave::app::add_controllers(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
