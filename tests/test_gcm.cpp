@@ -575,3 +575,41 @@ TEST(Gcm, OneAndTwoThreadsGiveBitIdenticalMaps) {
     }
   }
 }
+
+TEST(Gcm, PlansFromEveryStartWithinTheJointLimits) {
+  // Every pose the joint limits allow, the elbow at its limits included (folded to 5°, near
+  // straight 170–180°) and the wrist at its limits, must give a map whose start cell is open and
+  // whose front leaves it. (At 0° exactly the wrist is on the shoulder, where every shoulder angle
+  // maps: the handspace's singular point, refused with that reason — checked below.) Near the straight elbow the wrist lies within a cell of the outer reach
+  // and its nearest cell centre beyond it: that start used to be "outside the lattice" (no map at
+  // all) while H2, whose finer lattice rounds inward, planned. The same holds for H2.
+  const LimbModel m;
+  Object far;  // a target far away: the front only has to leave the start
+  far.role = Role::target;
+  far.motion.position = Vec2(1e6, 1e6);
+  for (const Space space : {Space::H3, Space::H2}) {
+    PlannerSettings ps;
+    ps.space = space;
+    GcmPlanner g(m, ps);
+    int poses = 0;
+    for (double sh : {-150.0, -90.0, -40.0, 0.0, 50.0, 120.0})
+      for (double el : {5.0, 10.0, 30.0, 90.0, 150.0, 170.0, 175.0, 178.0, 179.5, 180.0})
+        for (double wr : {-60.0, 0.0, 60.0}) {
+          const JointVec q(deg2rad(sh), deg2rad(el), deg2rad(wr));
+          const Plan p = g.plan(q, {far}, 9.81, 0.03);
+          ++poses;
+          EXPECT_NE(p.info.start_cell, Lattice::npos)
+              << space_name(space) << " shoulder " << sh << " elbow " << el << " wrist " << wr << ": " << p.reason;
+          if (p.info.start_cell == Lattice::npos) continue;
+          EXPECT_GT(p.info.reached, p.info.source_cells)
+              << space_name(space) << " shoulder " << sh << " elbow " << el << " wrist " << wr << ": the front never left the start";
+          // The start cell is the pose's own neighbourhood: within the start spheroid's radius.
+          EXPECT_LT((g.lattice().xh(p.info.start_cell) - forward_kinematics(m, q).wrist).norm(),
+                    (ps.start_radius + 0.5) * g.lattice().cell_m());
+        }
+    EXPECT_EQ(poses, 180);
+    const Plan flat = g.plan(JointVec(0.3, 0.0, 0.0), {far}, 9.81, 0.03);
+    EXPECT_EQ(flat.status, PlanStatus::start_invalid);
+    EXPECT_NE(flat.reason.find("the wrist is on the shoulder"), std::string::npos) << flat.reason;
+  }
+}

@@ -259,6 +259,33 @@ double g_prof[8];
 #define PROF(k)
 #endif
 
+namespace {
+
+// The open cell nearest (in grid units, α levels counted as cells) to the grid point g within
+// `radius` cells of it along x and y and one level along α, or npos. Only cells on the same side
+// of the shoulder's cut as the start (shoulder angle within 0.5 rad of `shoulder`): across the cut
+// the cell's pose is the limb turned the other way round.
+size_t nearest_open_cell(const Lattice& lat, const Vec3& g, double radius, double shoulder) {
+  const long r = static_cast<long>(std::ceil(radius)), rz = lat.h3() ? 1 : 0;
+  const long i0 = std::lround(g.x()), j0 = std::lround(g.y()), k0 = std::lround(g.z());
+  size_t best = Lattice::npos;
+  double best_d = radius * radius + 1.0;
+  for (long k = k0 - rz; k <= k0 + rz; ++k)
+    for (long j = j0 - r; j <= j0 + r; ++j)
+      for (long i = i0 - r; i <= i0 + r; ++i) {
+        if (i < 0 || j < 0 || k < 0 || i >= lat.nx() || j >= lat.ny() || k >= lat.nz()) continue;
+        const size_t idx = (static_cast<size_t>(k) * lat.ny() + j) * lat.nx() + i;
+        const double d = (i - g.x()) * (i - g.x()) + (j - g.y()) * (j - g.y()) + (k - g.z()) * (k - g.z());
+        if (lat.open()[idx] && d < best_d && std::abs(lat.joints(idx)[0] - shoulder) < 0.5) {
+          best_d = d;
+          best = idx;
+        }
+      }
+  return best;
+}
+
+}  // namespace
+
 GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibration& cal, const GcmInput& in,
                   ExtendedObjects& ext, GcmWorkspace& ws, const GcmOptions& opt) {
   const auto wall0 = std::chrono::steady_clock::now();
@@ -370,10 +397,18 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
 
   // The start spheroid L: radius R0 cells in x, R0·√γ levels in α (the ellipsoid of eq. 17).
   const double alpha0 = lat.h3() ? in.alpha0 : lat.spec().alpha_star;
-  const size_t s0 = lat.nearest(in.xh0, alpha0);
-  if (s0 == Lattice::npos || !open[s0]) return info;
-  info.start_cell = s0;
   const Vec3 g0 = lat.to_grid(in.xh0, alpha0);
+  // The start cell: the nearest one if open, else the nearest open cell of the start spheroid's
+  // box. A valid pose can round to a closed cell: with the elbow near straight the wrist lies
+  // within a cell of the outer reach, and the nearest cell centre beyond it; its inner neighbour is
+  // a fraction of a cell away and the descent's last step joins it to the true pose.
+  size_t s0 = lat.nearest(in.xh0, alpha0);
+  if (s0 == Lattice::npos || !open[s0]) {
+    const IkResult ik = inverse_kinematics(lat.model(), in.xh0, alpha0, 1e-6);
+    s0 = ik.status == IkStatus::outside_annulus ? Lattice::npos : nearest_open_cell(lat, g0, cfg.start_radius, ik.q[0]);
+  }
+  if (s0 == Lattice::npos) return info;
+  info.start_cell = s0;
   const double R0 = cfg.start_radius, Ra = lat.h3() ? std::max(R0 * std::sqrt(cal.gamma_model), 0.5) : 0.0;
   const int rx = static_cast<int>(std::ceil(R0)) + 1, rz = lat.h3() ? static_cast<int>(std::ceil(Ra)) + 1 : 0;
   const long i0 = std::lround(g0.x()), j0 = std::lround(g0.y()), k0 = std::lround(g0.z());

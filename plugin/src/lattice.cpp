@@ -180,6 +180,9 @@ size_t Lattice::count_open() const {
 std::string Lattice::why_closed(const Vec2& x, double a) const {
   const IkResult ik = inverse_kinematics(model_, x, a, 1e-9 * cell_m_);
   if (!ik.ok()) return ik_status_name(ik.status);
+  if (x.norm() < 2 * cell_m_)
+    return "the wrist is on the shoulder (the elbow folded flat): every shoulder angle puts it there, so the handspace "
+           "has no cell for this pose; unfold the elbow by a few degrees";
   const size_t idx = nearest(x, a);
   if (idx == npos || !in_lattice_[idx]) return "outside the lattice";
   if (!reachable_[idx]) return "its cell is outside the joint limits";
