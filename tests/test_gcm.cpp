@@ -613,3 +613,36 @@ TEST(Gcm, PlansFromEveryStartWithinTheJointLimits) {
     EXPECT_NE(flat.reason.find("the wrist is on the shoulder"), std::string::npos) << flat.reason;
   }
 }
+
+TEST(Gcm, TheWristsShareOfTheMotionFallsAsGamma0Grows) {
+  // The paper's effort bias (eq. 17: ‖ẋ‖² + γ0 α̇² = c²): a larger γ0 makes turning the wrist
+  // dearer, so the first plan of Fig. 2 turns it less while the wrist point travels as far. A
+  // decade apart the turn changes by more than a factor of 2 (0.69, 0.23, 0.10 rad when this was
+  // written); values closer together can swap by a lattice level or two (Δα = 3.75° = 0.065 rad:
+  // the chosen target cell moves by levels), so the test takes decades. h follows the wave's
+  // monotone bound, which falls with γ0 (benchmarks/effort_bias.cpp does the same).
+  const Fig2 f2;
+  double prev_turn = 1e9, travel0 = -1;
+  for (const double g0 : {0.005, 0.05, 0.5}) {
+    LimbModel m;
+    m.gamma0 = g0;
+    PlannerSettings ps;
+    const Lattice lat(m, {Space::H3, ps.r ? ps.r : 64, ps.K, ps.alpha_star});
+    ps.h = std::min(ps.h, 0.98 * max_monotone_h(ps.stencil, ps.d0, lat.gamma(), true));
+    GcmPlanner g(m, ps);
+    const Plan p = g.plan(f2.q0, f2.objects, 9.81, f2.horizon);
+    ASSERT_TRUE(p.ok()) << "gamma0 " << g0 << ": " << p.reason;
+    double turn = 0, travel = 0;
+    const auto& pts = p.trajectory.points;
+    for (size_t i = 1; i < pts.size(); ++i) {
+      turn += std::abs(pts[i].alpha - pts[i - 1].alpha);
+      travel += (pts[i].xh - pts[i - 1].xh).norm();
+    }
+    EXPECT_LT(turn, 0.7 * prev_turn) << "gamma0 " << g0 << ": the wrist turns " << turn << " rad";
+    // The wrist point's travel is set by the ball, not by the bias: within 10% across the sweep
+    // (it varied by 1% when this was written; a cell of detour is 3%).
+    if (travel0 < 0) travel0 = travel;
+    EXPECT_NEAR(travel / travel0, 1.0, 0.1) << "gamma0 " << g0;
+    prev_turn = turn;
+  }
+}
