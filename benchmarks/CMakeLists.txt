@@ -19,3 +19,9 @@ add_executable(effort_bias effort_bias.cpp)
 target_link_libraries(effort_bias PRIVATE limbwave::sim opencv_imgcodecs opencv_imgproc limbwave_flags)
 target_compile_definitions(effort_bias PRIVATE LIMBWAVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(effort_bias limbwave)  # the closed-loop trials load the controller plugins
+
+# Plan time against the number of objects, four controllers, CSV and chart (benchmarks/README.md).
+add_executable(object_count object_count.cpp)
+target_link_libraries(object_count PRIVATE limbwave::sim opencv_imgcodecs opencv_imgproc limbwave_flags)
+target_compile_definitions(object_count PRIVATE LIMBWAVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(object_count limbwave)  # the oracle and field rows run trials through the plugins
