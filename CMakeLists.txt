@@ -64,11 +64,32 @@ if(LIMBWAVE_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
 
-# ---- install + exported package ----
-install(EXPORT limbwaveTargets NAMESPACE limbwave:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/limbwave)
-configure_package_config_file(cmake/limbwaveConfig.cmake.in ${PROJECT_BINARY_DIR}/limbwaveConfig.cmake
-                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/limbwave)
+# ---- install + exported package (and the same package from the build tree) ----
+# Two export sets so that a controller plugin needs only the core's dependencies:
+# find_package(limbwave COMPONENTS core) (cmake/limbwaveConfig.cmake.in).
+set(_cmake_dest ${CMAKE_INSTALL_LIBDIR}/cmake/limbwave)
+# The warning flags are private to this build, but the build tree's export names every target its
+# static libraries link (as link-only: a consumer gets the sanitizer link options of a sanitizer
+# build, never the warning flags).
+set_target_properties(limbwave_flags PROPERTIES EXPORT_NAME build_flags)
+install(TARGETS limbwave_flags EXPORT limbwaveCoreTargets)
+install(EXPORT limbwaveCoreTargets NAMESPACE limbwave:: DESTINATION ${_cmake_dest})
+install(EXPORT limbwaveSimTargets NAMESPACE limbwave:: DESTINATION ${_cmake_dest})
+set(LIMBWAVE_CONFIG_PLUGIN_DIR "\${PACKAGE_PREFIX_DIR}/${LIMBWAVE_PLUGIN_INSTALL_DIR}")
+set(LIMBWAVE_CONFIG_ASSETS_DIR "\${PACKAGE_PREFIX_DIR}/${CMAKE_INSTALL_DATADIR}/limbwave/assets")
+configure_package_config_file(cmake/limbwaveConfig.cmake.in ${PROJECT_BINARY_DIR}/cmake-install/limbwaveConfig.cmake
+                              INSTALL_DESTINATION ${_cmake_dest})
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/limbwaveConfigVersion.cmake COMPATIBILITY SameMinorVersion)
-install(FILES ${PROJECT_BINARY_DIR}/limbwaveConfig.cmake ${PROJECT_BINARY_DIR}/limbwaveConfigVersion.cmake
-        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/limbwave)
+install(FILES ${PROJECT_BINARY_DIR}/cmake-install/limbwaveConfig.cmake ${PROJECT_BINARY_DIR}/limbwaveConfigVersion.cmake
+              cmake/limbwaveController.cmake
+        DESTINATION ${_cmake_dest})
+# Build tree: -Dlimbwave_DIR=<build> finds limbwaveConfig.cmake here, the targets in this tree, the
+# plugins in <build>/plugins and the assets in the source tree.
+export(EXPORT limbwaveCoreTargets NAMESPACE limbwave:: FILE ${PROJECT_BINARY_DIR}/limbwaveCoreTargets.cmake)
+export(EXPORT limbwaveSimTargets NAMESPACE limbwave:: FILE ${PROJECT_BINARY_DIR}/limbwaveSimTargets.cmake)
+configure_file(cmake/limbwaveController.cmake ${PROJECT_BINARY_DIR}/limbwaveController.cmake COPYONLY)
+set(LIMBWAVE_CONFIG_PLUGIN_DIR "${LIMBWAVE_PLUGIN_BUILD_DIR}")
+set(LIMBWAVE_CONFIG_ASSETS_DIR "${PROJECT_SOURCE_DIR}/assets")
+configure_package_config_file(cmake/limbwaveConfig.cmake.in ${PROJECT_BINARY_DIR}/limbwaveConfig.cmake
+                              INSTALL_DESTINATION ${PROJECT_BINARY_DIR} INSTALL_PREFIX ${PROJECT_BINARY_DIR})
 install(DIRECTORY assets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/limbwave/assets)

@@ -20,7 +20,7 @@ target_include_directories(limbwave_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURREN
 target_link_libraries(limbwave_core PUBLIC Eigen3::Eigen fcl PRIVATE $<BUILD_INTERFACE:limbwave_flags>)
 target_compile_features(limbwave_core PUBLIC cxx_std_20)
 
-install(TARGETS limbwave_core EXPORT limbwaveTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS limbwave_core EXPORT limbwaveCoreTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
 # The Scenario as JSON (SI, radians): how a scene crosses the controller plugin C ABI.
 add_library(limbwave_scenario_json STATIC src/scenario_json.cpp)
@@ -29,7 +29,7 @@ set_target_properties(limbwave_scenario_json PROPERTIES OUTPUT_NAME limbwave_sce
                                                         POSITION_INDEPENDENT_CODE ON EXPORT_NAME scenario_json)
 target_link_libraries(limbwave_scenario_json PUBLIC limbwave::core nlohmann_json::nlohmann_json
                                              PRIVATE $<BUILD_INTERFACE:limbwave_flags>)
-install(TARGETS limbwave_scenario_json EXPORT limbwaveTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS limbwave_scenario_json EXPORT limbwaveCoreTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/limbwave DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 # The wave kernel: -O3 and -fno-trapping-math let the portable loop vectorise its selects; neither

@@ -40,6 +40,6 @@ add_dependencies(limbwave ${_ctrls})
 target_compile_definitions(limbwave PRIVATE LIMBWAVE_VERSION="${PROJECT_VERSION}")
 set_target_properties(limbwave PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
-install(TARGETS limbwave_sim EXPORT limbwaveTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS limbwave_sim EXPORT limbwaveSimTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS limbwave RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/limbwave DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -52,8 +52,8 @@ TEST(CatchRates, SubsetStaysAboveTheFullCampaignLessItsSpread) {
   }
   const std::string cmd = std::string("cd ") + LIMBWAVE_SOURCE_DIR + " && " + LIMBWAVE_BINARY_DIR +
                           "/bin/limbwave bench --no-progress --suite" + suites + " --controllers " + controllers +
-                          " --trials " + std::to_string(kSubset) + " --seed 1 --out " + out.string() + " > " +
-                          (out.string() + ".log") + " 2>&1";
+                          " --config 'gcm-h3@paper={\"mode\": \"paper\"}' --trials " + std::to_string(kSubset) +
+                          " --seed 1 --out " + out.string() + " > " + (out.string() + ".log") + " 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd << "\n(see " << out.string() << ".log)";
   std::ifstream f(out / "summary.json");
   ASSERT_TRUE(f) << "no summary.json";
@@ -78,4 +78,9 @@ TEST(CatchRates, SubsetStaysAboveTheFullCampaignLessItsSpread) {
   EXPECT_GE(at("hidden-ball", "gcm-h3"), at("hidden-ball", "gcm-h2")) << "a bending wrist reaches what a rigid one reaches";
   EXPECT_GT(at("hidden-ball", "gcm-h3"), at("hidden-ball", "pf-khatib"));
   EXPECT_GT(at("moving-obstacle", "gcm-h3"), at("moving-obstacle", "pf-khatib"));
+  // Time-evolving situations: on dodge the GCM steps aside and waits where every field is hit, and
+  // the extended mode (waiting, refuges, threat re-plans) beats the paper's causality as printed.
+  for (const char* pf : {"pf-khatib", "pf-intercept", "pf-dynamic"})
+    EXPECT_GT(at("dodge", "gcm-h3"), at("dodge", pf)) << "gcm-h3 dodges better than " << pf;
+  EXPECT_GT(at("dodge", "gcm-h3"), at("dodge", "gcm-h3@paper")) << "waiting and dodging beat the paper-faithful mode";
 }

@@ -1,4 +1,4 @@
-# A tiny project built against the *installed* limbwave package (tests/CMakeLists.txt drives it).
+# A tiny project built against the limbwave package, installed or in its build tree (run.cmake drives it).
 cmake_minimum_required(VERSION 3.25)
 project(limbwave_consumer LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 20)
