@@ -43,3 +43,27 @@ set_target_properties(limbwave PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BIN
 install(TARGETS limbwave_sim EXPORT limbwaveSimTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS limbwave RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/limbwave DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+# ---- the `limbwave` Python module (pybind11; optional: Debian's pybind11-dev, python3-dev, python3-numpy) ----
+# Built into <build>/python: PYTHONPATH=<build>/python python3 -c 'import limbwave'.
+option(LIMBWAVE_PYTHON "Build the limbwave Python module (needs pybind11, Python 3 development files, NumPy)" ON)
+if(LIMBWAVE_PYTHON)
+  # Debian's interpreter first (a pyenv shim ahead in PATH would lack Debian's NumPy).
+  if(NOT Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development.Module NumPy)
+  find_package(pybind11 CONFIG)
+  if(Python3_FOUND AND pybind11_FOUND)
+    pybind11_add_module(limbwave_python MODULE NO_EXTRAS python/limbwave_py.cpp)  # NO_EXTRAS: no LTO, no strip
+    set_target_properties(limbwave_python PROPERTIES OUTPUT_NAME limbwave LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
+    target_link_libraries(limbwave_python PRIVATE limbwave::sim limbwave::scenario_json limbwave_flags)
+    target_compile_definitions(limbwave_python PRIVATE LIMBWAVE_VERSION="${PROJECT_VERSION}")
+    add_dependencies(limbwave_python limbwave)  # trials load the controller plugins
+    set(LIMBWAVE_PYTHON_SITE lib/python3/dist-packages CACHE STRING "Where the Python module installs, under the prefix")
+    install(TARGETS limbwave_python LIBRARY DESTINATION ${LIMBWAVE_PYTHON_SITE})
+    set(LIMBWAVE_PYTHON_EXECUTABLE ${Python3_EXECUTABLE} PARENT_SCOPE)  # tests/ runs the module with it
+  else()
+    message(STATUS "limbwave: no Python module (pybind11-dev, python3-dev or python3-numpy missing)")
+  endif()
+endif()

@@ -61,3 +61,10 @@ endif()
 limbwave_test(test_regression SOURCES test_regression.cpp LIBS limbwave::sim LABELS regression)
 add_dependencies(test_regression limbwave)
 set_tests_properties(${test_regression_TESTS} PROPERTIES TIMEOUT 900)
+
+# The Python module, when it was built (sim/CMakeLists.txt: LIMBWAVE_PYTHON).
+if(TARGET limbwave_python)
+  add_test(NAME python_module COMMAND ${LIMBWAVE_PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_limbwave.py)
+  set_tests_properties(python_module PROPERTIES LABELS unit
+                       ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;LIMBWAVE_SOURCE_DIR=${PROJECT_SOURCE_DIR};LIMBWAVE_BIN=${PROJECT_BINARY_DIR}/bin/limbwave")
+endif()
