@@ -14,6 +14,7 @@ option(LIMBWAVE_WERROR "Treat compiler warnings as errors (CI turns this on)" OF
 set(LIMBWAVE_SANITIZE "" CACHE STRING "Comma-separated sanitizers for our targets, e.g. address,undefined")
 option(LIMBWAVE_BUILD_TESTS "Build the GoogleTest suite" ${PROJECT_IS_TOP_LEVEL})
 option(LIMBWAVE_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" ${PROJECT_IS_TOP_LEVEL})
+option(LIMBWAVE_PYTHON "Build the limbwave Python module and the python controller (pybind11, Python 3 dev files, NumPy; skipped when missing)" ON)
 option(LIMBWAVE_FUZZ "Build the libFuzzer target of the loaders (clang; tests/fuzz/README.md)" OFF)
 
 include(GNUInstallDirs)

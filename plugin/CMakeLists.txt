@@ -66,3 +66,16 @@ limbwave_controller(pf-khatib SOURCES controllers/pf/pf_controller.cpp DEFINES L
 limbwave_controller(pf-intercept SOURCES controllers/pf/pf_controller.cpp DEFINES LIMBWAVE_PF_KIND=1)
 limbwave_controller(pf-dynamic SOURCES controllers/pf/pf_controller.cpp DEFINES LIMBWAVE_PF_KIND=2)
 limbwave_controller(oracle SOURCES controllers/oracle/oracle_controller.cpp controllers/oracle/oracle_search.cpp)
+
+# A controller in Python (the `python` plugin embeds the interpreter; optional like the module).
+if(LIMBWAVE_PYTHON)
+  if(NOT Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development.Embed)
+  find_package(pybind11 CONFIG)
+  if(Python3_Development.Embed_FOUND AND pybind11_FOUND)
+    limbwave_controller(python SOURCES controllers/python/python_controller.cpp)
+    target_link_libraries(ctrl_python PRIVATE pybind11::embed ${CMAKE_DL_LIBS})
+  endif()
+endif()

@@ -46,7 +46,6 @@ install(DIRECTORY include/limbwave DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 # ---- the `limbwave` Python module (pybind11; optional: Debian's pybind11-dev, python3-dev, python3-numpy) ----
 # Built into <build>/python: PYTHONPATH=<build>/python python3 -c 'import limbwave'.
-option(LIMBWAVE_PYTHON "Build the limbwave Python module (needs pybind11, Python 3 development files, NumPy)" ON)
 if(LIMBWAVE_PYTHON)
   # Debian's interpreter first (a pyenv shim ahead in PATH would lack Debian's NumPy).
   if(NOT Python3_EXECUTABLE AND EXISTS /usr/bin/python3)

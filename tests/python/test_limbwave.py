@@ -82,5 +82,53 @@ class Module(unittest.TestCase):
         self.assertTrue(all(g["trials"] == 2 for g in s["groups"]))
 
 
+class PythonController(unittest.TestCase):
+    """The `python` plugin: a Python policy in the same Bullet world, through the same motors."""
+
+    def run_cmd(self, config, scenario=FIG2):
+        with tempfile.TemporaryDirectory() as d:
+            out = os.path.join(d, "r.json")
+            p = subprocess.run([BIN, "run", "--scenario", scenario, "--controller", "python", "--config", json.dumps(config),
+                                "--out", out], capture_output=True, text=True, cwd=SRC)
+            rec = json.load(open(out)) if os.path.exists(out) else None
+        return p, rec
+
+    def test_example_policy_catches_the_falling_ball(self):
+        # The outcome is Bullet's contact of the hand with the ball, as for every controller.
+        p, rec = self.run_cmd({"class": "policies.intercept.Intercept", "path": "benchmarks"})
+        self.assertEqual(p.returncode, 0, p.stderr)
+        self.assertEqual(rec["outcome"], "caught", rec["reason"])
+        self.assertEqual(rec["contact"]["link"], "hand")
+        self.assertEqual(rec["controller"], "python")
+
+    def test_policy_errors_end_the_trial_with_the_message(self):
+        here = os.path.dirname(os.path.abspath(__file__))
+        p, rec = self.run_cmd({"class": "policies_for_tests.Raises", "path": here})
+        self.assertEqual(p.returncode, 0, p.stderr)
+        self.assertEqual(rec["outcome"], "controller-error")
+        self.assertIn("failing on purpose at t = 0.06", rec["reason"])
+        p, rec = self.run_cmd({"class": "policies_for_tests.NotANumber", "path": here})
+        self.assertEqual(rec["outcome"], "controller-error")
+        self.assertIn("the command's q is not finite", rec["reason"])
+        # A class that cannot be imported is bad input: exit 2, nothing run.
+        p, rec = self.run_cmd({"class": "no_such_module.X"})
+        self.assertEqual(p.returncode, 2)
+        self.assertIn("No module named 'no_such_module'", p.stderr)
+        p, rec = self.run_cmd({"path": "benchmarks"})
+        self.assertEqual(p.returncode, 2)
+        self.assertIn('config needs "class"', p.stderr)
+
+    def test_from_the_python_module_too(self):
+        # run_trial forks this (Python) process: the plugin finds the interpreter already running.
+        sc = limbwave.load_scenario(FIG2)
+        cwd = os.getcwd()
+        os.chdir(SRC)
+        try:
+            rec = limbwave.run_trial(sc, "python", config=json.dumps({"class": "policies.intercept.Intercept", "path": "benchmarks"}))
+        finally:
+            os.chdir(cwd)
+        self.assertEqual(rec["outcome"], "caught", rec["reason"])
+
+
 if __name__ == "__main__":
     unittest.main(verbosity=2)
