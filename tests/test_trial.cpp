@@ -380,3 +380,44 @@ TEST(Trial, RunRefusesAmbiguousInputAndSaysWhenNoStepRan) {
   EXPECT_NE(err.out.find("min clearance n/a"), std::string::npos) << err.out;
   EXPECT_EQ(err.out.find("-1.0 mm"), std::string::npos) << err.out;
 }
+
+TEST(Trial, TraceHasARowPerControlTickThatAgreesWithPhysicsAndKinematics) {
+  const LoadResult lr = load_scenario_file(LIMBWAVE_SOURCE_DIR "/assets/scenarios/fig2_falling_ball.yaml");
+  ASSERT_TRUE(lr.ok()) << lr.report();
+  TrialOptions opt;
+  opt.trace = true;
+  const TrialResult r = run_trial(*lr.scenario, "gcm-h2", opt);
+  std::istringstream in(r.trace_csv);
+  std::string header, line;
+  std::getline(in, header);
+  ASSERT_EQ(header.rfind("t,q0,q1,q2,qd0,qd1,qd2,cmd_q0,cmd_q1,cmd_q2,cmd_qd0,cmd_qd1,cmd_qd2,wrist_x,wrist_z,tip_x,tip_z,clearance,ball_x", 0), 0u)
+      << header;
+  const Scenario& s = *lr.scenario;
+  const double dt = 1.0 / s.world.physics_rate, g = s.world.gravity, z0 = s.objects[0].motion.position.y();
+  int rows = 0;
+  double last_t = -1;
+  while (std::getline(in, line)) {
+    std::vector<double> v;
+    std::stringstream ls(line);
+    for (std::string f; std::getline(ls, f, ',');) v.push_back(std::stod(f));
+    ASSERT_EQ(v.size(), 22u) << line;
+    // One row per control tick (100 Hz), in order.
+    EXPECT_NEAR(v[0], rows / s.world.control_rate, 1e-9);
+    last_t = v[0];
+    // The columns are the limb's own kinematics: wrist and tip from the measured joints.
+    const LimbPose p = forward_kinematics(s.limb, JointVec(v[1], v[2], v[3]));
+    EXPECT_NEAR(v[13], p.wrist.x(), 1e-9);
+    EXPECT_NEAR(v[16], p.tip.y(), 1e-9);
+    // The ball falls from rest under Bullet's semi-implicit Euler (v += g dt, then x += v dt):
+    // z after n steps is z0 − g dt² n(n+1)/2 exactly, to the 10 digits the trace prints.
+    const double n = std::round(v[0] / dt);
+    EXPECT_NEAR(v[19], z0 - g * dt * dt * n * (n + 1) / 2, 1e-8) << "t = " << v[0];
+    EXPECT_NEAR(v[21], -g * dt * n, 1e-8);
+    ++rows;
+  }
+  // Until the catch ended the trial: the last tick at or before the contact.
+  EXPECT_GT(rows, 20);
+  EXPECT_LE(last_t, r.contact_time + 1e-9);
+  EXPECT_GT(last_t, r.contact_time - 0.01 - 1e-9);
+  EXPECT_TRUE(run_trial(s, "gcm-h2").trace_csv.empty()) << "no trace unless asked";
+}

@@ -3,6 +3,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <algorithm>
 #include <sstream>
 
 #include "commands.hpp"
@@ -19,6 +20,7 @@ struct RunArgs {
   std::vector<std::string> sets;
   uint64_t seed = 0;
   double timeout = 0;
+  std::string trace;
   bool no_timing = false;
   bool out_given = false;
 };
@@ -66,6 +68,7 @@ int run(const RunArgs& a) {
   opt.video = a.video;
   opt.wall_timeout = a.timeout;
   opt.overrides = a.sets;
+  opt.trace = !a.trace.empty();
   // In a child process, as bench runs its trials: a crashing or hanging plugin ends the trial
   // (controller-error, timeout) instead of this process, and the record is still written.
   const sim::IsolatedTrial t = sim::run_trial_isolated(*lr.scenario, a.controller, opt);
@@ -83,6 +86,15 @@ int run(const RunArgs& a) {
       return 1;
     }
     std::cout << "  result: " << a.out << "\n";
+  }
+  if (!a.trace.empty()) {
+    std::string why;
+    if (!sim::write_file_checked(a.trace, t.trace_csv, why)) {
+      std::cerr << "limbwave run: cannot write the trace to " << a.trace << ": " << why << "\n";
+      return 1;
+    }
+    std::cout << "  trace: " << a.trace << " (" << std::count(t.trace_csv.begin(), t.trace_csv.end(), '\n') - (t.trace_csv.empty() ? 0 : 1)
+              << " control ticks)\n";
   }
   if (!a.video.empty()) std::cout << "  video: " << a.video << " (" << t.video_frames << " frames)\n";
   const std::string outcome = record.value("outcome", "");
@@ -105,6 +117,8 @@ void add_run(CLI::App& app, int& exit_code) {
   sub->add_option("--seed", a->seed, "Seed of the observation noise");
   sub->add_option("--config", a->config, "Controller config, a JSON object (default {})");
   CLI::Option* out = sub->add_option("--out", a->out, "Write the result JSON here (through a temporary file and a rename)");
+  sub->add_option("--trace", a->trace,
+                  "Write a CSV row per control tick here: joints, commands, wrist and tip, clearance, every object's true state");
   sub->add_option("--video", a->video, "Write the workspace over time (.mp4 or .avi)");
   sub->add_option("--timeout", a->timeout,
                   "End the trial as 'timeout' after this many wall seconds, even inside a hung controller step (0 = never)")

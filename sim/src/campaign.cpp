@@ -1678,6 +1678,7 @@ IsolatedTrial run_trial_isolated(const Scenario& s, const std::string& controlle
       const TrialResult r = run_trial(s, controller, opt);
       m["record"] = result_json(r, true);
       m["video_frames"] = r.video_frames;
+      if (opt.trace) m["trace"] = r.trace_csv;
     } catch (const std::exception& e) {
       m = nlohmann::ordered_json();
       m["error"] = e.what();
@@ -1744,6 +1745,7 @@ IsolatedTrial run_trial_isolated(const Scenario& s, const std::string& controlle
       out.started = true;
       out.record = m.at("record");
       out.video_frames = m.value("video_frames", 0);
+      out.trace_csv = m.value("trace", "");
       return out;
     } catch (const std::exception& e) {
       fault.reason = std::string("the trial process sent a garbled result: ") + e.what();

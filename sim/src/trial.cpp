@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <deque>
+#include <iomanip>
+#include <sstream>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include "portable_rng.hpp"
@@ -199,6 +201,12 @@ TrialResult run_trial(const Scenario& s, const std::string& controller, const Tr
   };
 
   FailureTrace trace;
+  std::ostringstream tick_trace;
+  if (opt.trace) {
+    tick_trace << "t,q0,q1,q2,qd0,qd1,qd2,cmd_q0,cmd_q1,cmd_q2,cmd_qd0,cmd_qd1,cmd_qd2,wrist_x,wrist_z,tip_x,tip_z,clearance";
+    for (const Object& o : s.objects) tick_trace << "," << o.name << "_x," << o.name << "_z," << o.name << "_vx," << o.name << "_vz";
+    tick_trace << "\n" << std::setprecision(10);
+  }
   bool done = false;
   auto finish = [&](Outcome o, std::string why) {
     r.outcome = o;
@@ -278,8 +286,19 @@ TrialResult run_trial(const Scenario& s, const std::string& controller, const Tr
       have_cmd = true;
       planned_tip.clear();
       for (int32_t k = 0; k < cmd.n_path && cmd.path; ++k) planned_tip.emplace_back(cmd.path[2 * k], cmd.path[2 * k + 1]);
-      r.min_clearance = std::min(r.min_clearance, clearance(s, forward_kinematics(s.limb, q), now));
-      trace.observe(s, forward_kinematics(s.limb, q), now, cmd);
+      const LimbPose pose = forward_kinematics(s.limb, q);
+      const double clear_now = clearance(s, pose, now);
+      r.min_clearance = std::min(r.min_clearance, clear_now);
+      trace.observe(s, pose, now, cmd);
+      if (opt.trace) {
+        tick_trace << t;
+        for (const JointVec& v : {q, qd, cmd_q, cmd_qd})
+          for (int i = 0; i < 3; ++i) tick_trace << "," << v[i];
+        tick_trace << "," << pose.wrist.x() << "," << pose.wrist.y() << "," << pose.tip.x() << "," << pose.tip.y() << "," << clear_now;
+        for (const ObjectState& o : now)
+          tick_trace << "," << o.position.x() << "," << o.position.y() << "," << o.velocity.x() << "," << o.velocity.y();
+        tick_trace << "\n";
+      }
     }
     if (step % frame_every == 0) write_frame("");
     if (step == total) {
@@ -356,6 +375,7 @@ TrialResult run_trial(const Scenario& s, const std::string& controller, const Tr
   r.rms_tracking_error = track_n ? std::sqrt(track_sq / track_n) : 0.0;
   failure_class(r, trace);
   r.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall0).count();
+  if (opt.trace) r.trace_csv = tick_trace.str();
   return r;
 }
 

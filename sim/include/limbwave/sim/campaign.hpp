@@ -206,6 +206,7 @@ struct IsolatedTrial {
   std::string error;
   nlohmann::ordered_json record;  ///< result_json(…, with timing) of the trial
   int video_frames = 0;
+  std::string trace_csv;  ///< TrialResult::trace_csv (with TrialOptions::trace)
 };
 IsolatedTrial run_trial_isolated(const Scenario& s, const std::string& controller, const TrialOptions& opt);
 

@@ -23,6 +23,9 @@ struct TrialOptions {
   double video_fps = 25;        ///< frames per second of the file
   double video_slowdown = 4;    ///< simulated seconds play this many times slower
   double wall_timeout = 0;      ///< end the trial as `timeout` after this many wall seconds (0 = never)
+  /// Record a per-control-tick trace (TrialResult::trace_csv): joints, commands, wrist and tip,
+  /// clearance and every object's true state.
+  bool trace = false;
   /// The --set overrides the scenario was loaded with: recorded in the result, not applied here.
   std::vector<std::string> overrides;
 };
@@ -55,6 +58,11 @@ struct TrialResult {
   int video_frames = 0;
   std::string scenario, controller, controller_path, config;
   std::vector<std::string> overrides;  ///< TrialOptions::overrides
+  /// With TrialOptions::trace: one CSV row per control tick (header first), SI units and radians:
+  /// t, q0..q2, qd0..qd2 (measured), cmd_q0..cmd_q2, cmd_qd0..cmd_qd2 (what the controller then
+  /// commanded), wrist_x, wrist_z, tip_x, tip_z, clearance (m, to what the limb must not touch),
+  /// then NAME_x, NAME_z, NAME_vx, NAME_vz of every object (true state, not the noisy observation).
+  std::string trace_csv;
   uint64_t seed = 0;
 };
 
