@@ -7,10 +7,11 @@
 // full rate minus the spread a 30-trial sample has. Then the paper's claims as orderings.
 //
 // The full rates (caught of 200) come from the campaign in benchmarks/results/eval-seed1/ (README
-// "Campaigns": `limbwave bench --suite free-fall hidden-ball thrown moving-obstacle two-balls
-// --controllers gcm-h3,gcm-h2,pf-khatib,pf-intercept,pf-dynamic,oracle --trials 200 --seed 1`,
-// 2026-12-13, the 2-core AMD EPYC of this project), via tests/regression_rates.inc. Regenerate
-// both together.
+// "Campaigns": `limbwave bench --suite free-fall hidden-ball thrown moving-obstacle two-balls dodge
+// --controllers gcm-h3,gcm-h3@paper,gcm-h2,pf-khatib,pf-intercept,pf-dynamic,oracle
+// --config 'gcm-h3@paper={"mode": "paper"}' --trials 200 --seed 1`, 2026-12-19, the 2-core AMD EPYC
+// of this project), via tests/regression_rates.inc. Regenerate both together. (The campaign's
+// python@intercept row is left out here: the python plugin is optional.)
 #include <gtest/gtest.h>
 
 #include <cstdlib>
