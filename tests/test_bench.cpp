@@ -410,6 +410,9 @@ TEST(Bench, BadInputIsRefusedWithExitTwo) {
       {"--suite " + suite + " --controllers test-hold --config 'test-hold={\"a\": 1, \"a\": 2}'" + out, "names the key 'a' twice"},
       {"--resume --out " + (temp_dir() / "never_ran").string(), "nothing to resume"},
       {"merge " + (temp_dir() / "never_ran").string() + " --out " + (temp_dir() / "m").string(), "no campaign here"},
+      // A seed past 2^64 - 1 used to become 2^64 - 1 without a word, and -1 wrapped to it.
+      {"--suite " + suite + " --controllers test-hold --seed 99999999999999999999999" + out, "--seed: 99999999999999999999999 is more than 64 bits"},
+      {"--suite " + suite + " --controllers test-hold --seed -1" + out, "a seed is a decimal integer from 0 to 18446744073709551615"},
   };
   for (const auto& c : cases) {
     const BenchRun r = bench(c.args);

@@ -370,6 +370,23 @@ TEST(Trial, RunRecordsOverridesAndComparesWithoutTiming) {
   EXPECT_NE(limbwave_run("--help").out.find("--no-timing"), std::string::npos);
 }
 
+TEST(Trial, RunTakesA64BitSeedAndRefusesAnyOther) {
+  // CLI11 alone saturated 99999999999999999999999 to 2^64 - 1, wrapped -1 to it and read 010 as octal 8,
+  // all with exit 0. The record's seed says what was used (an independent read of the value).
+  for (const std::string bad : {"99999999999999999999999", "18446744073709551616", "-1", "0x10", "1e3", "''"}) {
+    const RunResult r = limbwave_run("--controller test-hold --seed " + bad);
+    EXPECT_EQ(r.status, 2) << bad << ": " << r.out << r.err;
+    EXPECT_NE(r.err.find("--seed: "), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("a seed is a decimal integer from 0 to 18446744073709551615"), std::string::npos) << r.err;
+  }
+  EXPECT_NE(limbwave_run("--controller test-hold --seed 18446744073709551616").err.find("is more than 64 bits"), std::string::npos);
+  const std::string path = scratch("seed.json");
+  ASSERT_EQ(limbwave_run("--controller test-hold --seed 18446744073709551615 --out " + path).status, 0);
+  EXPECT_EQ(read_json(path)["seed"].get<uint64_t>(), 18446744073709551615ull);
+  ASSERT_EQ(limbwave_run("--controller test-hold --seed 010 --out " + path).status, 0);
+  EXPECT_EQ(read_json(path)["seed"].get<uint64_t>(), 10u);  // decimal, as written
+}
+
 TEST(Trial, RunRefusesAmbiguousInputAndSaysWhenNoStepRan) {
   const RunResult dup = limbwave_run("--controller gcm-h2 --config '{\"replan_period\": 0.1, \"replan_period\": 0.2}'");
   EXPECT_EQ(dup.status, 2);

@@ -70,7 +70,9 @@ void add_bench(CLI::App& app, int& exit_code) {
       ->type_name("A,B,...");
   CLI::Option* trials = sub->add_option("--trials", o->trials, "trials per suite (default: each suite's `trials`)");
   CLI::Option* jobs = sub->add_option("--jobs,-j", o->jobs, "trials run at once, one process each (default: the core count)");
-  CLI::Option* seed = sub->add_option("--seed", o->seed, "campaign seed; every draw derives from (suite, seed, trial) (default 0)");
+  CLI::Option* seed = sub->add_option("--seed", o->seed,
+                                      "campaign seed, 0 to 2^64 - 1; every draw derives from (suite, seed, trial) (default 0)")
+                          ->transform(seed_check());
   sub->add_option("--out", o->args.out, "campaign directory (created; re-running into it resumes)")->type_name("DIR");
   CLI::Option* shard = sub->add_option("--shard", o->shard, "run only trial indices i with i % n == k-1")->type_name("k/n");
   sub->add_flag("--resume", o->args.resume,

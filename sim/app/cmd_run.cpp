@@ -102,7 +102,7 @@ void add_run(CLI::App& app, int& exit_code) {
   sub->add_option("--controller", a->controller,
                   "Controller plugin: a name (gcm-h3, gcm-h2, pf-khatib, ...) or a path to a .so")->required();
   sub->add_option("--set", a->sets, "Override a scenario field, key.path=value (repeatable)");
-  sub->add_option("--seed", a->seed, "Seed of the observation noise");
+  sub->add_option("--seed", a->seed, "Seed of the observation noise, a decimal integer from 0 to 2^64 - 1")->transform(seed_check());
   sub->add_option("--config", a->config, "Controller config, a JSON object (default {})");
   CLI::Option* out = sub->add_option("--out", a->out, "Write the result JSON here (through a temporary file and a rename)");
   sub->add_option("--video", a->video, "Write the workspace over time (.mp4 or .avi)");
