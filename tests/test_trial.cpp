@@ -173,6 +173,36 @@ TEST(Trial, VideoIsWrittenAndReadable) {
   std::filesystem::remove(path);
 }
 
+TEST(Trial, AVideoThatCannotBeWrittenSaysWhy) {
+  // Checked before OpenCV opens the file: OpenCV only says that no backend could, and the message
+  // used to blame the extension whatever the cause. Each cause is named.
+  const std::string dir = (std::filesystem::temp_directory_path() / ("limbwave_video_" + std::to_string(::getpid()))).string();
+  std::filesystem::create_directories(dir);
+  const struct {
+    std::string path, says;
+  } cases[] = {
+      {dir + "/no/such/x.mp4", "cannot write video '" + dir + "/no/such/x.mp4': the folder " + dir + "/no/such does not exist"},
+      {dir + "/x.mkv", "cannot write video '" + dir + "/x.mkv': the name must end in .mp4 or .avi (not .mkv)"},
+      {dir + "/x", "the name must end in .mp4 or .avi (it has none)"},
+      {dir, "the name must end in .mp4 or .avi"},
+  };
+  for (const auto& c : cases) {
+    TrialOptions o;
+    o.video = c.path;
+    try {
+      run_trial(drop_at(0.49), "test-hold", o);
+      ADD_FAILURE() << c.path << " was accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(c.says), std::string::npos) << e.what();
+    }
+  }
+  std::filesystem::create_directories(dir + "/folder.mp4");
+  TrialOptions o;
+  o.video = dir + "/folder.mp4";
+  EXPECT_THROW(run_trial(drop_at(0.49), "test-hold", o), std::invalid_argument);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(Trial, RunCommandExitCodes) {
   const std::string bin = std::string(LIMBWAVE_BINARY_DIR) + "/bin/limbwave";
   const std::string sc = std::string(LIMBWAVE_SOURCE_DIR) + "/assets/scenarios/fig2_falling_ball.yaml";
@@ -368,6 +398,17 @@ TEST(Trial, RunRecordsOverridesAndComparesWithoutTiming) {
   EXPECT_EQ(j["overrides"], nlohmann::json::array({"world.duration=0.5"}));
   EXPECT_EQ(j["config"], "{}");
   EXPECT_NE(limbwave_run("--help").out.find("--no-timing"), std::string::npos);
+}
+
+TEST(Trial, RunVideoErrorsAreOneLineWithoutOpenCVNoise) {
+  // OpenCV tried every backend in turn (GStreamer, images) and each logged its failure before ours.
+  for (const std::string& video : {std::string("/no/such/folder/x.mp4"), std::string("/proc/limbwave_x.avi")}) {
+    const RunResult r = limbwave_run("--controller test-hold --video " + video);
+    EXPECT_EQ(r.status, 2) << r.err;
+    EXPECT_NE(r.err.find("limbwave run: cannot write video '" + video + "': "), std::string::npos) << r.err;
+    for (const char* noise : {"GStreamer", "OpenCV(", "[ WARN", "[ERROR"}) EXPECT_EQ(r.err.find(noise), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
 }
 
 TEST(Trial, RunTakesA64BitSeedAndRefusesAnyOther) {

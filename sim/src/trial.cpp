@@ -4,8 +4,16 @@
 #include <chrono>
 #include <cmath>
 #include <deque>
+#include <unistd.h>
+
+#include <cctype>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
+#include <opencv2/videoio/registry.hpp>
 #include <random>
 
 #include "limbwave/extended.hpp"
@@ -140,6 +148,40 @@ void failure_class(TrialResult& r, const FailureTrace& f) {
   r.failure_detail = buf;
 }
 
+// Opens the trial video, or throws std::invalid_argument saying why it cannot be written. The path
+// is checked first (OpenCV only says that no backend could open it, after each backend in turn has
+// logged its own failure); OpenCV's logging is silenced while it opens, and FFmpeg is asked for by
+// name when present, so a failure does not fall through to the GStreamer and image-sequence backends.
+void open_video(cv::VideoWriter& video, const std::string& path, double fps, cv::Size size) {
+  namespace fs = std::filesystem;
+  const auto refuse = [&path](const std::string& why) {
+    throw std::invalid_argument("cannot write video '" + path + "': " + why);
+  };
+  const fs::path p(path);
+  std::string ext = p.extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext != ".mp4" && ext != ".avi")
+    refuse("the name must end in .mp4 or .avi (" + (ext.empty() ? std::string("it has none") : "not " + ext) + ")");
+  const fs::path dir = p.parent_path().empty() ? fs::path(".") : p.parent_path();
+  std::error_code ec;
+  const fs::file_status ds = fs::status(dir, ec);
+  if (!fs::exists(ds)) refuse("the folder " + dir.string() + " does not exist");
+  if (!fs::is_directory(ds)) refuse(dir.string() + " is not a folder");
+  if (fs::is_directory(fs::status(p, ec))) refuse("it is a folder");
+  if (::access(dir.c_str(), W_OK | X_OK) != 0) refuse("the folder " + dir.string() + " is not writable (" + std::strerror(errno) + ")");
+  if (fs::exists(p, ec) && ::access(p.c_str(), W_OK) != 0) refuse(std::string("the file is not writable (") + std::strerror(errno) + ")");
+  const bool avi = ext == ".avi";
+  const int fourcc = avi ? cv::VideoWriter::fourcc('M', 'J', 'P', 'G') : cv::VideoWriter::fourcc('m', 'p', '4', 'v');
+  const auto backends = cv::videoio_registry::getWriterBackends();
+  const bool ffmpeg = std::find(backends.begin(), backends.end(), cv::CAP_FFMPEG) != backends.end();
+  const auto level = cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
+  video.open(path, ffmpeg ? cv::CAP_FFMPEG : cv::CAP_ANY, fourcc, fps, size);
+  cv::utils::logging::setLogLevel(level);
+  if (!video.isOpened())
+    refuse(std::string("OpenCV could not open it for writing (") + (ffmpeg ? "FFmpeg" : "any backend") + ", codec " +
+           (avi ? "MJPG" : "mp4v") + ")");
+}
+
 }  // namespace
 
 TrialResult run_trial(const Scenario& s, const std::string& controller, const TrialOptions& opt) {
@@ -178,13 +220,7 @@ TrialResult run_trial(const Scenario& s, const std::string& controller, const Tr
   std::vector<Vec2> planned_tip;
   std::vector<Vec2> contact_marks;
   const int frame_every = std::max(1, static_cast<int>(std::lround(opt.video_slowdown / opt.video_fps * s.world.physics_rate)));
-  if (!opt.video.empty()) {
-    const bool avi = opt.video.size() > 4 && opt.video.substr(opt.video.size() - 4) == ".avi";
-    const int fourcc = avi ? cv::VideoWriter::fourcc('M', 'J', 'P', 'G') : cv::VideoWriter::fourcc('m', 'p', '4', 'v');
-    const cv::Mat probe = render_workspace(s, {}, world.q(), {}, {}, view, "");
-    video.open(opt.video, fourcc, opt.video_fps, probe.size());
-    if (!video.isOpened()) throw std::invalid_argument("cannot open video file '" + opt.video + "' for writing (use .mp4 or .avi)");
-  }
+  if (!opt.video.empty()) open_video(video, opt.video, opt.video_fps, render_workspace(s, {}, world.q(), {}, {}, view, "").size());
   auto object_states = [&]() {
     std::vector<ObjectState> v(s.objects.size());
     for (size_t i = 0; i < s.objects.size(); ++i) v[i] = world.object(static_cast<int>(i));

@@ -19,7 +19,9 @@ const char* outcome_name(Outcome o);
 struct TrialOptions {
   uint64_t seed = 0;            ///< seeds the observation noise (and nothing else)
   std::string config = "{}";    ///< controller config (JSON object text)
-  std::string video;            ///< write the workspace over time here (.mp4 or .avi); empty = none
+  std::string video;            ///< write the workspace over time here (.mp4 or .avi); empty = none. A path that
+                                ///< cannot be written (its folder missing or read-only, another extension)
+                                ///< makes run_trial throw std::invalid_argument naming the cause
   double video_fps = 25;        ///< frames per second of the file
   double video_slowdown = 4;    ///< simulated seconds play this many times slower
   double wall_timeout = 0;      ///< end the trial as `timeout` after this many wall seconds (0 = never)
