@@ -425,6 +425,9 @@ TEST(ScenarioIo, BadOverridesPointIntoTheOverride) {
       {{"limb.radius=-0.01"}, 1, 13, "limb.radius must be > 0 m"},
       {{"objects.ball.motion.position=[0.5, "}, 1, 30, "YAML syntax error"},
       {{"planner.space=H5"}, 1, 15, "expected one of H2, H3, got 'H5'"},
+      // yaml-cpp put an escape cut off by the end of the text two columns past it (found by fuzz_set).
+      {{"world.duration=\"\\u12\""}, 1, 22, "YAML syntax error: bad character found while scanning hex number"},
+      {{"world.duration=\"\\x4\""}, 1, 21, "YAML syntax error: bad character found while scanning hex number"},
   };
   for (const BadSet& c : cases) {
     const LoadResult r = load_scenario_file(kFig2, c.sets);
@@ -569,6 +572,30 @@ TEST(ScenarioIo, TabsAndEmptyFilesAreNamed) {
     ASSERT_EQ(e.diagnostics.size(), 1u) << e.report();
     EXPECT_EQ(e.diagnostics[0].str(), "case.yaml:1:1: the file is empty (a scenario needs at least an object with role target)");
   }
+}
+
+TEST(ScenarioIo, TextThatIsNotUtf8OrHasControlBytesIsRefusedWhereItIs) {
+  // A Latin-1 'é' used to load (yaml-cpp does not check), and `run` then failed with nlohmann's
+  // "invalid UTF-8 byte" when the scene was written as JSON for the controller (found by fuzz_scenario).
+  const std::string fig2 = slurp(kFig2);
+  const std::string tail = fig2.substr(fig2.find("\nlimb:"));  // after the description line
+  const LoadResult latin1 = load_scenario_text("name: x\ndescription: caf\xe9 au lait" + tail, "case.yaml", {}, kScenarios);
+  ASSERT_EQ(latin1.diagnostics.size(), 1u) << latin1.report();
+  EXPECT_EQ(latin1.diagnostics[0].str().rfind("case.yaml:2:17: the text is not UTF-8 (byte 0xE9 ", 0), 0u) << latin1.report();
+  const LoadResult nul = load_scenario_text(std::string("name: x\0y", 9) + tail, "case.yaml", {}, kScenarios);
+  EXPECT_TRUE(has(nul, 1, "a control character (byte 0x00) is not allowed")) << nul.report();
+  EXPECT_EQ(nul.diagnostics.at(0).col, 8);
+  // Overlong forms and surrogates are not UTF-8 either; valid text in any script is.
+  for (const char* bad : {"\xc0\xaf", "\xed\xa0\x80", "\xf4\x90\x80\x80", "\xe2\x82"})
+    EXPECT_FALSE(load_scenario_text(std::string("name: x\ndescription: ") + bad + tail, "case.yaml", {}, kScenarios).ok()) << bad;
+  const LoadResult utf8 = load_scenario_text("name: x\ndescription: café, 30 m²/s², ∂u/∂t, 🎾" + tail, "case.yaml", {}, kScenarios);
+  EXPECT_TRUE(utf8.ok()) << utf8.report();
+  // In an override, the column counts into the --set text.
+  const LoadResult set = load_scenario_file(kFig2, {"world.duration=0.5", "description=caf\xe9"});
+  ASSERT_EQ(set.diagnostics.size(), 1u) << set.report();
+  EXPECT_EQ(set.diagnostics[0].file, "--set");
+  EXPECT_EQ(set.diagnostics[0].line, 2);
+  EXPECT_EQ(set.diagnostics[0].col, 16);  // the byte 0xE9 is the 16th of "description=caf\xe9"
 }
 
 // ---------------------------------------------------------------- the command

@@ -241,6 +241,7 @@ TEST(Suite, BrokenSuitesAreReportedAtTheirLine) {
       {"zero trials", "suite: x\n" + base + "trials: 0\n", 4, "trials: expected a whole number"},
       {"base and components", "suite: x\n" + base + "components:\n  - {name: a, base: " + kFig2 + "}\n", 3,
        "top-level 'base' and 'vary' are not allowed"},
+      {"Latin-1 text", "suite: x\ndescription: caf\xe9\n" + base, 3, "the text is not UTF-8 (byte 0xE9"},
   };
   int k = 0;
   for (const Case& c : cases) {

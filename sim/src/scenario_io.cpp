@@ -151,8 +151,17 @@ std::string tab_hint(const std::string& text, const YAML::Mark& m) {
   return {};
 }
 
+YAML::Mark on_the_text(const std::string& text, YAML::Mark m) {
+  if (!m.is_null() && m.line >= 0) text::keep_on_text(text, m.line, m.column);
+  return m;
+}
+
 std::optional<Tree> parse_yaml(const std::string& text, const Origin& o, Sink& sink) {
   const Where start{o.file, o.line ? o.line : 1, o.col_offset + 1};
+  if (const auto bad = text::bad_yaml_byte(text)) {
+    sink.error({o.file, o.line ? o.line : bad->line, o.col_offset + bad->col}, bad->why);
+    return std::nullopt;
+  }
   try {
     const YAML::Node root = YAML::Load(text);
     if (!yaml_limits::within_limits(root)) {
@@ -161,7 +170,8 @@ std::optional<Tree> parse_yaml(const std::string& text, const Origin& o, Sink& s
     }
     return convert(root, o, start, sink);
   } catch (const YAML::Exception& e) {
-    sink.error(where(e.mark, o, start), "YAML syntax error: " + e.msg + tab_hint(text, e.mark));
+    const YAML::Mark m = on_the_text(text, e.mark);
+    sink.error(where(m, o, start), "YAML syntax error: " + e.msg + tab_hint(text, m));
     return std::nullopt;
   }
 }

@@ -578,11 +578,21 @@ LoadSuiteResult load_suite_file(const std::string& path, const std::vector<std::
     result.diagnostics.push_back({path, 0, 0, why.rfind("cannot", 0) == 0 ? "cannot read the suite file" : why});
     return result;
   }
+  if (const auto bad = text::bad_yaml_byte(*text)) {
+    result.diagnostics.push_back({path, bad->line, bad->col, bad->why});
+    return result;
+  }
   YAML::Node root;
   try {
     root = YAML::Load(*text);
   } catch (const YAML::Exception& e) {
-    result.diagnostics.push_back({path, e.mark.line + 1, e.mark.column + 1, "YAML syntax error: " + e.msg});
+    int line = 0, col = 0;  // yaml-cpp gives some errors no position: the file's start then
+    if (!e.mark.is_null() && e.mark.line >= 0) {
+      line = e.mark.line;
+      col = e.mark.column;
+      text::keep_on_text(*text, line, col);
+    }
+    result.diagnostics.push_back({path, line + 1, col + 1, "YAML syntax error: " + e.msg});
     return result;
   }
   if (!yaml_limits::within_limits(root)) {

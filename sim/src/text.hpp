@@ -3,11 +3,14 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cstdint>
+#include <cstdio>
 #include <fstream>
 #include <optional>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace limbwave::sim::text {
@@ -51,6 +54,74 @@ inline std::optional<std::string> read_input_file(const std::string& path, std::
     return std::nullopt;
   }
   return text;
+}
+
+/// A byte of YAML text that no YAML stream may hold, and why.
+struct BadByte {
+  size_t offset = 0;  ///< 0-based, in the text
+  int line = 1, col = 1;  ///< 1-based; the column counts bytes, as yaml-cpp's marks do
+  std::string why;
+};
+
+/// The first byte that makes `text` no YAML stream: YAML 1.2 text is UTF-8 (here; yaml-cpp does not
+/// check, and a Latin-1 'é' would reach the scene's JSON, whose writer refuses it long after the
+/// file was called valid), and holds no control characters but tab, LF and CR (c-printable).
+inline std::optional<BadByte> bad_yaml_byte(std::string_view text) {
+  const auto at = [&text](size_t i, std::string why) {
+    BadByte b{i, 1, 1, std::move(why)};
+    for (size_t k = 0; k < i; ++k) {
+      if (text[k] == '\n') {
+        ++b.line;
+        b.col = 1;
+      } else {
+        ++b.col;
+      }
+    }
+    return b;
+  };
+  const auto hex = [](unsigned char c) {
+    char h[8];
+    std::snprintf(h, sizeof h, "0x%02X", c);
+    return std::string(h);
+  };
+  for (size_t i = 0; i < text.size();) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c < 0x80) {
+      if ((c < 0x20 && c != '\t' && c != '\n' && c != '\r') || c == 0x7F)
+        return at(i, "a control character (byte " + hex(c) + ") is not allowed in YAML text");
+      ++i;
+      continue;
+    }
+    // Well-formed UTF-8 (Unicode table 3-7): no overlong forms, surrogates or code points past U+10FFFF.
+    const size_t n = c >= 0xC2 && c <= 0xDF ? 2 : c >= 0xE0 && c <= 0xEF ? 3 : c >= 0xF0 && c <= 0xF4 ? 4 : 0;
+    unsigned char lo = 0x80, hi = 0xBF;
+    if (c == 0xE0) lo = 0xA0;
+    if (c == 0xED) hi = 0x9F;
+    if (c == 0xF0) lo = 0x90;
+    if (c == 0xF4) hi = 0x8F;
+    bool ok = n > 0 && i + n <= text.size();
+    for (size_t k = 1; ok && k < n; ++k) {
+      const auto d = static_cast<unsigned char>(text[i + k]);
+      ok = k == 1 ? d >= lo && d <= hi : d >= 0x80 && d <= 0xBF;
+    }
+    if (!ok)
+      return at(i, "the text is not UTF-8 (byte " + hex(c) +
+                       " starts no UTF-8 character here; save the file as UTF-8, e.g. 'iconv -f latin1 -t utf-8')");
+    i += n;
+  }
+  return std::nullopt;
+}
+
+/// Moves a 0-based (line, column) onto `text`: yaml-cpp may place an error past the end of its line
+/// (an escape cut off by the end of the text is reported two columns beyond it), and FILE:LINE:COL
+/// should point at the text, at most just past a line's end.
+inline void keep_on_text(std::string_view text, int& line, int& col) {
+  size_t b = 0;
+  int l = 0;
+  for (size_t nl; l < line && (nl = text.find('\n', b)) != std::string_view::npos; ++l) b = nl + 1;
+  line = l;
+  const size_t end = std::min(text.find('\n', b), text.size());
+  col = std::clamp(col, 0, static_cast<int>(end - b));
 }
 
 /// The items with `sep` between them.
