@@ -148,6 +148,52 @@ TEST(Campaign, RowsRoundTripAndATruncatedLastLineIsDropped) {
   EXPECT_FALSE(read_trials_csv(p.string(), false).errors.empty());
 }
 
+TEST(Campaign, RowsTheWriterCannotHaveWrittenAreRefused) {
+  // Found by fuzz_csv: an unknown outcome was read and counted as a trial of no outcome (2 outcomes
+  // in 3 trials in summary.json); inf and nan and negative counts were read and silently rewritten.
+  TrialRow r;
+  r.suite = "s";
+  r.controller = "c";
+  r.outcome = "caught";
+  r.plans = 2;
+  std::string good = csv_line(r);
+  good.pop_back();
+  ASSERT_TRUE(parse_csv_line(good));
+  const auto field = [&good](size_t i, const std::string& value) {  // `good` with field i replaced
+    std::vector<std::string> f;
+    std::stringstream in(good);
+    for (std::string x; std::getline(in, x, ',');) f.push_back(x);
+    while (f.size() < kCsvColumns.size()) f.emplace_back();
+    f.at(i) = value;
+    std::string line;
+    for (size_t k = 0; k < f.size(); ++k) line += (k ? "," : "") + f[k];
+    return line;
+  };
+  const struct {
+    size_t column;
+    std::string value, says;
+  } cases[] = {
+      {4, "cuaght", "outcome 'cuaght' is not one of caught, collided, missed, controller-error, physics-error, timeout"},
+      {2, "-1", "trial is negative (-1)"},
+      {8, "-2", "plans is negative (-2)"},
+      {8, "-1", "plans is negative (-1)"},
+      {5, "inf", "finite numbers"},
+      {6, "nan", "finite numbers"},
+  };
+  for (const auto& c : cases) {
+    std::string why;
+    const std::string line = field(c.column, c.value);
+    EXPECT_FALSE(parse_csv_line(line, &why)) << line;
+    EXPECT_NE(why.find(c.says), std::string::npos) << line << ": " << why;
+  }
+  // And a file with such a row is not trusted by resume or merge: the error names its line.
+  const fs::path p = temp_dir() / "unknown_outcome.csv";
+  std::ofstream(p) << csv_header_line() << good << "\n" << field(4, "cuaght") << "\n";
+  const TrialsFile t = read_trials_csv(p.string(), false);
+  ASSERT_EQ(t.errors.size(), 1u);
+  EXPECT_NE(t.errors[0].find(p.string() + ":3: unreadable row: outcome 'cuaght'"), std::string::npos) << t.errors[0];
+}
+
 TEST(Campaign, SummaryCountsOutcomesFeasibilityAndTheOracleGap) {
   std::vector<TrialRow> rows;
   const auto add = [&](const std::string& c, int i, const std::string& o, const std::string& failure = "") {

@@ -65,12 +65,14 @@ std::string fixed(double x, int digits) {
   return buf;
 }
 
+// A number field: empty (not measured) or a finite number; the writer never writes inf or nan
+// (shortest() leaves them empty), so such text is not a row of ours.
 double parse_num(const std::string& s, bool& ok) {
   if (s.empty()) return std::nan("");
   double v = 0;
   const char* b = s.data();
   const auto [end, ec] = std::from_chars(b, b + s.size(), v);
-  ok = ok && ec == std::errc() && end == b + s.size();
+  ok = ok && ec == std::errc() && end == b + s.size() && std::isfinite(v);
   return v;
 }
 
@@ -291,7 +293,23 @@ std::optional<TrialRow> parse_csv_line(const std::string& line, std::string* why
   r.overrides = v[15];
   r.failure = v[16];
   if (!ok || r.suite.empty() || r.controller.empty() || r.outcome.empty()) {
-    if (why) *why = "a field does not parse (trial, seed and the numbers must be numbers)";
+    if (why) *why = "a field does not parse (trial, seed and the numbers must be finite numbers; suite, controller and outcome must not be empty)";
+    return std::nullopt;
+  }
+  // What the summaries count: an outcome they do not know would count as a trial of no outcome,
+  // a negative index or plan count is no trial's.
+  std::string outcomes;
+  bool known = false;
+  for (Outcome o : {Outcome::caught, Outcome::collided, Outcome::missed, Outcome::controller_error, Outcome::physics_error,
+                    Outcome::timeout}) {
+    known = known || r.outcome == outcome_name(o);
+    outcomes += std::string(outcomes.empty() ? "" : ", ") + outcome_name(o);
+  }
+  const char* bad = !known ? "outcome" : r.trial < 0 ? "trial" : !v[8].empty() && r.plans < 0 ? "plans" : nullptr;
+  if (bad) {
+    if (why)
+      *why = !known ? "outcome '" + r.outcome + "' is not one of " + outcomes
+                    : std::string(bad) + " is negative (" + (r.trial < 0 ? v[2] : v[8]) + ")";
     return std::nullopt;
   }
   return r;
@@ -986,6 +1004,8 @@ bool write_sorted_csv(const fs::path& path, std::vector<TrialRow> rows) {
   return write_atomic(path, text);
 }
 
+}  // namespace
+
 std::optional<std::string> normalise_config(const std::string& text, std::string& why) {
   try {
     const nlohmann::json j = nlohmann::json::parse(text);
@@ -1003,8 +1023,6 @@ std::optional<std::string> normalise_config(const std::string& text, std::string
     return std::nullopt;
   }
 }
-
-}  // namespace
 
 int run_campaign(const CampaignArgs& a, std::ostream& out, std::ostream& err) {
   const char* me = "limbwave bench: ";

@@ -182,6 +182,11 @@ int merge_campaigns(const std::vector<std::string>& dirs, const std::string& out
 /// a parser keeps the last silently, so `{"h": 1, "h": 2}` would look like a config that took 1.
 std::string duplicate_json_key(const std::string& text);
 
+/// A controller config as a campaign records it: the JSON text re-emitted compactly (keys sorted),
+/// or nullopt with `why` ("must be a JSON object, ...", "names the key 'h' twice ...", "is not valid
+/// JSON: ...") completing "the config of 'gcm-h2' ...".
+std::optional<std::string> normalise_config(const std::string& text, std::string& why);
+
 /// One trial as `limbwave run` runs it: run_trial() in a child process, as bench runs each trial,
 /// so that a controller that crashes the process ends the trial as `controller-error` (the signal
 /// named) and one that hangs inside a step is killed shortly after `opt.wall_timeout` (when > 0)
