@@ -148,6 +148,18 @@ TEST(Campaign, RowsRoundTripAndATruncatedLastLineIsDropped) {
   EXPECT_FALSE(read_trials_csv(p.string(), false).errors.empty());
 }
 
+TEST(Campaign, SummaryOfRowsWithBytesThatAreNotUtf8IsStillWritten) {
+  // Found by fuzz_csv: a controller name read from a damaged trials.csv made summary_json's dump
+  // throw (type_error 316) in resume and merge. The bad byte becomes U+FFFD (EF BF BD).
+  TrialRow r;
+  r.suite = "s";
+  r.controller = "gcm\x80";
+  r.outcome = "caught";
+  const std::string text = json_text(summary_json(summarize({r}), summarize_suites({r}), 1));
+  EXPECT_NE(text.find("\"controller\": \"gcm\xef\xbf\xbd\""), std::string::npos) << text;
+  EXPECT_EQ(text.back(), '\n');
+}
+
 TEST(Campaign, RowsTheWriterCannotHaveWrittenAreRefused) {
   // Found by fuzz_csv: an unknown outcome was read and counted as a trial of no outcome (2 outcomes
   // in 3 trials in summary.json); inf and nan and negative counts were read and silently rewritten.
@@ -459,6 +471,8 @@ TEST(Bench, BadInputIsRefusedWithExitTwo) {
       // A seed past 2^64 - 1 used to become 2^64 - 1 without a word, and -1 wrapped to it.
       {"--suite " + suite + " --controllers test-hold --seed 99999999999999999999999" + out, "--seed: 99999999999999999999999 is more than 64 bits"},
       {"--suite " + suite + " --controllers test-hold --seed -1" + out, "a seed is a decimal integer from 0 to 18446744073709551615"},
+      // Such a label used to run every trial, then fail writing summary.json with nlohmann's type_error 316.
+      {"--suite " + suite + " --controllers 'test-hold@caf\xe9'" + out, "the text is not UTF-8 (byte 0xE9 starts no UTF-8 character here) at byte 14"},
   };
   for (const auto& c : cases) {
     const BenchRun r = bench(c.args);

@@ -583,7 +583,7 @@ TEST(ScenarioIo, TextThatIsNotUtf8OrHasControlBytesIsRefusedWhereItIs) {
   ASSERT_EQ(latin1.diagnostics.size(), 1u) << latin1.report();
   EXPECT_EQ(latin1.diagnostics[0].str().rfind("case.yaml:2:17: the text is not UTF-8 (byte 0xE9 ", 0), 0u) << latin1.report();
   const LoadResult nul = load_scenario_text(std::string("name: x\0y", 9) + tail, "case.yaml", {}, kScenarios);
-  EXPECT_TRUE(has(nul, 1, "a control character (byte 0x00) is not allowed")) << nul.report();
+  EXPECT_TRUE(has(nul, 1, "a control character (byte 0x00) (YAML text holds no control characters but tab, LF and CR)")) << nul.report();
   EXPECT_EQ(nul.diagnostics.at(0).col, 8);
   // Overlong forms and surrogates are not UTF-8 either; valid text in any script is.
   for (const char* bad : {"\xc0\xaf", "\xed\xa0\x80", "\xf4\x90\x80\x80", "\xe2\x82"})

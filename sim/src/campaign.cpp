@@ -463,6 +463,10 @@ std::vector<SuiteSummary> summarize_suites(const std::vector<TrialRow>& rows) {
   return out;
 }
 
+std::string json_text(const nlohmann::ordered_json& j, int indent) {
+  return j.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+}
+
 nlohmann::ordered_json summary_json(const std::vector<GroupSummary>& groups, const std::vector<SuiteSummary>& suites,
                                     uint64_t seed) {
   nlohmann::ordered_json j;
@@ -978,7 +982,7 @@ bool write_summary(const fs::path& dir, const std::vector<TrialRow>& rows, uint6
                    std::ostream& err) {
   const auto groups = summarize(rows);
   const auto suites = summarize_suites(rows);
-  bool ok = write_atomic(dir / "summary.json", summary_json(groups, suites, seed).dump(2) + "\n");
+  bool ok = write_atomic(dir / "summary.json", json_text(summary_json(groups, suites, seed), 2));
   const std::string md = summary_markdown(groups, suites, seed);
   ok = write_atomic(dir / "summary.md", md) && ok;
   ok = write_catch_rate_chart(groups, (dir / "catch_rates.png").string()) && ok;
@@ -1093,6 +1097,11 @@ int run_campaign(const CampaignArgs& a, std::ostream& out, std::ostream& err) {
 
   std::vector<ControllerSpec> ctrls;
   for (const std::string& l : labels) {
+    if (const auto bad = text::bad_text_byte(l)) {
+      err << me << "bad controller '" << l << "': " << bad->why << " at byte " << bad->offset + 1
+          << " (a label names rows, campaign.json and the summaries, which are UTF-8 text)\n";
+      return 2;
+    }
     if (l.empty() || l.find_first_of(", \t\"=") != std::string::npos || plugin_of(l).empty()) {
       err << me << "bad controller '" << l << "' (a plugin name or path, optionally with @tag: gcm-h2, test-faulty@crash)\n";
       return 2;
@@ -1254,7 +1263,7 @@ int run_campaign(const CampaignArgs& a, std::ostream& out, std::ostream& err) {
     }
     now = merged(*old, now);
   }
-  if (!write_atomic(dir / "campaign.json", manifest_json(now).dump(2) + "\n")) {
+  if (!write_atomic(dir / "campaign.json", json_text(manifest_json(now), 2))) {
     err << me << "cannot write " << (dir / "campaign.json").string() << "\n";
     return 1;
   }
@@ -1538,7 +1547,7 @@ int merge_campaigns(const std::vector<std::string>& dirs, const std::string& out
     return 2;
   }
   const fs::path o = out_dir;
-  if (!write_atomic(o / "campaign.json", manifest_json(*all).dump(2) + "\n") || !write_sorted_csv(o / "trials.csv", v)) {
+  if (!write_atomic(o / "campaign.json", json_text(manifest_json(*all), 2)) || !write_sorted_csv(o / "trials.csv", v)) {
     err << me << "cannot write into " << out_dir << "\n";
     return 1;
   }

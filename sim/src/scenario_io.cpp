@@ -158,8 +158,8 @@ YAML::Mark on_the_text(const std::string& text, YAML::Mark m) {
 
 std::optional<Tree> parse_yaml(const std::string& text, const Origin& o, Sink& sink) {
   const Where start{o.file, o.line ? o.line : 1, o.col_offset + 1};
-  if (const auto bad = text::bad_yaml_byte(text)) {
-    sink.error({o.file, o.line ? o.line : bad->line, o.col_offset + bad->col}, bad->why);
+  if (const auto bad = text::bad_text_byte(text)) {
+    sink.error({o.file, o.line ? o.line : bad->line, o.col_offset + bad->col}, bad->why + text::file_hint(*bad));
     return std::nullopt;
   }
   try {

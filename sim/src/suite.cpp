@@ -578,8 +578,8 @@ LoadSuiteResult load_suite_file(const std::string& path, const std::vector<std::
     result.diagnostics.push_back({path, 0, 0, why.rfind("cannot", 0) == 0 ? "cannot read the suite file" : why});
     return result;
   }
-  if (const auto bad = text::bad_yaml_byte(*text)) {
-    result.diagnostics.push_back({path, bad->line, bad->col, bad->why});
+  if (const auto bad = text::bad_text_byte(*text)) {
+    result.diagnostics.push_back({path, bad->line, bad->col, bad->why + text::file_hint(*bad)});
     return result;
   }
   YAML::Node root;

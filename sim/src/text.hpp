@@ -56,19 +56,27 @@ inline std::optional<std::string> read_input_file(const std::string& path, std::
   return text;
 }
 
-/// A byte of YAML text that no YAML stream may hold, and why.
+/// A byte that no YAML stream (nor a name written into JSON) may hold, and why.
 struct BadByte {
-  size_t offset = 0;  ///< 0-based, in the text
+  size_t offset = 0;      ///< 0-based, in the text
   int line = 1, col = 1;  ///< 1-based; the column counts bytes, as yaml-cpp's marks do
-  std::string why;
+  bool encoding = false;  ///< not UTF-8 (else a control character)
+  std::string why;        ///< e.g. "byte 0xE9 is not UTF-8"
 };
+
+/// The hint for a file with a BadByte: how to fix it.
+inline std::string file_hint(const BadByte& b) {
+  return b.encoding ? " (YAML files are UTF-8: save it as UTF-8, e.g. iconv -f latin1 -t utf-8)"
+                    : " (YAML text holds no control characters but tab, LF and CR)";
+}
 
 /// The first byte that makes `text` no YAML stream: YAML 1.2 text is UTF-8 (here; yaml-cpp does not
 /// check, and a Latin-1 'é' would reach the scene's JSON, whose writer refuses it long after the
-/// file was called valid), and holds no control characters but tab, LF and CR (c-printable).
-inline std::optional<BadByte> bad_yaml_byte(std::string_view text) {
-  const auto at = [&text](size_t i, std::string why) {
-    BadByte b{i, 1, 1, std::move(why)};
+/// file was called valid), and holds no control characters but tab, LF and CR (c-printable). The
+/// same test keeps names that end up in JSON (controller labels) writable.
+inline std::optional<BadByte> bad_text_byte(std::string_view text) {
+  const auto at = [&text](size_t i, bool encoding, std::string why) {
+    BadByte b{i, 1, 1, encoding, std::move(why)};
     for (size_t k = 0; k < i; ++k) {
       if (text[k] == '\n') {
         ++b.line;
@@ -88,7 +96,7 @@ inline std::optional<BadByte> bad_yaml_byte(std::string_view text) {
     const auto c = static_cast<unsigned char>(text[i]);
     if (c < 0x80) {
       if ((c < 0x20 && c != '\t' && c != '\n' && c != '\r') || c == 0x7F)
-        return at(i, "a control character (byte " + hex(c) + ") is not allowed in YAML text");
+        return at(i, false, "a control character (byte " + hex(c) + ")");
       ++i;
       continue;
     }
@@ -105,8 +113,7 @@ inline std::optional<BadByte> bad_yaml_byte(std::string_view text) {
       ok = k == 1 ? d >= lo && d <= hi : d >= 0x80 && d <= 0xBF;
     }
     if (!ok)
-      return at(i, "the text is not UTF-8 (byte " + hex(c) +
-                       " starts no UTF-8 character here; save the file as UTF-8, e.g. 'iconv -f latin1 -t utf-8')");
+      return at(i, true, "the text is not UTF-8 (byte " + hex(c) + " starts no UTF-8 character here)");
     i += n;
   }
   return std::nullopt;

@@ -143,6 +143,10 @@ nlohmann::ordered_json summary_json(const std::vector<GroupSummary>& groups, con
                                     uint64_t seed);
 std::string summary_markdown(const std::vector<GroupSummary>& groups, const std::vector<SuiteSummary>& suites,
                              uint64_t seed);
+/// JSON text (ending in '\n') of a summary or a campaign.json: text that is not UTF-8 (a path or a
+/// label taken as bytes, a row read from a damaged trials.csv) is written with U+FFFD in place of its
+/// bad bytes, not thrown as nlohmann's type_error 316 after the campaign has run.
+std::string json_text(const nlohmann::ordered_json& j, int indent = 2);
 /// Writes the catch-rate bar chart; false if OpenCV cannot write the file.
 bool write_catch_rate_chart(const std::vector<GroupSummary>& groups, const std::string& path);
 
