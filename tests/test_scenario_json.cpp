@@ -257,4 +257,12 @@ TEST(ScenarioJson, BadInputNamesTheJsonPath) {
   EXPECT_NE(message(R"({"initial": [1, 2]})").find("/initial: expected an array of 3 numbers"), std::string::npos);
   EXPECT_NE(message(R"([1])").find("at /: expected an object"), std::string::npos);
   EXPECT_NE(message("{").find("scenario JSON"), std::string::npos);
+  // Found by fuzz_config: a number too big for a double escaped as nlohmann's out_of_range (not the
+  // documented runtime_error, so "no error" here: the lambda lets it through).
+  EXPECT_NE(message(R"({"world": {"duration": 1e400}})").find("scenario JSON: [json.exception.out_of_range.406] number overflow"),
+            std::string::npos);
+  // An integer past 2^63 read as int64 wrapped: 2^64 - 1 became r = -1 without a word.
+  EXPECT_NE(message(R"({"planner": {"r": 18446744073709551615}})").find("/planner/r: integer out of range"), std::string::npos);
+  EXPECT_NE(message(R"({"planner": {"r": 2147483648}})").find("/planner/r: integer out of range"), std::string::npos);
+  EXPECT_EQ(scenario_from_json_text(R"({"planner": {"r": 2147483647}})").planner.r, 2147483647);
 }

@@ -246,8 +246,10 @@ struct Reader {
       x = get_double(j, path);
     } else if constexpr (std::is_same_v<T, int>) {
       if (!j.is_number_integer()) fail(path, "expected an integer, " + got(j));
-      const auto v = j.get<std::int64_t>();
-      if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max()) fail(path, "integer out of range");
+      // An unsigned one past 2^63 would wrap when read as int64 (2^64 - 1 to -1): compare it unsigned.
+      const bool big = j.is_number_unsigned() && j.get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<int>::max());
+      const auto v = big ? std::int64_t{0} : j.get<std::int64_t>();
+      if (big || v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max()) fail(path, "integer out of range");
       x = static_cast<int>(v);
     } else if constexpr (std::is_same_v<T, bool>) {
       if (!j.is_boolean()) fail(path, "expected true or false, " + got(j));
@@ -308,7 +310,7 @@ Scenario scenario_from_json_text(const std::string& text) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a number past a double's range
     throw std::runtime_error(std::string("scenario JSON: ") + e.what());
   }
   return scenario_from_json(j);
