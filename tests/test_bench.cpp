@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cfloat>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -136,6 +137,17 @@ TEST(Campaign, RowsRoundTripAndATruncatedLastLineIsDropped) {
   EXPECT_EQ(back->reason, "a \"quoted\", comma'd multi-line reason");
   EXPECT_EQ(back->overrides, r.overrides);
   EXPECT_EQ(csv_line(*back), line);
+  // The timing columns are written with fixed decimals; a huge value kept all its digits only
+  // after fuzz_csv found 1e63 cut to 63 digits (a thousandth of it). %.3f of a double is its exact
+  // decimal expansion, so it reads back to the same double.
+  TrialRow huge = r;
+  huge.plan_ms_max = 1e70;
+  huge.wall_ms = -DBL_MAX;
+  const std::string hl = csv_line(huge);
+  const auto hb = parse_csv_line(hl.substr(0, hl.size() - 1));
+  ASSERT_TRUE(hb) << hl;
+  EXPECT_EQ(hb->plan_ms_max, 1e70);
+  EXPECT_EQ(hb->wall_ms, -DBL_MAX);
 
   const fs::path p = temp_dir() / "partial.csv";
   std::ofstream(p) << csv_header_line() << line << line.substr(0, 20);

@@ -58,9 +58,11 @@ std::string shortest(double x) {
   return std::string(buf, r.ptr);
 }
 
+// x with `digits` decimals. The buffer holds any double (up to 309 integer digits): a 64-byte one
+// cut 1e63 ms to its first 63 digits, a value a thousand times smaller (found by fuzz_csv).
 std::string fixed(double x, int digits) {
   if (!std::isfinite(x)) return "";
-  char buf[64];
+  char buf[400];
   std::snprintf(buf, sizeof buf, "%.*f", digits, x);
   return buf;
 }
