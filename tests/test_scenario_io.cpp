@@ -562,6 +562,53 @@ TEST(ScenarioIo, ObjectsOverlappingAtTheStartAreRefusedNamingBoth) {
   EXPECT_TRUE(walls.ok()) << walls.report();
 }
 
+TEST(ScenarioIo, ManyFaultyObjectsGiveEveryDiagnosticOnceInFileOrder) {
+  // Correctness of the near-linear validation (its time: benchmarks/validate_scaling.sh). N dynamic
+  // balls piled at one point inside fig2's upper arm (shoulder (0, 0) to elbow (0.15, -0.26)): each
+  // is inside the limb (N diagnostics) and each but the first inside an earlier one, o1 being the
+  // first (N - 1 more, not one per pair: N²/2 of them took 13 s for N = 2000). Then N balls whose
+  // radius does not decode: one diagnostic each, at its own line.
+  constexpr int kN = 300;
+  std::string piled = "name: x\nlimb: {include: ../limbs/default.yaml}\nobjects:\n"
+                      "  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}\n";
+  std::string undecodable = piled;
+  for (int i = 1; i <= kN; ++i) {
+    piled += "  - {name: o" + std::to_string(i) + ", role: obstacle, shape: {type: sphere, radius: 0.01}, "
+             "motion: {type: dynamic, position: [0.075, -0.13]}}\n";
+    undecodable += "  - {name: o" + std::to_string(i) + ", role: obstacle, shape: {type: sphere, radius: big}, "
+                   "motion: {type: dynamic, position: [" + std::to_string(i) + ", 0.5]}}\n";
+  }
+  const LoadResult r = load_scenario_text(piled, "case.yaml", {}, kScenarios);
+  ASSERT_EQ(r.diagnostics.size(), 2u * kN - 1) << r.report().substr(0, 2000);
+  for (int i = 1; i <= kN; ++i) {
+    const std::string o = "objects.o" + std::to_string(i);
+    const size_t first = i == 1 ? 0 : 2 * i - 3;  // o1 has one diagnostic, every later one two
+    SCOPED_TRACE(o);
+    EXPECT_EQ(r.diagnostics[first].line, 4 + i);
+    EXPECT_EQ(r.diagnostics[first].message.rfind(o + " starts inside the limb", 0), 0u) << r.diagnostics[first].message;
+    if (i > 1) {
+      EXPECT_EQ(r.diagnostics[first + 1].line, 4 + i);
+      EXPECT_EQ(r.diagnostics[first + 1].message.rfind(o + " starts inside objects.o1 (overlap 20 mm)", 0), 0u)
+          << r.diagnostics[first + 1].message;
+    }
+  }
+  const LoadResult u = load_scenario_text(undecodable, "case.yaml", {}, kScenarios);
+  ASSERT_EQ(u.diagnostics.size(), static_cast<size_t>(kN)) << u.report().substr(0, 2000);
+  for (int i = 1; i <= kN; ++i) {
+    EXPECT_EQ(u.diagnostics[i - 1].line, 4 + i);
+    EXPECT_NE(u.diagnostics[i - 1].message.find("objects.o" + std::to_string(i) + ".shape.radius: expected a number"),
+              std::string::npos) << u.diagnostics[i - 1].message;
+  }
+  // A ball inside two boxes is one mistake, said once.
+  const LoadResult two = load_scenario_text(R"(objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [1.5, 0.5]}}
+  - {name: w1, role: obstacle, shape: {type: box, size: [0.1, 0.1]}, motion: {type: static, position: [1.5, 0.5]}}
+  - {name: w2, role: obstacle, shape: {type: box, size: [0.1, 0.1]}, motion: {type: static, position: [1.52, 0.5]}}
+)", "case.yaml");
+  ASSERT_EQ(two.diagnostics.size(), 1u) << two.report();
+  EXPECT_EQ(two.diagnostics[0].message.rfind("objects.ball starts inside objects.w", 0), 0u) << two.report();
+}
+
 TEST(ScenarioIo, TabsAndEmptyFilesAreNamed) {
   const LoadResult tab = load_scenario_text("world:\n\tduration: 1\n", "case.yaml");
   EXPECT_FALSE(tab.ok());

@@ -11,6 +11,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -20,6 +21,7 @@
 #include <set>
 #include <sstream>
 #include <tuple>
+#include <unordered_map>
 
 #include "limbwave/geometry2d.hpp"
 #include "limbwave/motion.hpp"
@@ -832,12 +834,16 @@ class Checker {
     return fallback_;
   }
   // Whether nothing at, above or under `path` failed to decode (checks on it would only echo that).
+  // Looked up in the sorted set (a few searches), not by a walk over it: a file with thousands of
+  // undecodable objects asks this for each of them.
   bool decoded(const std::string& path) const {
     if (!d_) return true;
-    const auto under = [](const std::string& a, const std::string& b) { return a.rfind(b + ".", 0) == 0; };
-    for (const std::string& f : d_->failed)
-      if (f == path || under(f, path) || under(path, f)) return false;
-    return true;
+    const std::set<std::string>& f = d_->failed;
+    for (size_t dot = path.find('.'); dot != std::string::npos; dot = path.find('.', dot + 1))
+      if (f.count(path.substr(0, dot))) return false;  // above it
+    if (f.count(path)) return false;
+    const auto below = f.lower_bound(path + ".");
+    return below == f.end() || below->rfind(path + ".", 0) != 0;
   }
   void expect(bool ok, const std::vector<std::string>& paths, const std::string& msg) {
     if (!ok) sink_.refuse(at(paths), msg);
@@ -1043,29 +1049,113 @@ struct Placed {
   PlacedShape shape;
 };
 
-// Objects that start inside each other: Bullet would throw them apart in the first steps (a ball
-// inside a bar falls through it), which no scene means. Only pairs with a dynamic body matter (static
-// and kinematic bodies are never pushed). Sweeps along x so that many objects stay cheap.
-void check_overlaps(const Scenario& s, std::vector<Placed> placed, Checker& c) {
-  std::sort(placed.begin(), placed.end(), [](const Placed& a, const Placed& b) { return a.shape.box.lo.x() < b.shape.box.lo.x(); });
-  const auto label = [&s](size_t i) { return "objects." + s.objects[i].name; };
-  for (size_t i = 0; i < placed.size(); ++i)
-    for (size_t j = i + 1; j < placed.size() && placed[j].shape.box.lo.x() <= placed[i].shape.box.hi.x(); ++j) {
-      const PlacedShape &a = placed[i].shape, &b = placed[j].shape;
-      if (b.box.lo.y() > a.box.hi.y() || a.box.lo.y() > b.box.hi.y()) continue;
-      // Named first (and pointed at) is the body that would be thrown: the dynamic one, the later if both are.
-      size_t mover = std::max(placed[i].index, placed[j].index), other = std::min(placed[i].index, placed[j].index);
-      if (s.objects[mover].motion.type != MotionType::dynamic) std::swap(mover, other);
-      if (s.objects[mover].motion.type != MotionType::dynamic) continue;
-      const double gap = shape_gap(a, b);
-      const bool polygons = a.type != ShapeType::sphere && a.type != ShapeType::capsule && b.type != ShapeType::sphere &&
-                            b.type != ShapeType::capsule;
-      if (polygons ? gap > 0 : gap >= -1e-9) continue;
-      c.expect(false, start_paths("objects." + std::to_string(mover)),
-               label(mover) + " starts inside " + label(other) +
-                   (polygons ? "" : " (overlap " + fmt(-gap * 1000) + " mm)") +
-                   ": the physics would throw them apart at the first step; move one of them");
+// Candidates of the overlap test: a uniform grid over the objects' boxes, its cells as wide as the
+// median object (and at least 2^-20 of the scene's extent, so that a cell index fits in 21 bits);
+// an object that would cover more than kMaxCells cells is on a list every query visits instead.
+class OverlapGrid {
+ public:
+  explicit OverlapGrid(const std::vector<Placed>& placed) : p_(placed), seen_(placed.size(), kNone) {
+    if (p_.empty()) return;
+    std::vector<double> extent;
+    Vec2 lo = p_[0].shape.box.lo, hi = p_[0].shape.box.hi;
+    for (const Placed& q : p_) {
+      extent.push_back((q.shape.box.hi - q.shape.box.lo).maxCoeff());
+      lo = lo.cwiseMin(q.shape.box.lo);
+      hi = hi.cwiseMax(q.shape.box.hi);
     }
+    std::nth_element(extent.begin(), extent.begin() + static_cast<std::ptrdiff_t>(extent.size() / 2), extent.end());
+    origin_ = lo;
+    cell_ = std::max({extent[extent.size() / 2], (hi - lo).maxCoeff() / kAxisCells, 1e-12});
+    for (size_t k = 0; k < p_.size(); ++k) {
+      const auto [x0, y0, x1, y1] = range(k);
+      if ((x1 - x0 + 1.0) * (y1 - y0 + 1.0) > kMaxCells) {
+        big_.push_back(k);
+        continue;
+      }
+      for (uint64_t x = x0; x <= x1; ++x)
+        for (uint64_t y = y0; y <= y1; ++y) cells_[x << 32 | y].push_back(k);
+    }
+  }
+
+  // Calls f(j) once for every other object j whose box may meet object k's, until f returns true;
+  // returns whether it did.
+  template <class F>
+  bool any(size_t k, F&& f) {
+    seen_[k] = k;
+    const auto visit = [&](size_t j) {
+      if (seen_[j] == k) return false;
+      seen_[j] = k;
+      return f(j);
+    };
+    for (size_t j : big_)
+      if (visit(j)) return true;
+    const auto [x0, y0, x1, y1] = range(k);
+    if ((x1 - x0 + 1.0) * (y1 - y0 + 1.0) > kMaxCells) {  // a big one itself: every object
+      for (size_t j = 0; j < p_.size(); ++j)
+        if (visit(j)) return true;
+      return false;
+    }
+    for (uint64_t x = x0; x <= x1; ++x)
+      for (uint64_t y = y0; y <= y1; ++y)
+        if (const auto it = cells_.find(x << 32 | y); it != cells_.end())
+          for (size_t j : it->second)
+            if (visit(j)) return true;
+    return false;
+  }
+
+ private:
+  static constexpr double kAxisCells = 1 << 20, kMaxCells = 64;
+  static constexpr size_t kNone = std::numeric_limits<size_t>::max();
+  // The cell index of a coordinate (NaN and overflow land on the edge cells: still correct, only slower).
+  uint64_t index(double v, double o) const {
+    const double u = std::floor((v - o) / cell_);
+    return static_cast<uint64_t>(u >= 0 ? std::min(u, kAxisCells) : 0.0);
+  }
+  std::array<uint64_t, 4> range(size_t k) const {
+    const Aabb2& b = p_[k].shape.box;
+    return {index(b.lo.x(), origin_.x()), index(b.lo.y(), origin_.y()), index(b.hi.x(), origin_.x()),
+            index(b.hi.y(), origin_.y())};
+  }
+  const std::vector<Placed>& p_;
+  std::vector<size_t> seen_;  // per object: the last query that visited it
+  Vec2 origin_{0, 0};
+  double cell_ = 1;
+  std::unordered_map<uint64_t, std::vector<size_t>> cells_;
+  std::vector<size_t> big_;
+};
+
+// Objects that start inside each other: Bullet would throw them apart in the first steps (a ball
+// inside a bar falls through it), which no scene means. Only a dynamic body is thrown (static and
+// kinematic bodies are never pushed), so each dynamic body that starts inside another object gets
+// one diagnostic, naming one object it is inside: a static or kinematic one, or an earlier dynamic
+// one (of two dynamic bodies the later is named first, and pointed at). The search for a body
+// stops at its first overlap, so bodies piled up at one point cost one short search each instead of
+// a test and a diagnostic for each of the N²/2 pairs (2 000 of them took 13 s to validate).
+void check_overlaps(const Scenario& s, const std::vector<Placed>& placed, Checker& c) {
+  OverlapGrid grid(placed);
+  const auto label = [&s](size_t i) { return "objects." + s.objects[i].name; };
+  const auto dynamic = [&s](size_t i) { return s.objects[i].motion.type == MotionType::dynamic; };
+  for (size_t k = 0; k < placed.size(); ++k) {
+    const size_t mover = placed[k].index;
+    if (!dynamic(mover)) continue;
+    const PlacedShape& a = placed[k].shape;
+    grid.any(k, [&](size_t j) {
+      const size_t other = placed[j].index;
+      if (dynamic(other) && other > mover) return false;  // that pair is the other's to report
+      const PlacedShape& b = placed[j].shape;
+      if (b.box.lo.x() > a.box.hi.x() || a.box.lo.x() > b.box.hi.x() || b.box.lo.y() > a.box.hi.y() ||
+          a.box.lo.y() > b.box.hi.y())
+        return false;
+      const double gap = shape_gap(a, b);
+      const auto round = [](const PlacedShape& p) { return p.type == ShapeType::sphere || p.type == ShapeType::capsule; };
+      const bool polygons = !round(a) && !round(b);
+      if (polygons ? gap > 0 : gap >= -1e-9) return false;
+      c.expect(false, start_paths("objects." + std::to_string(mover)),
+               label(mover) + " starts inside " + label(other) + (polygons ? "" : " (overlap " + fmt(-gap * 1000) + " mm)") +
+                   ": the physics would throw them apart at the first step; move one of them");
+      return true;
+    });
+  }
 }
 
 void check_objects(const Scenario& s, bool limb_ok, Checker& c) {
@@ -1116,7 +1206,7 @@ void check_objects(const Scenario& s, bool limb_ok, Checker& c) {
              label + " starts inside the limb: at the initial pose it touches the " + join(touching, " and ") +
                  " (penetration " + fmt(-clearance * 1000) + " mm, capsule radius " + fmt(s.limb.radius * 1000) + " mm)");
   }
-  check_overlaps(s, std::move(placed_all), c);
+  check_overlaps(s, placed_all, c);
   if (roles_known)
     c.expect(targets > 0, {"objects", ""}, "no object has role target (a scenario needs at least one target)");
 }
