@@ -45,15 +45,30 @@ limbwave_test(test_bench SOURCES test_bench.cpp LIBS limbwave::sim)
 add_dependencies(test_bench limbwave)  # runs `limbwave bench` (and its controller plugins)
 limbwave_test(test_baselines SOURCES test_baselines.cpp LIBS limbwave::sim)
 add_dependencies(test_baselines limbwave)  # loads the pf-* controller plugins
-limbwave_test(test_fuzz_replay SOURCES test_fuzz_replay.cpp LIBS limbwave::sim)
+# The fuzz bodies (tests/fuzz/body_*.hpp) on every kept regression input and seed: the config body
+# creates the gcm-h2 controller through its C ABI, so that controller's source is compiled in.
+set(LIMBWAVE_GCM_H2_SOURCE ${PROJECT_SOURCE_DIR}/plugin/controllers/gcm/gcm_controller.cpp)
+limbwave_test(test_fuzz_replay SOURCES test_fuzz_replay.cpp ${LIMBWAVE_GCM_H2_SOURCE} LIBS limbwave::sim)
 target_include_directories(test_fuzz_replay PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(test_fuzz_replay PRIVATE LIMBWAVE_GCM_SPACE=2)
 
-# libFuzzer target of the loaders (clang only): see tests/fuzz/README.md.
+# The fuzz dictionary follows the schema: tests/fuzz/make_dict.py regenerates it from the sources.
+find_program(LIMBWAVE_PYTHON3 python3)
+if(LIMBWAVE_PYTHON3)
+  add_test(NAME fuzz_dict_is_current COMMAND ${LIMBWAVE_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/make_dict.py --check)
+  set_tests_properties(fuzz_dict_is_current PROPERTIES LABELS unit)
+endif()
+
+# libFuzzer targets, one per body (clang only): see tests/fuzz/README.md.
 if(LIMBWAVE_FUZZ)
-  add_executable(fuzz_loader fuzz/fuzz_loader.cpp)
-  target_link_libraries(fuzz_loader PRIVATE limbwave::sim limbwave_flags)
-  target_compile_definitions(fuzz_loader PRIVATE LIMBWAVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  target_link_options(fuzz_loader PRIVATE -fsanitize=fuzzer)
+  foreach(t scenario suite set config csv)
+    add_executable(fuzz_${t} fuzz/fuzz_${t}.cpp)
+    target_link_libraries(fuzz_${t} PRIVATE limbwave::sim limbwave_flags)
+    target_compile_definitions(fuzz_${t} PRIVATE LIMBWAVE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
+  endforeach()
+  target_sources(fuzz_config PRIVATE ${LIMBWAVE_GCM_H2_SOURCE})
+  target_compile_definitions(fuzz_config PRIVATE LIMBWAVE_GCM_SPACE=2)
 endif()
 
 # Catch-rate regressions: a seeded subset of the evaluation suites against the full campaign.
