@@ -14,7 +14,7 @@ option(LIMBWAVE_WERROR "Treat compiler warnings as errors (CI turns this on)" OF
 set(LIMBWAVE_SANITIZE "" CACHE STRING "Comma-separated sanitizers for our targets, e.g. address,undefined")
 option(LIMBWAVE_BUILD_TESTS "Build the GoogleTest suite" ${PROJECT_IS_TOP_LEVEL})
 option(LIMBWAVE_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" ${PROJECT_IS_TOP_LEVEL})
-option(LIMBWAVE_FUZZ "Build the libFuzzer target of the loaders (clang; tests/fuzz/README.md)" OFF)
+option(LIMBWAVE_FUZZ "Build the libFuzzer targets fuzz_* of the input paths (clang; tests/fuzz/README.md)" OFF)
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -39,7 +39,7 @@ if(LIMBWAVE_WERROR)
   target_compile_options(limbwave_flags INTERFACE -Werror)
 endif()
 if(LIMBWAVE_FUZZ)
-  # Coverage instrumentation for our own code; the fuzzer itself links into fuzz_loader only.
+  # Coverage instrumentation for our own code; the fuzzer itself links into the fuzz_* targets only.
   target_compile_options(limbwave_flags INTERFACE -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
   target_link_options(limbwave_flags INTERFACE -fsanitize=address,undefined)
 endif()
