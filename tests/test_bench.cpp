@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cfloat>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -136,6 +137,17 @@ TEST(Campaign, RowsRoundTripAndATruncatedLastLineIsDropped) {
   EXPECT_EQ(back->reason, "a \"quoted\", comma'd multi-line reason");
   EXPECT_EQ(back->overrides, r.overrides);
   EXPECT_EQ(csv_line(*back), line);
+  // The timing columns are written with fixed decimals; a huge value kept all its digits only
+  // after fuzz_csv found 1e63 cut to 63 digits (a thousandth of it). %.3f of a double is its exact
+  // decimal expansion, so it reads back to the same double.
+  TrialRow huge = r;
+  huge.plan_ms_max = 1e70;
+  huge.wall_ms = -DBL_MAX;
+  const std::string hl = csv_line(huge);
+  const auto hb = parse_csv_line(hl.substr(0, hl.size() - 1));
+  ASSERT_TRUE(hb) << hl;
+  EXPECT_EQ(hb->plan_ms_max, 1e70);
+  EXPECT_EQ(hb->wall_ms, -DBL_MAX);
 
   const fs::path p = temp_dir() / "partial.csv";
   std::ofstream(p) << csv_header_line() << line << line.substr(0, 20);
@@ -146,6 +158,64 @@ TEST(Campaign, RowsRoundTripAndATruncatedLastLineIsDropped) {
   EXPECT_EQ(slurp(p), csv_header_line() + line);  // repaired on disk
   std::ofstream(p) << "not,a,trials,file\n";
   EXPECT_FALSE(read_trials_csv(p.string(), false).errors.empty());
+}
+
+TEST(Campaign, SummaryOfRowsWithBytesThatAreNotUtf8IsStillWritten) {
+  // Found by fuzz_csv: a controller name read from a damaged trials.csv made summary_json's dump
+  // throw (type_error 316) in resume and merge. The bad byte becomes U+FFFD (EF BF BD).
+  TrialRow r;
+  r.suite = "s";
+  r.controller = "gcm\x80";
+  r.outcome = "caught";
+  const std::string text = json_text(summary_json(summarize({r}), summarize_suites({r}), 1));
+  EXPECT_NE(text.find("\"controller\": \"gcm\xef\xbf\xbd\""), std::string::npos) << text;
+  EXPECT_EQ(text.back(), '\n');
+}
+
+TEST(Campaign, RowsTheWriterCannotHaveWrittenAreRefused) {
+  // Found by fuzz_csv: an unknown outcome was read and counted as a trial of no outcome (2 outcomes
+  // in 3 trials in summary.json); inf and nan and negative counts were read and silently rewritten.
+  TrialRow r;
+  r.suite = "s";
+  r.controller = "c";
+  r.outcome = "caught";
+  r.plans = 2;
+  std::string good = csv_line(r);
+  good.pop_back();
+  ASSERT_TRUE(parse_csv_line(good));
+  const auto field = [&good](size_t i, const std::string& value) {  // `good` with field i replaced
+    std::vector<std::string> f;
+    std::stringstream in(good);
+    for (std::string x; std::getline(in, x, ',');) f.push_back(x);
+    while (f.size() < kCsvColumns.size()) f.emplace_back();
+    f.at(i) = value;
+    std::string line;
+    for (size_t k = 0; k < f.size(); ++k) line += (k ? "," : "") + f[k];
+    return line;
+  };
+  const struct {
+    size_t column;
+    std::string value, says;
+  } cases[] = {
+      {4, "cuaght", "outcome 'cuaght' is not one of caught, collided, missed, controller-error, physics-error, timeout"},
+      {2, "-1", "trial is negative (-1)"},
+      {8, "-2", "plans is negative (-2)"},
+      {8, "-1", "plans is negative (-1)"},
+      {5, "inf", "finite numbers"},
+      {6, "nan", "finite numbers"},
+  };
+  for (const auto& c : cases) {
+    std::string why;
+    const std::string line = field(c.column, c.value);
+    EXPECT_FALSE(parse_csv_line(line, &why)) << line;
+    EXPECT_NE(why.find(c.says), std::string::npos) << line << ": " << why;
+  }
+  // And a file with such a row is not trusted by resume or merge: the error names its line.
+  const fs::path p = temp_dir() / "unknown_outcome.csv";
+  std::ofstream(p) << csv_header_line() << good << "\n" << field(4, "cuaght") << "\n";
+  const TrialsFile t = read_trials_csv(p.string(), false);
+  ASSERT_EQ(t.errors.size(), 1u);
+  EXPECT_NE(t.errors[0].find(p.string() + ":3: unreadable row: outcome 'cuaght'"), std::string::npos) << t.errors[0];
 }
 
 TEST(Campaign, SummaryCountsOutcomesFeasibilityAndTheOracleGap) {
@@ -439,6 +509,11 @@ TEST(Bench, BadInputIsRefusedWithExitTwo) {
       {"--suite " + suite + " --controllers test-hold --config 'test-hold={\"a\": 1, \"a\": 2}'" + out, "names the key 'a' twice"},
       {"--resume --out " + (temp_dir() / "never_ran").string(), "nothing to resume"},
       {"merge " + (temp_dir() / "never_ran").string() + " --out " + (temp_dir() / "m").string(), "no campaign here"},
+      // A seed past 2^64 - 1 used to become 2^64 - 1 without a word, and -1 wrapped to it.
+      {"--suite " + suite + " --controllers test-hold --seed 99999999999999999999999" + out, "--seed: 99999999999999999999999 is more than 64 bits"},
+      {"--suite " + suite + " --controllers test-hold --seed -1" + out, "a seed is a decimal integer from 0 to 18446744073709551615"},
+      // Such a label used to run every trial, then fail writing summary.json with nlohmann's type_error 316.
+      {"--suite " + suite + " --controllers 'test-hold@caf\xe9'" + out, "the text is not UTF-8 (byte 0xE9 starts no UTF-8 character here) at byte 14"},
   };
   for (const auto& c : cases) {
     const BenchRun r = bench(c.args);

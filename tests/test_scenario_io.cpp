@@ -425,6 +425,9 @@ TEST(ScenarioIo, BadOverridesPointIntoTheOverride) {
       {{"limb.radius=-0.01"}, 1, 13, "limb.radius must be > 0 m"},
       {{"objects.ball.motion.position=[0.5, "}, 1, 30, "YAML syntax error"},
       {{"planner.space=H5"}, 1, 15, "expected one of H2, H3, got 'H5'"},
+      // yaml-cpp put an escape cut off by the end of the text two columns past it (found by fuzz_set).
+      {{"world.duration=\"\\u12\""}, 1, 22, "YAML syntax error: bad character found while scanning hex number"},
+      {{"world.duration=\"\\x4\""}, 1, 21, "YAML syntax error: bad character found while scanning hex number"},
   };
   for (const BadSet& c : cases) {
     const LoadResult r = load_scenario_file(kFig2, c.sets);
@@ -559,6 +562,53 @@ TEST(ScenarioIo, ObjectsOverlappingAtTheStartAreRefusedNamingBoth) {
   EXPECT_TRUE(walls.ok()) << walls.report();
 }
 
+TEST(ScenarioIo, ManyFaultyObjectsGiveEveryDiagnosticOnceInFileOrder) {
+  // Correctness of the near-linear validation (its time: benchmarks/validate_scaling.sh). N dynamic
+  // balls piled at one point inside fig2's upper arm (shoulder (0, 0) to elbow (0.15, -0.26)): each
+  // is inside the limb (N diagnostics) and each but the first inside an earlier one, o1 being the
+  // first (N - 1 more, not one per pair: N²/2 of them took 13 s for N = 2000). Then N balls whose
+  // radius does not decode: one diagnostic each, at its own line.
+  constexpr int kN = 300;
+  std::string piled = "name: x\nlimb: {include: ../limbs/default.yaml}\nobjects:\n"
+                      "  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}\n";
+  std::string undecodable = piled;
+  for (int i = 1; i <= kN; ++i) {
+    piled += "  - {name: o" + std::to_string(i) + ", role: obstacle, shape: {type: sphere, radius: 0.01}, "
+             "motion: {type: dynamic, position: [0.075, -0.13]}}\n";
+    undecodable += "  - {name: o" + std::to_string(i) + ", role: obstacle, shape: {type: sphere, radius: big}, "
+                   "motion: {type: dynamic, position: [" + std::to_string(i) + ", 0.5]}}\n";
+  }
+  const LoadResult r = load_scenario_text(piled, "case.yaml", {}, kScenarios);
+  ASSERT_EQ(r.diagnostics.size(), 2u * kN - 1) << r.report().substr(0, 2000);
+  for (int i = 1; i <= kN; ++i) {
+    const std::string o = "objects.o" + std::to_string(i);
+    const size_t first = i == 1 ? 0 : 2 * i - 3;  // o1 has one diagnostic, every later one two
+    SCOPED_TRACE(o);
+    EXPECT_EQ(r.diagnostics[first].line, 4 + i);
+    EXPECT_EQ(r.diagnostics[first].message.rfind(o + " starts inside the limb", 0), 0u) << r.diagnostics[first].message;
+    if (i > 1) {
+      EXPECT_EQ(r.diagnostics[first + 1].line, 4 + i);
+      EXPECT_EQ(r.diagnostics[first + 1].message.rfind(o + " starts inside objects.o1 (overlap 20 mm)", 0), 0u)
+          << r.diagnostics[first + 1].message;
+    }
+  }
+  const LoadResult u = load_scenario_text(undecodable, "case.yaml", {}, kScenarios);
+  ASSERT_EQ(u.diagnostics.size(), static_cast<size_t>(kN)) << u.report().substr(0, 2000);
+  for (int i = 1; i <= kN; ++i) {
+    EXPECT_EQ(u.diagnostics[i - 1].line, 4 + i);
+    EXPECT_NE(u.diagnostics[i - 1].message.find("objects.o" + std::to_string(i) + ".shape.radius: expected a number"),
+              std::string::npos) << u.diagnostics[i - 1].message;
+  }
+  // A ball inside two boxes is one mistake, said once.
+  const LoadResult two = load_scenario_text(R"(objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [1.5, 0.5]}}
+  - {name: w1, role: obstacle, shape: {type: box, size: [0.1, 0.1]}, motion: {type: static, position: [1.5, 0.5]}}
+  - {name: w2, role: obstacle, shape: {type: box, size: [0.1, 0.1]}, motion: {type: static, position: [1.52, 0.5]}}
+)", "case.yaml");
+  ASSERT_EQ(two.diagnostics.size(), 1u) << two.report();
+  EXPECT_EQ(two.diagnostics[0].message.rfind("objects.ball starts inside objects.w", 0), 0u) << two.report();
+}
+
 TEST(ScenarioIo, TabsAndEmptyFilesAreNamed) {
   const LoadResult tab = load_scenario_text("world:\n\tduration: 1\n", "case.yaml");
   EXPECT_FALSE(tab.ok());
@@ -569,6 +619,30 @@ TEST(ScenarioIo, TabsAndEmptyFilesAreNamed) {
     ASSERT_EQ(e.diagnostics.size(), 1u) << e.report();
     EXPECT_EQ(e.diagnostics[0].str(), "case.yaml:1:1: the file is empty (a scenario needs at least an object with role target)");
   }
+}
+
+TEST(ScenarioIo, TextThatIsNotUtf8OrHasControlBytesIsRefusedWhereItIs) {
+  // A Latin-1 'é' used to load (yaml-cpp does not check), and `run` then failed with nlohmann's
+  // "invalid UTF-8 byte" when the scene was written as JSON for the controller (found by fuzz_scenario).
+  const std::string fig2 = slurp(kFig2);
+  const std::string tail = fig2.substr(fig2.find("\nlimb:"));  // after the description line
+  const LoadResult latin1 = load_scenario_text("name: x\ndescription: caf\xe9 au lait" + tail, "case.yaml", {}, kScenarios);
+  ASSERT_EQ(latin1.diagnostics.size(), 1u) << latin1.report();
+  EXPECT_EQ(latin1.diagnostics[0].str().rfind("case.yaml:2:17: the text is not UTF-8 (byte 0xE9 ", 0), 0u) << latin1.report();
+  const LoadResult nul = load_scenario_text(std::string("name: x\0y", 9) + tail, "case.yaml", {}, kScenarios);
+  EXPECT_TRUE(has(nul, 1, "a control character (byte 0x00) (YAML text holds no control characters but tab, LF and CR)")) << nul.report();
+  EXPECT_EQ(nul.diagnostics.at(0).col, 8);
+  // Overlong forms and surrogates are not UTF-8 either; valid text in any script is.
+  for (const char* bad : {"\xc0\xaf", "\xed\xa0\x80", "\xf4\x90\x80\x80", "\xe2\x82"})
+    EXPECT_FALSE(load_scenario_text(std::string("name: x\ndescription: ") + bad + tail, "case.yaml", {}, kScenarios).ok()) << bad;
+  const LoadResult utf8 = load_scenario_text("name: x\ndescription: café, 30 m²/s², ∂u/∂t, 🎾" + tail, "case.yaml", {}, kScenarios);
+  EXPECT_TRUE(utf8.ok()) << utf8.report();
+  // In an override, the column counts into the --set text.
+  const LoadResult set = load_scenario_file(kFig2, {"world.duration=0.5", "description=caf\xe9"});
+  ASSERT_EQ(set.diagnostics.size(), 1u) << set.report();
+  EXPECT_EQ(set.diagnostics[0].file, "--set");
+  EXPECT_EQ(set.diagnostics[0].line, 2);
+  EXPECT_EQ(set.diagnostics[0].col, 16);  // the byte 0xE9 is the 16th of "description=caf\xe9"
 }
 
 // ---------------------------------------------------------------- the command

@@ -58,19 +58,23 @@ std::string shortest(double x) {
   return std::string(buf, r.ptr);
 }
 
+// x with `digits` decimals. The buffer holds any double (up to 309 integer digits): a 64-byte one
+// cut 1e63 ms to its first 63 digits, a value a thousand times smaller (found by fuzz_csv).
 std::string fixed(double x, int digits) {
   if (!std::isfinite(x)) return "";
-  char buf[64];
+  char buf[400];
   std::snprintf(buf, sizeof buf, "%.*f", digits, x);
   return buf;
 }
 
+// A number field: empty (not measured) or a finite number; the writer never writes inf or nan
+// (shortest() leaves them empty), so such text is not a row of ours.
 double parse_num(const std::string& s, bool& ok) {
   if (s.empty()) return std::nan("");
   double v = 0;
   const char* b = s.data();
   const auto [end, ec] = std::from_chars(b, b + s.size(), v);
-  ok = ok && ec == std::errc() && end == b + s.size();
+  ok = ok && ec == std::errc() && end == b + s.size() && std::isfinite(v);
   return v;
 }
 
@@ -291,7 +295,23 @@ std::optional<TrialRow> parse_csv_line(const std::string& line, std::string* why
   r.overrides = v[15];
   r.failure = v[16];
   if (!ok || r.suite.empty() || r.controller.empty() || r.outcome.empty()) {
-    if (why) *why = "a field does not parse (trial, seed and the numbers must be numbers)";
+    if (why) *why = "a field does not parse (trial, seed and the numbers must be finite numbers; suite, controller and outcome must not be empty)";
+    return std::nullopt;
+  }
+  // What the summaries count: an outcome they do not know would count as a trial of no outcome,
+  // a negative index or plan count is no trial's.
+  std::string outcomes;
+  bool known = false;
+  for (Outcome o : {Outcome::caught, Outcome::collided, Outcome::missed, Outcome::controller_error, Outcome::physics_error,
+                    Outcome::timeout}) {
+    known = known || r.outcome == outcome_name(o);
+    outcomes += std::string(outcomes.empty() ? "" : ", ") + outcome_name(o);
+  }
+  const char* bad = !known ? "outcome" : r.trial < 0 ? "trial" : !v[8].empty() && r.plans < 0 ? "plans" : nullptr;
+  if (bad) {
+    if (why)
+      *why = !known ? "outcome '" + r.outcome + "' is not one of " + outcomes
+                    : std::string(bad) + " is negative (" + (r.trial < 0 ? v[2] : v[8]) + ")";
     return std::nullopt;
   }
   return r;
@@ -481,6 +501,10 @@ std::vector<SuiteSummary> summarize_suites(const std::vector<TrialRow>& rows) {
     out.push_back(s);
   }
   return out;
+}
+
+std::string json_text(const nlohmann::ordered_json& j, int indent) {
+  return j.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
 }
 
 nlohmann::ordered_json summary_json(const std::vector<GroupSummary>& groups, const std::vector<SuiteSummary>& suites,
@@ -1031,7 +1055,7 @@ bool write_summary(const fs::path& dir, const std::vector<TrialRow>& rows, uint6
                    std::ostream& err) {
   const auto groups = summarize(rows);
   const auto suites = summarize_suites(rows);
-  bool ok = write_atomic(dir / "summary.json", summary_json(groups, suites, seed).dump(2) + "\n");
+  bool ok = write_atomic(dir / "summary.json", json_text(summary_json(groups, suites, seed), 2));
   const std::string md = summary_markdown(groups, suites, seed);
   ok = write_atomic(dir / "summary.md", md) && ok;
   ok = write_catch_rate_chart(groups, (dir / "catch_rates.png").string()) && ok;
@@ -1057,6 +1081,8 @@ bool write_sorted_csv(const fs::path& path, std::vector<TrialRow> rows) {
   return write_atomic(path, text);
 }
 
+}  // namespace
+
 std::optional<std::string> normalise_config(const std::string& text, std::string& why) {
   try {
     const nlohmann::json j = nlohmann::json::parse(text);
@@ -1074,8 +1100,6 @@ std::optional<std::string> normalise_config(const std::string& text, std::string
     return std::nullopt;
   }
 }
-
-}  // namespace
 
 int run_campaign(const CampaignArgs& a, std::ostream& out, std::ostream& err) {
   const char* me = "limbwave bench: ";
@@ -1146,6 +1170,11 @@ int run_campaign(const CampaignArgs& a, std::ostream& out, std::ostream& err) {
 
   std::vector<ControllerSpec> ctrls;
   for (const std::string& l : labels) {
+    if (const auto bad = text::bad_text_byte(l)) {
+      err << me << "bad controller '" << l << "': " << bad->why << " at byte " << bad->offset + 1
+          << " (a label names rows, campaign.json and the summaries, which are UTF-8 text)\n";
+      return 2;
+    }
     if (l.empty() || l.find_first_of(", \t\"=") != std::string::npos || plugin_of(l).empty()) {
       err << me << "bad controller '" << l << "' (a plugin name or path, optionally with @tag: gcm-h2, test-faulty@crash)\n";
       return 2;
@@ -1310,7 +1339,7 @@ int run_campaign(const CampaignArgs& a, std::ostream& out, std::ostream& err) {
     }
     now = merged(*old, now);
   }
-  if (!write_atomic(dir / "campaign.json", manifest_json(now).dump(2) + "\n")) {
+  if (!write_atomic(dir / "campaign.json", json_text(manifest_json(now), 2))) {
     err << me << "cannot write " << (dir / "campaign.json").string() << "\n";
     return 1;
   }
@@ -1594,7 +1623,7 @@ int merge_campaigns(const std::vector<std::string>& dirs, const std::string& out
     return 2;
   }
   const fs::path o = out_dir;
-  if (!write_atomic(o / "campaign.json", manifest_json(*all).dump(2) + "\n") || !write_sorted_csv(o / "trials.csv", v)) {
+  if (!write_atomic(o / "campaign.json", json_text(manifest_json(*all), 2)) || !write_sorted_csv(o / "trials.csv", v)) {
     err << me << "cannot write into " << out_dir << "\n";
     return 1;
   }

@@ -158,6 +158,10 @@ nlohmann::ordered_json summary_json(const std::vector<GroupSummary>& groups, con
                                     uint64_t seed);
 std::string summary_markdown(const std::vector<GroupSummary>& groups, const std::vector<SuiteSummary>& suites,
                              uint64_t seed);
+/// JSON text (ending in '\n') of a summary or a campaign.json: text that is not UTF-8 (a path or a
+/// label taken as bytes, a row read from a damaged trials.csv) is written with U+FFFD in place of its
+/// bad bytes, not thrown as nlohmann's type_error 316 after the campaign has run.
+std::string json_text(const nlohmann::ordered_json& j, int indent = 2);
 /// Writes the catch-rate bar chart; false if OpenCV cannot write the file.
 bool write_catch_rate_chart(const std::vector<GroupSummary>& groups, const std::string& path);
 
@@ -196,6 +200,11 @@ int merge_campaigns(const std::vector<std::string>& dirs, const std::string& out
 /// The first key that some object of the JSON text names twice ("" if none, or if it is not JSON):
 /// a parser keeps the last silently, so `{"h": 1, "h": 2}` would look like a config that took 1.
 std::string duplicate_json_key(const std::string& text);
+
+/// A controller config as a campaign records it: the JSON text re-emitted compactly (keys sorted),
+/// or nullopt with `why` ("must be a JSON object, ...", "names the key 'h' twice ...", "is not valid
+/// JSON: ...") completing "the config of 'gcm-h2' ...".
+std::optional<std::string> normalise_config(const std::string& text, std::string& why);
 
 /// One trial as `limbwave run` runs it: run_trial() in a child process, as bench runs each trial,
 /// so that a controller that crashes the process ends the trial as `controller-error` (the signal
