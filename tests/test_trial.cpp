@@ -173,6 +173,29 @@ TEST(Trial, VideoIsWrittenAndReadable) {
   std::filesystem::remove(path);
 }
 
+TEST(Trial, Mp4VideoIsH264ThatBrowsersPlay) {
+  // mp4v (MPEG-4 part 2) plays in no browser; H.264 does. The codec is read back two ways: the
+  // sample entry of the file's track ('avc1' in its stsd box) and the decoder's FOURCC.
+  const std::string path = (std::filesystem::temp_directory_path() / "limbwave_test_trial_h264.mp4").string();
+  TrialOptions o;
+  o.video = path;
+  const TrialResult r = run_trial(drop_at(0.49), "test-hold", o);
+  EXPECT_GT(r.video_frames, 10);
+  std::ifstream f(path, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  const size_t stsd = bytes.find("stsd");
+  ASSERT_NE(stsd, std::string::npos) << "no sample description box";
+  EXPECT_EQ(bytes.substr(stsd + 16, 4), "avc1") << "sample entry " << bytes.substr(stsd + 16, 4);
+  cv::VideoCapture cap(path);
+  ASSERT_TRUE(cap.isOpened());
+  const int cc = static_cast<int>(cap.get(cv::CAP_PROP_FOURCC));
+  const std::string fourcc{static_cast<char>(cc & 255), static_cast<char>((cc >> 8) & 255), static_cast<char>((cc >> 16) & 255),
+                           static_cast<char>((cc >> 24) & 255)};
+  EXPECT_TRUE(fourcc == "avc1" || fourcc == "h264" || fourcc == "H264") << fourcc;
+  EXPECT_EQ(static_cast<int>(cap.get(cv::CAP_PROP_FRAME_COUNT)), r.video_frames);
+  std::filesystem::remove(path);
+}
+
 TEST(Trial, AVideoThatCannotBeWrittenSaysWhy) {
   // Checked before OpenCV opens the file: OpenCV only says that no backend could, and the message
   // used to blame the extension whatever the cause. Each cause is named.

@@ -119,7 +119,7 @@ void add_run(CLI::App& app, int& exit_code) {
   CLI::Option* out = sub->add_option("--out", a->out, "Write the result JSON here (through a temporary file and a rename)");
   sub->add_option("--trace", a->trace,
                   "Write a CSV row per control tick here: joints, commands, wrist and tip, clearance, every object's true state");
-  sub->add_option("--video", a->video, "Write the workspace over time (.mp4 or .avi)");
+  sub->add_option("--video", a->video, "Write the workspace over time: .mp4 (H.264, plays in browsers) or .avi (MJPG)");
   sub->add_option("--timeout", a->timeout,
                   "End the trial as 'timeout' after this many wall seconds, even inside a hung controller step (0 = never)")
       ->check(CLI::NonNegativeNumber);

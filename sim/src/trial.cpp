@@ -173,16 +173,24 @@ void open_video(cv::VideoWriter& video, const std::string& path, double fps, cv:
   if (fs::is_directory(fs::status(p, ec))) refuse("it is a folder");
   if (::access(dir.c_str(), W_OK | X_OK) != 0) refuse("the folder " + dir.string() + " is not writable (" + std::strerror(errno) + ")");
   if (fs::exists(p, ec) && ::access(p.c_str(), W_OK) != 0) refuse(std::string("the file is not writable (") + std::strerror(errno) + ")");
-  const bool avi = ext == ".avi";
-  const int fourcc = avi ? cv::VideoWriter::fourcc('M', 'J', 'P', 'G') : cv::VideoWriter::fourcc('m', 'p', '4', 'v');
+  // .mp4 is H.264 (FFmpeg's libx264), which browsers play, with MPEG-4 part 2 (mp4v, which they do
+  // not) only when H.264 cannot open; .avi is MJPG. The error names every codec tried.
+  const std::vector<std::pair<const char*, int>> codecs =
+      ext == ".avi" ? std::vector<std::pair<const char*, int>>{{"MJPG", cv::VideoWriter::fourcc('M', 'J', 'P', 'G')}}
+                    : std::vector<std::pair<const char*, int>>{{"avc1 (H.264)", cv::VideoWriter::fourcc('a', 'v', 'c', '1')},
+                                                               {"mp4v", cv::VideoWriter::fourcc('m', 'p', '4', 'v')}};
   const auto backends = cv::videoio_registry::getWriterBackends();
   const bool ffmpeg = std::find(backends.begin(), backends.end(), cv::CAP_FFMPEG) != backends.end();
   const auto level = cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
-  video.open(path, ffmpeg ? cv::CAP_FFMPEG : cv::CAP_ANY, fourcc, fps, size);
+  std::string tried;
+  for (const auto& [name, fourcc] : codecs) {
+    video.open(path, ffmpeg ? cv::CAP_FFMPEG : cv::CAP_ANY, fourcc, fps, size);
+    if (video.isOpened()) break;
+    tried += std::string(tried.empty() ? "" : ", ") + name;
+  }
   cv::utils::logging::setLogLevel(level);
   if (!video.isOpened())
-    refuse(std::string("OpenCV could not open it for writing (") + (ffmpeg ? "FFmpeg" : "any backend") + ", codec " +
-           (avi ? "MJPG" : "mp4v") + ")");
+    refuse(std::string("OpenCV could not open it for writing (") + (ffmpeg ? "FFmpeg" : "any backend") + ", codecs " + tried + ")");
 }
 
 }  // namespace
