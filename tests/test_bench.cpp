@@ -549,9 +549,9 @@ TEST(Bench, ACampaignFolderHasOneWriterAtATime) {
   EXPECT_EQ(rows_of(d).size(), 1u);
 }
 
-TEST(Bench, SuiteNamesResolveAwayFromTheRepositoryRoot) {
+TEST(Bench, SuiteAndScenarioNamesResolveAwayFromTheRepositoryRoot) {
   // Used to work only from the repository root ("unknown suite" anywhere else): a NAME is looked
-  // for in ./assets/suites, $LIMBWAVE_ASSETS/suites, the installed assets and the source assets.
+  // for in ./assets/suites, $LIMBWAVE_DATA_PATH/suites, the installed assets and the source assets.
   const fs::path here = temp_dir() / "elsewhere";
   fs::create_directories(here / "mine" / "suites");
   tiny_suites();
@@ -567,9 +567,15 @@ TEST(Bench, SuiteNamesResolveAwayFromTheRepositoryRoot) {
   const nlohmann::json a = nlohmann::json::parse(slurp(here / "a" / "campaign.json"));
   EXPECT_EQ(fs::canonical(a["suites"][0]["file"].get<std::string>()),
             fs::canonical(fs::path(LIMBWAVE_SOURCE_DIR) / "assets" / "suites" / "free-fall.yaml"));
-  // A user's own folder of suites through LIMBWAVE_ASSETS.
-  ASSERT_EQ(run_in("LIMBWAVE_ASSETS=" + (here / "mine").string(), "--suite mytiny --controllers test-hold --trials 1", here / "b"), 0)
+  // A user's own folder of suites through LIMBWAVE_DATA_PATH.
+  ASSERT_EQ(run_in("LIMBWAVE_DATA_PATH=" + (here / "mine").string(), "--suite mytiny --controllers test-hold --trials 1", here / "b"), 0)
       << slurp(here / "log");
+  // Scenarios by name too, for run (and map).
+  EXPECT_EQ(std::system(("cd " + here.string() + " && " + kBin + " run --scenario fig2_falling_ball --controller test-hold > " +
+                         (here / "log").string() + " 2>&1").c_str()),
+            0)
+      << slurp(here / "log");
+  EXPECT_NE(slurp(here / "log").find("fig2_falling_ball / test-hold"), std::string::npos) << slurp(here / "log");
   // And an unknown name says where it looked.
   EXPECT_NE(run_in("", "--suite no-such --controllers test-hold --trials 1", here / "c"), 0);
   EXPECT_NE(slurp(here / "log").find("nor no-such.yaml in assets/suites"), std::string::npos) << slurp(here / "log");

@@ -61,7 +61,7 @@ void add_bench(CLI::App& app, int& exit_code) {
   auto o = std::make_shared<BenchOptions>();
   CLI::App* sub = app.add_subcommand("bench", "a catch-rate campaign: suites x controllers x trials, in parallel");
   sub->allow_extras();  // --config-<controller> JSON
-  sub->add_option("--suite", o->args.suites, "suite files, or NAMEs: NAME.yaml in ./assets/suites, $LIMBWAVE_ASSETS/suites, then the installed and the source assets")
+  sub->add_option("--suite", o->args.suites, "suite files, or NAMEs: NAME.yaml in ./assets/suites, $LIMBWAVE_DATA_PATH/suites, then the installed and the source assets")
       ->type_name("FILE...");
   sub->add_option("--controllers", o->args.controllers,
                   "controllers, comma-separated: plugin names or .so paths, each optionally tagged @TAG to run one plugin "

@@ -16,11 +16,19 @@
 #include "limbwave/motion.hpp"
 #include "limbwave/sim/npy.hpp"
 #include "limbwave/sim/render.hpp"
+#include "limbwave/sim/campaign.hpp"
 #include "limbwave/sim/scenario_io.hpp"
 
 namespace fs = std::filesystem;
 
 namespace limbwave::app {
+
+// A scenario file, or a NAME of assets/scenarios/NAME.yaml in the data folders (campaign.hpp,
+// data_dirs); unresolved, the argument itself (the loader then says it cannot be read).
+inline std::string scenario_file(const std::string& arg) {
+  const std::string f = sim::resolve_data_file("scenarios", arg);
+  return f.empty() ? arg : f;
+}
 
 namespace {
 
@@ -65,7 +73,7 @@ int run_map(const MapArgs& a) {
   if (!a.space.empty()) overrides.push_back("planner.space=" + a.space);
   if (!a.policy.empty()) overrides.push_back("planner.policy=" + a.policy);
   if (!std::isnan(a.kick_deg)) overrides.push_back("planner.kick_angle=" + std::to_string(a.kick_deg));
-  const sim::LoadResult lr = sim::load_scenario_file(a.scenario, overrides);
+  const sim::LoadResult lr = sim::load_scenario_file(scenario_file(a.scenario), overrides);
   if (!lr.ok()) {
     std::cerr << lr.report();
     return 2;
@@ -310,7 +318,7 @@ int run_map(const MapArgs& a) {
 void add_map(CLI::App& app, int& exit_code) {
   auto a = std::make_shared<MapArgs>();
   CLI::App* sub = app.add_subcommand("map", "The GCM of a scenario as pictures (paper Figs. 2-4) and exports, no physics");
-  sub->add_option("--scenario", a->scenario, "Scenario YAML file")->required()->check(CLI::ExistingFile);
+  sub->add_option("--scenario", a->scenario, "Scenario YAML file, or a NAME: NAME.yaml in ./assets/scenarios, $LIMBWAVE_DATA_PATH/scenarios, the installed and the source assets")->required();
   sub->add_option("--out", a->out, "Output folder (created): PNGs, G.npy, classes.npy, trajectory.csv, gcm.json")->required();
   sub->add_option("--space", a->space, "Override planner.space")->check(CLI::IsMember({"H2", "H3"}));
   sub->add_option("--policy", a->policy, "Override planner.policy")->check(CLI::IsMember({"earliest", "kick_angle", "least_effort"}));

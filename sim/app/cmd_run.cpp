@@ -13,6 +13,13 @@
 
 namespace limbwave::app {
 
+// A scenario file, or a NAME of assets/scenarios/NAME.yaml in the data folders (campaign.hpp,
+// data_dirs); unresolved, the argument itself (the loader then says it cannot be read).
+inline std::string scenario_file(const std::string& arg) {
+  const std::string f = sim::resolve_data_file("scenarios", arg);
+  return f.empty() ? arg : f;
+}
+
 namespace {
 
 struct RunArgs {
@@ -57,7 +64,7 @@ int run(const RunArgs& a) {
     std::cerr << "limbwave run: --config names the key '" << dup << "' twice (JSON keeps only the last; say it once)\n";
     return 2;
   }
-  const sim::LoadResult lr = sim::load_scenario_file(a.scenario, a.sets);
+  const sim::LoadResult lr = sim::load_scenario_file(scenario_file(a.scenario), a.sets);
   if (!lr.ok()) {
     std::cerr << lr.report();
     return 2;
@@ -110,7 +117,7 @@ int run(const RunArgs& a) {
 void add_run(CLI::App& app, int& exit_code) {
   auto a = std::make_shared<RunArgs>();
   CLI::App* sub = app.add_subcommand("run", "One headless closed-loop trial in the Bullet world");
-  sub->add_option("--scenario", a->scenario, "Scenario YAML file")->required()->check(CLI::ExistingFile);
+  sub->add_option("--scenario", a->scenario, "Scenario YAML file, or a NAME: NAME.yaml in ./assets/scenarios, $LIMBWAVE_DATA_PATH/scenarios, the installed and the source assets")->required();
   sub->add_option("--controller", a->controller,
                   "Controller plugin: a name (gcm-h3, gcm-h2, pf-khatib, ...) or a path to a .so")->required();
   sub->add_option("--set", a->sets, "Override a scenario field, key.path=value (repeatable)");

@@ -1025,30 +1025,41 @@ std::optional<std::pair<int, int>> parse_shard(const std::string& s) {
   return std::pair(i, n);
 }
 
-// Where a suite NAME is looked for, in order: the current folder's assets/suites (a checkout),
-// $LIMBWAVE_ASSETS/suites, the assets installed next to this executable (PREFIX/share/limbwave), the
-// install prefix it was built for, and the source tree it was built from.
-std::vector<std::string> suite_dirs() {
-  std::vector<std::string> d = {"assets/suites"};
-  if (const char* env = std::getenv("LIMBWAVE_ASSETS"); env && *env) d.push_back(std::string(env) + "/suites");
+}  // namespace
+
+// Where a suite or scenario NAME is looked for, in order: the current folder's assets/KIND (a
+// checkout), KIND/ under each folder of $LIMBWAVE_DATA_PATH (':'-separated), the assets installed
+// next to this executable (PREFIX/share/limbwave), the install prefix it was built for, and the
+// source tree it was built from.
+std::vector<std::string> data_dirs(const std::string& kind) {
+  std::vector<std::string> d = {"assets/" + kind};
+  if (const char* env = std::getenv("LIMBWAVE_DATA_PATH"); env && *env) {
+    std::stringstream ss(env);
+    for (std::string part; std::getline(ss, part, ':');)
+      if (!part.empty()) d.push_back(part + "/" + kind);
+  }
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) d.push_back((exe.parent_path() / ".." / "share" / "limbwave" / "assets" / "suites").lexically_normal().string());
-  d.push_back(LIMBWAVE_ASSETS_INSTALL_DIR "/suites");
-  d.push_back(LIMBWAVE_ASSETS_SOURCE_DIR "/suites");
+  if (!ec) d.push_back((exe.parent_path() / ".." / "share" / "limbwave" / "assets" / kind).lexically_normal().string());
+  d.push_back(LIMBWAVE_ASSETS_INSTALL_DIR "/" + kind);
+  d.push_back(LIMBWAVE_ASSETS_SOURCE_DIR "/" + kind);
   return d;
 }
 
-std::string resolve_suite(const std::string& arg) {
+std::string resolve_data_file(const std::string& kind, const std::string& arg) {
   std::error_code ec;
   if (fs::is_regular_file(arg, ec)) return arg;
   if (arg.find('/') == std::string::npos) {
     const std::string name = arg + (fs::path(arg).extension() == ".yaml" ? "" : ".yaml");
-    for (const std::string& dir : suite_dirs())
+    for (const std::string& dir : data_dirs(kind))
       if (const std::string p = dir + "/" + name; fs::is_regular_file(p, ec)) return p;
   }
   return {};
 }
+
+namespace {
+std::vector<std::string> suite_dirs() { return data_dirs("suites"); }
+std::string resolve_suite(const std::string& arg) { return resolve_data_file("suites", arg); }
 
 // The summary files of a set of rows; false (with a message) if one cannot be written.
 bool write_summary(const fs::path& dir, const std::vector<TrialRow>& rows, uint64_t seed, std::ostream& out,

@@ -197,6 +197,13 @@ int run_campaign(const CampaignArgs& args, std::ostream& out, std::ostream& err)
 int merge_campaigns(const std::vector<std::string>& dirs, const std::string& out_dir, std::ostream& out,
                     std::ostream& err);
 
+/// Folders where a NAME of `kind` ("suites" or "scenarios") is looked for, in order: ./assets/KIND,
+/// KIND/ under each folder of $LIMBWAVE_DATA_PATH (':'-separated), the installed
+/// share/limbwave/assets/KIND (next to the executable, then the configured prefix), the source tree's.
+std::vector<std::string> data_dirs(const std::string& kind);
+/// `arg` if it is a file, else NAME(.yaml) in data_dirs(kind); "" if neither.
+std::string resolve_data_file(const std::string& kind, const std::string& arg);
+
 /// The first key that some object of the JSON text names twice ("" if none, or if it is not JSON):
 /// a parser keeps the last silently, so `{"h": 1, "h": 2}` would look like a config that took 1.
 std::string duplicate_json_key(const std::string& text);
