@@ -55,34 +55,32 @@ struct Map {
   Plan plan;
 };
 
+// A per-cell value over the lattice as `limbwave map` exports it: [level, j, i] (H3) or [j, i]
+// (H2), i and j from -r to r, without the solver's padding.
+template <class T, class F>
+py::array lattice_array(const Map& m, F value) {
+  const Lattice& lat = m.planner->lattice();
+  const int n = 2 * lat.r() + 1;
+  py::array_t<T> a(lat.h3() ? std::vector<py::ssize_t>{lat.levels(), n, n} : std::vector<py::ssize_t>{n, n});
+  T* o = a.mutable_data();
+  for (int k = 0; k < lat.levels(); ++k)
+    for (int j = -lat.r(); j <= lat.r(); ++j)
+      for (int i = -lat.r(); i <= lat.r(); ++i) *o++ = value(lat.index(i, j, k));
+  return a;
+}
+
 py::array lattice_copy_f(const Map& m) {
   const Lattice& lat = m.planner->lattice();
   const GcmWorkspace& ws = m.planner->workspace();
-  const int n = 2 * lat.r() + 1;
-  py::array_t<float> a(lat.h3() ? std::vector<py::ssize_t>{lat.levels(), n, n} : std::vector<py::ssize_t>{n, n});
-  float* o = a.mutable_data();
-  for (int k = 0; k < lat.levels(); ++k)
-    for (int j = -lat.r(); j <= lat.r(); ++j)
-      for (int i = -lat.r(); i <= lat.r(); ++i) {
-        const size_t c = lat.index(i, j, k);
-        *o++ = lat.open()[c] ? ws.b[c] : std::numeric_limits<float>::quiet_NaN();
-      }
-  return a;
+  return lattice_array<float>(m, [&](size_t c) { return lat.open()[c] ? ws.b[c] : std::numeric_limits<float>::quiet_NaN(); });
 }
 
 py::array lattice_classes(const Map& m) {
   const Lattice& lat = m.planner->lattice();
   const GcmWorkspace& ws = m.planner->workspace();
-  const int n = 2 * lat.r() + 1;
-  py::array_t<uint8_t> a(lat.h3() ? std::vector<py::ssize_t>{lat.levels(), n, n} : std::vector<py::ssize_t>{n, n});
-  uint8_t* o = a.mutable_data();
-  for (int k = 0; k < lat.levels(); ++k)
-    for (int j = -lat.r(); j <= lat.r(); ++j)
-      for (int i = -lat.r(); i <= lat.r(); ++i) {
-        const size_t c = lat.index(i, j, k);
-        *o++ = !lat.open()[c] ? 4 : (ws.flag[c] & kCellFrozen) ? ws.cls[c] : std::isfinite(ws.b[c]) ? 0 : 3;
-      }
-  return a;
+  return lattice_array<uint8_t>(m, [&](size_t c) -> uint8_t {
+    return !lat.open()[c] ? 4 : (ws.flag[c] & kCellFrozen) ? ws.cls[c] : std::isfinite(ws.b[c]) ? 0 : 3;
+  });
 }
 
 // b over the whole padded workspace, without a copy: a read-only view kept alive by the Map.
