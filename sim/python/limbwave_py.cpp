@@ -211,6 +211,17 @@ PYBIND11_MODULE(limbwave, m) {
         "timing, ...). A crashing controller gives outcome 'controller-error'; `timeout` (wall s, 0 = none) ends a "
         "hung one as 'timeout'. Raises ValueError when the controller or its config cannot be used.");
 
+  m.def(
+      "run",
+      [](const py::object& scenario, const std::string& controller, const std::string& config, uint64_t seed,
+         const std::vector<std::string>& sets) {
+        const Scenario s = py::isinstance<py::str>(scenario) ? load(scenario.cast<std::string>(), sets) : scenario.cast<Scenario>();
+        return run_trial(s, controller, config, seed, 0.0);
+      },
+      py::arg("scenario"), py::arg("controller"), py::arg("config") = "{}", py::arg("seed") = 0,
+      py::arg("sets") = std::vector<std::string>{},
+      "Like `limbwave run`: a scenario file (or a loaded Scenario) and a controller; returns the result record as a dict.");
+
   py::class_<Map>(m, "Map", "The GCM of a scenario at one instant (its planner's workspace stays alive with it).")
       .def_property_readonly("status", [](const Map& x) { return std::string(plan_status_name(x.plan.status)); })
       .def_property_readonly("reason", [](const Map& x) { return x.plan.reason; })

@@ -41,6 +41,7 @@ class Module(unittest.TestCase):
                            check=True, stdout=subprocess.DEVNULL)
             with open(out) as f:
                 cmd = json.load(f)
+        self.assertEqual(limbwave.run(FIG2, "gcm-h2")["outcome"], rec["outcome"])  # the path form
         rec.pop("timing", None)
         for key in ("overrides", "controller_path"):
             rec.pop(key, None)
