@@ -153,7 +153,14 @@ Refuge find_refuge(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& in
         const size_t idx = lat.index(i, j, k);
         if (idx != start && reached(ws, idx)) cand.emplace_back(info.map.t(ws.b[idx]), idx);
       }
-  std::stable_sort(cand.begin(), cand.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  // Arrival order; ties as they were inserted (the start first, then by cell index, which is the
+  // loop's order). std::sort with that total order, not stable_sort: GCC 12's stable_sort returns its
+  // temporary buffer in a way AddressSanitizer reports as an alloc-dealloc mismatch.
+  std::sort(cand.begin(), cand.end(), [start](const auto& a, const auto& b) {
+    if (a.first != b.first) return a.first < b.first;
+    if ((a.second == start) != (b.second == start)) return a.second == start;
+    return a.second < b.second;
+  });
   Refuge out;
   int checked = 0;
   for (const auto& [arrival, idx] : cand) {
