@@ -4,9 +4,10 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD_DIR="${BUILD_DIR:-$ROOT/build}"
-PACKAGES=(build-essential cmake pkg-config libbullet-dev libbullet-extras-dev libeigen3-dev libfcl-dev
-          libccd-dev libopencv-dev libgtest-dev libgmock-dev libbenchmark-dev nlohmann-json3-dev
-          libcli11-dev libyaml-cpp-dev pybind11-dev python3-dev python3-numpy)
+# What the build uses, nothing more (libfcl-dev brings libccd-dev; Bullet's extras, GoogleMock unused).
+PACKAGES=(build-essential cmake pkg-config libbullet-dev libeigen3-dev libfcl-dev libopencv-dev
+          libgtest-dev libbenchmark-dev nlohmann-json3-dev libcli11-dev libyaml-cpp-dev
+          pybind11-dev python3-dev python3-numpy)
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
