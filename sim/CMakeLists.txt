@@ -9,6 +9,7 @@ add_library(limbwave_sim STATIC
   src/rollout.cpp
   src/suite.cpp
   src/campaign.cpp
+  src/report.cpp
 )
 add_library(limbwave::sim ALIAS limbwave_sim)
 set_target_properties(limbwave_sim PROPERTIES OUTPUT_NAME limbwave_sim POSITION_INDEPENDENT_CODE ON EXPORT_NAME sim)

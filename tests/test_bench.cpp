@@ -11,6 +11,7 @@
 #include <cfloat>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -592,4 +593,100 @@ TEST(Bench, ControllersCommandListsEveryPluginAndTheUnusableWithWhy) {
   // The test plugin built for ABI 42 is listed, not hidden, and says why it cannot be used.
   EXPECT_NE(out.find("test-wrong-abi  (unusable)  "), std::string::npos) << out;
   EXPECT_NE(out.find("ABI version 42"), std::string::npos) << out;
+}
+
+namespace {
+
+std::string html_unescape(std::string s) {
+  const std::pair<const char*, const char*> ents[] = {{"&lt;", "<"}, {"&gt;", ">"}, {"&quot;", "\""}, {"&#39;", "'"}, {"&amp;", "&"}};
+  for (const auto& [e, c] : ents)
+    for (size_t p = 0; (p = s.find(e, p)) != std::string::npos; p += std::strlen(c)) s.replace(p, std::strlen(e), c);
+  return s;
+}
+
+// A headless Chromium or Chrome on PATH, or "".
+std::string headless_browser() {
+  for (const char* b : {"chromium", "chromium-browser", "google-chrome", "google-chrome-stable"})
+    if (std::system(("command -v " + std::string(b) + " > /dev/null 2>&1").c_str()) == 0) return b;
+  return "";
+}
+
+}  // namespace
+
+TEST(Bench, ReportIsOneSelfContainedPageWhoseReplayCommandsReproduceEveryLostTrial) {
+  const fs::path dir = temp_dir() / "report";
+  fs::remove_all(dir);
+  const BenchRun b = bench("--suite " + tiny_suites() + " --controllers test-hold,gcm-h2 --seed 5 -j2 --no-progress --videos lost --out " +
+                           dir.string());
+  ASSERT_EQ(b.status, 0) << b.out;
+  const std::string html = slurp(dir / "report.html");
+  ASSERT_EQ(html.rfind("<!DOCTYPE html>", 0), 0u);
+  // Self-contained: no script, and nothing loaded from elsewhere but the chart as a data: URL; the
+  // only links are to the videos this campaign recorded.
+  EXPECT_EQ(html.find("<script"), std::string::npos);
+  EXPECT_NE(html.find("src=\"data:image/png;base64,"), std::string::npos);
+  for (size_t p = 0; (p = html.find("src=\"", p)) != std::string::npos; ++p)
+    EXPECT_EQ(html.compare(p, 16, "src=\"data:image/"), 0) << html.substr(p, 60);
+  const TrialsFile t = read_trials_csv((dir / "trials.csv").string(), false);
+  std::map<std::string, const TrialRow*> lost;  // "controller trial suite" → row
+  for (const TrialRow& r : t.rows)
+    if (r.outcome != "caught") lost[r.suite + " " + r.controller + " " + std::to_string(r.trial)] = &r;
+  ASSERT_GE(lost.size(), 3u) << "test-hold drops balls: the campaign must lose some trials";
+  // Every lost trial has its row, its replay command and (--videos lost) its video; the command run
+  // as printed gives the row's final state hash again, bit for bit.
+  int replayed = 0;
+  size_t p = 0;
+  for (const auto& [key, r] : lost) {
+    const std::string video = video_file_name(r->suite, r->controller, r->trial);
+    EXPECT_TRUE(fs::is_regular_file(dir / video)) << video;
+    EXPECT_NE(html.find("<a href=\"" + video + "\">video</a>"), std::string::npos) << key;
+  }
+  while ((p = html.find("<code>limbwave run ", p)) != std::string::npos) {
+    const size_t e = html.find("</code>", p);
+    const std::string cmd = html_unescape(html.substr(p + 6, e - p - 6));
+    p = e;
+    const fs::path out = dir / "replay.json";
+    ASSERT_EQ(std::system((LIMBWAVE_BINARY_DIR "/bin/" + cmd + " --no-timing --out " + out.string() + " > /dev/null 2>&1").c_str()), 0)
+        << cmd;
+    const nlohmann::json j = nlohmann::json::parse(slurp(out));
+    bool found = false;
+    for (const auto& [key, r] : lost)
+      if (r->state_hash == j["final_state_hash"].get<std::string>() && r->outcome == j["outcome"].get<std::string>()) found = true;
+    EXPECT_TRUE(found) << cmd << " gave " << j["outcome"] << " " << j["final_state_hash"];
+    ++replayed;
+  }
+  EXPECT_EQ(replayed, static_cast<int>(lost.size()));
+  // The counts of the page are the rows': each group's "N lost" line.
+  std::map<std::string, int> per_group;
+  for (const auto& [key, r] : lost) ++per_group[r->suite + " · " + r->controller];
+  for (const auto& [g, n] : per_group)
+    EXPECT_NE(html.find("<summary>" + g + ": " + std::to_string(n) + " lost</summary>"), std::string::npos) << g;
+}
+
+TEST(Bench, ReportRendersInAHeadlessBrowser) {
+  const std::string browser = headless_browser();
+  if (browser.empty()) GTEST_SKIP() << "no chromium, chromium-browser or google-chrome on PATH";
+  const fs::path dir = temp_dir() / "report-browser";
+  fs::remove_all(dir);
+  const BenchRun b = bench("--suite " + tiny_suites() + " --controllers test-hold,gcm-h2 --seed 5 -j2 --no-progress --out " + dir.string());
+  ASSERT_EQ(b.status, 0) << b.out;
+  const std::string flags = " --headless --no-sandbox --disable-gpu --hide-scrollbars --window-size=1200,1600 ";
+  const fs::path dom = dir / "dom.html", shot = dir / "shot.png";
+  const std::string url = "file://" + fs::absolute(dir / "report.html").string();
+  ASSERT_EQ(std::system((browser + flags + "--dump-dom " + url + " > " + dom.string() + " 2> /dev/null").c_str()), 0);
+  // The browser parsed the page into the tables it was meant to hold: a table per suite and the lost trials.
+  const std::string d = slurp(dom);
+  EXPECT_NE(d.find("<h3 id=\"suite-tiny\">"), std::string::npos);
+  EXPECT_NE(d.find("<h3 id=\"suite-tiny-two\">"), std::string::npos);
+  EXPECT_NE(d.find("<h2>Lost trials</h2>"), std::string::npos);
+  ASSERT_EQ(std::system((browser + flags + "--screenshot=" + shot.string() + " " + url + " > /dev/null 2>&1").c_str()), 0);
+  // The embedded chart was decoded and drawn: its first controller's bar colour (RGB 31, 119, 180,
+  // write_catch_rate_chart's palette[0]) covers many pixels of the screenshot. Exact colour: the
+  // browser draws the PNG unscaled (the page is narrower than the window), so no pixel is blended.
+  const cv::Mat img = cv::imread(shot.string(), cv::IMREAD_COLOR);
+  ASSERT_FALSE(img.empty());
+  int bar = 0;
+  for (int y = 0; y < img.rows; ++y)
+    for (int x = 0; x < img.cols; ++x) bar += img.at<cv::Vec3b>(y, x) == cv::Vec3b(180, 119, 31);
+  EXPECT_GT(bar, 2000) << "the chart's bars are not on the screenshot";
 }

@@ -84,9 +84,14 @@ void add_bench(CLI::App& app, int& exit_code) {
   sub->add_option("--set", o->args.sets, "override a field of every drawn trial, key.path=value (after the suite's draws)")
       ->type_name("KEY=VALUE");
   sub->add_flag("--no-progress", o->no_progress, "no progress line on stderr");
+  sub->add_option("--videos", o->args.videos,
+                  "record trial videos into DIR/videos, linked from DIR/report.html: none (default), lost (every "
+                  "trial not caught, run a second time with the camera on) or all")
+      ->check(CLI::IsMember({"none", "lost", "all"}))
+      ->type_name("WHICH");
   sub->footer(
       "Writes DIR/trials.csv (one row per trial, appended as trials finish), DIR/summary.json, DIR/summary.md and "
-      "DIR/catch_rates.png. A crashing controller ends its trial as controller-error (the signal named), a hanging "
+      "DIR/catch_rates.png and DIR/report.html (one self-contained page: the chart, the tables, every lost trial with the command that replays it). A crashing controller ends its trial as controller-error (the signal named), a hanging "
       "one as timeout; the campaign goes on.\n"
       "Exit status: 0 when every trial is recorded (whatever its outcome), 1 if interrupted or a file cannot be "
       "written, 2 for bad input.\nSee benchmarks/CAMPAIGNS.md.");

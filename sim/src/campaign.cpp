@@ -878,13 +878,24 @@ void child_setup() {
 }
 
 // One trial in this (child) process, as one JSON line.
-std::string run_in_child(const Scenario& s, const ControllerSpec& c, uint64_t seed) {
+// `video`: a path to record the trial into ("" none); `lost_only`: only when it is not caught, by
+// running it again with the video (the same trial, bit for bit, so the same outcome).
+std::string run_in_child(const Scenario& s, const ControllerSpec& c, uint64_t seed, const std::string& video, bool lost_only) {
   nlohmann::json j;
   try {
     TrialOptions o;
     o.seed = seed;
     o.config = c.config;
+    if (!lost_only) o.video = video;
     const TrialResult r = run_trial(s, c.plugin, o);
+    if (lost_only && !video.empty() && r.outcome != Outcome::caught) {
+      o.video = video;
+      try {
+        (void)run_trial(s, c.plugin, o);
+      } catch (const std::exception& e) {
+        j["video_error"] = e.what();
+      }
+    }
     std::vector<double> ms = r.plan_ms;
     std::sort(ms.begin(), ms.end());
     j["outcome"] = outcome_name(r.outcome);
@@ -1070,10 +1081,26 @@ bool write_summary(const fs::path& dir, const std::vector<TrialRow>& rows, uint6
   const std::string md = summary_markdown(groups, suites, seed);
   ok = write_atomic(dir / "summary.md", md) && ok;
   ok = write_catch_rate_chart(groups, (dir / "catch_rates.png").string()) && ok;
+  ReportInputs rep;
+  rep.rows = rows;
+  rep.seed = seed;
+  {
+    std::ifstream png(dir / "catch_rates.png", std::ios::binary);
+    rep.chart_png.assign(std::istreambuf_iterator<char>(png), std::istreambuf_iterator<char>());
+    std::ifstream man(dir / "campaign.json");
+    rep.manifest = nlohmann::ordered_json::parse(man, nullptr, false);
+    if (rep.manifest.is_discarded()) rep.manifest = nullptr;
+  }
+  std::error_code ec;
+  for (const TrialRow& r : rows)
+    if (const std::string v = video_file_name(r.suite, r.controller, r.trial); fs::is_regular_file(dir / v, ec))
+      rep.videos[r.suite + '\n' + r.controller + '\n' + std::to_string(r.trial)] = v;
+  ok = write_atomic(dir / "report.html", report_html(rep)) && ok;
   if (!ok) err << "limbwave bench: cannot write the summary files in " << dir.string() << "\n";
   out << md << "\n"
       << "rows: " << (dir / "trials.csv").string() << "\nsummary: " << (dir / "summary.json").string() << ", "
-      << (dir / "summary.md").string() << "\nchart: " << (dir / "catch_rates.png").string() << "\n";
+      << (dir / "summary.md").string() << "\nchart: " << (dir / "catch_rates.png").string()
+      << "\nreport: " << (dir / "report.html").string() << "\n";
   return ok;
 }
 
@@ -1170,6 +1197,11 @@ int run_campaign(const CampaignArgs& a, std::ostream& out, std::ostream& err) {
     if (shard_n == 1) shard_text.reset();
   }
   const int jobs = a.jobs ? *a.jobs : usable_cores();
+  const std::string videos = a.videos == "none" ? std::string() : a.videos;
+  if (!videos.empty() && videos != "lost" && videos != "all") {
+    err << me << "--videos must be none, lost or all (not '" << a.videos << "')\n";
+    return 2;
+  }
   if (jobs < 1) {
     err << me << "--jobs must be >= 1\n";
     return 2;
@@ -1354,6 +1386,10 @@ int run_campaign(const CampaignArgs& a, std::ostream& out, std::ostream& err) {
     err << me << "cannot write " << (dir / "campaign.json").string() << "\n";
     return 1;
   }
+  if (!videos.empty() && (fs::create_directories(dir / "videos", ec), !fs::is_directory(dir / "videos", ec))) {
+    err << me << "cannot create " << (dir / "videos").string() << " for --videos" << (ec ? ": " + ec.message() : "") << "\n";
+    return 1;
+  }
   const fs::path csv = dir / "trials.csv";
   TrialsFile tf = read_trials_csv(csv.string(), true);
   if (!tf.errors.empty()) {
@@ -1466,6 +1502,11 @@ int run_campaign(const CampaignArgs& a, std::ostream& out, std::ostream& err) {
         if (j.contains("wall_ms") && j["wall_ms"].is_number()) r.wall_ms = j["wall_ms"].get<double>();
         r.state_hash = j.value("state_hash", "");
         r.failure = j.value("failure", "");
+        if (j.contains("video_error")) {  // the row stands; only its video is missing
+          progress.clear();
+          err << me << "no video of " << suites[c.task.suite].suite.name << " trial " << c.task.trial << " with "
+              << ctrls[c.task.ctrl].label << ": " << j.value("video_error", "") << "\n";
+        }
       } catch (const std::exception& e) {
         r = TrialRow{};
         r.wall_ms = wall;
@@ -1494,7 +1535,9 @@ int run_campaign(const CampaignArgs& a, std::ostream& out, std::ostream& err) {
         }
       }
       const ControllerSpec& cs = ctrls[t.ctrl];
-      auto child = spawn([&]() { return run_in_child(current.scenario, cs, current.noise_seed); });
+      const std::string video =
+          videos.empty() ? std::string() : (dir / video_file_name(suites[t.suite].suite.name, cs.label, t.trial)).string();
+      auto child = spawn([&]() { return run_in_child(current.scenario, cs, current.noise_seed, video, videos == "lost"); });
       if (!child) {
         progress.clear();
         err << me << "cannot fork: " << std::strerror(errno) << "\n";

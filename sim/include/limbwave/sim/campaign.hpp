@@ -165,6 +165,26 @@ std::string json_text(const nlohmann::ordered_json& j, int indent = 2);
 /// Writes the catch-rate bar chart; false if OpenCV cannot write the file.
 bool write_catch_rate_chart(const std::vector<GroupSummary>& groups, const std::string& path);
 
+/// What report.html is made of: the rows (the page is computed from them, like summary.md), the
+/// chart's PNG bytes (embedded as a data: URL; empty = none), the campaign.json (controllers'
+/// plugins and configs and the campaign's --set, for the replay command of each lost trial; null =
+/// replay with the label's plugin and no config) and the recorded videos (row key "suite\ncontroller\ntrial"
+/// → path relative to the campaign folder).
+struct ReportInputs {
+  std::vector<TrialRow> rows;
+  uint64_t seed = 0;
+  std::string chart_png;
+  nlohmann::ordered_json manifest;
+  std::map<std::string, std::string> videos;
+};
+/// The campaign as one self-contained HTML page (no script, no outside file but the videos it links):
+/// the chart, per suite the catch rates, the ceiling and the paired comparisons, the failure classes,
+/// and every lost trial with the `limbwave run` command that replays it.
+std::string report_html(const ReportInputs& in);
+/// Where `bench --videos` puts a trial's video, relative to the campaign folder:
+/// videos/SUITE__CONTROLLER__TRIAL.mp4 (characters other than [A-Za-z0-9@._-] become '_').
+std::string video_file_name(const std::string& suite, const std::string& controller, int trial);
+
 /// One controller of a campaign: `label` names its rows; `plugin` is what ControllerPlugin::load
 /// gets (the label up to an '@', so one plugin can run with several configs: test-faulty@crash).
 struct ControllerSpec {
@@ -186,6 +206,10 @@ struct CampaignArgs {
   std::string out;
   bool resume = false;
   bool progress = true;  ///< the progress line on stderr
+  /// Trial videos into DIR/videos (video_file_name): "" or "none", "lost" (every trial not caught,
+  /// recorded by running it a second time — a trial is deterministic), "all". Not part of the
+  /// campaign's identity: a resume may ask for other videos.
+  std::string videos;
 };
 
 /// Runs (or resumes) a campaign. Exit status: 0 every requested trial recorded, 1 interrupted or
