@@ -170,6 +170,12 @@ TEST(Trial, VideoIsWrittenAndReadable) {
   cv::VideoCapture cap(path);
   ASSERT_TRUE(cap.isOpened());
   EXPECT_EQ(static_cast<int>(cap.get(cv::CAP_PROP_FRAME_COUNT)), r.video_frames);
+  // .avi is MJPG, and the record says so (OpenCV reads the FOURCC back from the file).
+  const int avi_cc = static_cast<int>(cap.get(cv::CAP_PROP_FOURCC));
+  EXPECT_EQ(result_json(r, false)["video"]["codec"],
+            std::string({static_cast<char>(avi_cc & 255), static_cast<char>((avi_cc >> 8) & 255),
+                         static_cast<char>((avi_cc >> 16) & 255), static_cast<char>((avi_cc >> 24) & 255)}));
+  EXPECT_EQ(result_json(r, false)["video"]["plays_in_browsers"], false);
   std::filesystem::remove(path);
 }
 
@@ -193,6 +199,13 @@ TEST(Trial, Mp4VideoIsH264ThatBrowsersPlay) {
                            static_cast<char>((cc >> 24) & 255)};
   EXPECT_TRUE(fourcc == "avc1" || fourcc == "h264" || fourcc == "H264") << fourcc;
   EXPECT_EQ(static_cast<int>(cap.get(cv::CAP_PROP_FRAME_COUNT)), r.video_frames);
+  // The record says what was written: the file's own sample entry, not what was asked for.
+  const nlohmann::ordered_json j = result_json(r, false);
+  ASSERT_TRUE(j.contains("video"));
+  EXPECT_EQ(j["video"]["codec"], bytes.substr(stsd + 16, 4));
+  EXPECT_EQ(j["video"]["frames"], r.video_frames);
+  EXPECT_EQ(j["video"]["plays_in_browsers"], true);
+  EXPECT_FALSE(result_json(run_trial(drop_at(0.49), "test-hold"), false).contains("video")) << "no video, no member";
   std::filesystem::remove(path);
 }
 
@@ -265,6 +278,15 @@ TEST(Trial, NoisyObservationsAreSeededAndDeterministic) {
   EXPECT_EQ(ra, result_json(run_trial(s, "gcm-h2", b), false).dump());
   b.seed = 43;  // another seed, other noise: the trial differs
   EXPECT_NE(ra, result_json(run_trial(s, "gcm-h2", b), false).dump());
+  // A golden hash of a noisy trial: the noise comes from the project's own generator
+  // (portable_rng.hpp: splitmix64, Box–Muller), not std::normal_distribution, whose numbers differ
+  // between standard libraries, so this constant holds with libstdc++ and libc++ alike. pf-intercept
+  // steers by the noisy positions and velocities every tick, so any change in the noise moves the
+  // limb and the hash. If a deliberate change alters it, update the constant and say why.
+  TrialOptions c;
+  c.seed = 7;
+  const TrialResult n = run_trial(s, "pf-intercept", c);
+  EXPECT_EQ(n.final_hash, 0x16b96fee39e976ccull) << std::hex << "golden noisy final_state_hash is 0x" << n.final_hash;
 }
 
 TEST(Trial, AJointDrivenPastItsLimitIsHeldAtTheLimit) {
@@ -471,8 +493,10 @@ TEST(Trial, TraceHasARowPerControlTickThatAgreesWithPhysicsAndKinematics) {
   std::istringstream in(r.trace_csv);
   std::string header, line;
   std::getline(in, header);
-  ASSERT_EQ(header.rfind("t,q0,q1,q2,qd0,qd1,qd2,cmd_q0,cmd_q1,cmd_q2,cmd_qd0,cmd_qd1,cmd_qd2,wrist_x,wrist_z,tip_x,tip_z,clearance,ball_x", 0), 0u)
+  ASSERT_EQ(header.rfind("t,q0,q1,q2,qd0,qd1,qd2,cmd_q0,cmd_q1,cmd_q2,cmd_qd0,cmd_qd1,cmd_qd2,wrist_x,wrist_z,tip_x,tip_z,clearance,"
+                         "plan_id,planned,plan_ok,plan_contact_time,ball_x", 0), 0u)
       << header;
+  int last_plan = 0, planned_ticks = 0, ok_plans = 0;
   const Scenario& s = *lr.scenario;
   const double dt = 1.0 / s.world.physics_rate, g = s.world.gravity, z0 = s.objects[0].motion.position.y();
   int rows = 0;
@@ -481,7 +505,7 @@ TEST(Trial, TraceHasARowPerControlTickThatAgreesWithPhysicsAndKinematics) {
     std::vector<double> v;
     std::stringstream ls(line);
     for (std::string f; std::getline(ls, f, ',');) v.push_back(std::stod(f));
-    ASSERT_EQ(v.size(), 22u) << line;
+    ASSERT_EQ(v.size(), 26u) << line;
     // One row per control tick (100 Hz), in order.
     EXPECT_NEAR(v[0], rows / s.world.control_rate, 1e-9);
     last_t = v[0];
@@ -492,12 +516,26 @@ TEST(Trial, TraceHasARowPerControlTickThatAgreesWithPhysicsAndKinematics) {
     // The ball falls from rest under Bullet's semi-implicit Euler (v += g dt, then x += v dt):
     // z after n steps is z0 − g dt² n(n+1)/2 exactly, to the 10 digits the trace prints.
     const double n = std::round(v[0] / dt);
-    EXPECT_NEAR(v[19], z0 - g * dt * dt * n * (n + 1) / 2, 1e-8) << "t = " << v[0];
-    EXPECT_NEAR(v[21], -g * dt * n, 1e-8);
+    EXPECT_NEAR(v[23], z0 - g * dt * dt * n * (n + 1) / 2, 1e-8) << "t = " << v[0];
+    EXPECT_NEAR(v[25], -g * dt * n, 1e-8);
+    // The plan id counts the plans: it steps by one exactly in the ticks marked planned.
+    EXPECT_EQ(v[18], last_plan + v[19]) << "t = " << v[0];
+    last_plan = static_cast<int>(v[18]);
+    planned_ticks += v[19] == 1;
+    ok_plans += v[19] == 1 && v[20] == 1;
+    // A plan that found a target has a planned contact time in the trial's future window.
+    if (v[20] == 1) {
+      EXPECT_TRUE(std::isfinite(v[21]) && v[21] > 0 && v[21] < s.world.duration) << "t = " << v[0];
+    }
     ++rows;
   }
   // Until the catch ended the trial: the last tick at or before the contact.
   EXPECT_GT(rows, 20);
+  // The same plans the record counts (every tick, the one of the catch included, has its row).
+  EXPECT_EQ(last_plan, r.plans);
+  EXPECT_EQ(planned_ticks, r.plans);
+  EXPECT_EQ(ok_plans, r.plans_ok);
+  EXPECT_GT(r.plans_ok, 0);
   EXPECT_LE(last_t, r.contact_time + 1e-9);
   EXPECT_GT(last_t, r.contact_time - 0.01 - 1e-9);
   EXPECT_TRUE(run_trial(s, "gcm-h2").trace_csv.empty()) << "no trace unless asked";

@@ -103,7 +103,15 @@ int run(const RunArgs& a) {
     std::cout << "  trace: " << a.trace << " (" << std::count(t.trace_csv.begin(), t.trace_csv.end(), '\n') - (t.trace_csv.empty() ? 0 : 1)
               << " control ticks)\n";
   }
-  if (!a.video.empty()) std::cout << "  video: " << a.video << " (" << t.video_frames << " frames)\n";
+  if (!a.video.empty()) {
+    const nlohmann::ordered_json v = record.value("video", nlohmann::ordered_json::object());
+    const std::string codec = v.value("codec", "");
+    std::cout << "  video: " << a.video << " (" << t.video_frames << " frames, "
+              << (codec == "avc1" ? std::string("H.264")
+                  : codec == "mp4v" ? std::string("mp4v: this OpenCV could not write H.264; browsers will not play it")
+                                    : codec.empty() ? std::string("codec unknown") : codec)
+              << ")\n";
+  }
   const std::string outcome = record.value("outcome", "");
   if (!a.expect.empty() && a.expect != outcome) {
     std::cerr << "limbwave run: expected outcome '" << a.expect << "', got '" << outcome << "'\n";
@@ -125,7 +133,7 @@ void add_run(CLI::App& app, int& exit_code) {
   sub->add_option("--config", a->config, "Controller config, a JSON object (default {})");
   CLI::Option* out = sub->add_option("--out", a->out, "Write the result JSON here (through a temporary file and a rename)");
   sub->add_option("--trace", a->trace,
-                  "Write a CSV row per control tick here: joints, commands, wrist and tip, clearance, every object's true state");
+                  "Write a CSV row per control tick here: joints, commands, wrist and tip, clearance, plan id, every object's true state");
   sub->add_option("--video", a->video, "Write the workspace over time: .mp4 (H.264, plays in browsers) or .avi (MJPG)");
   sub->add_option("--timeout", a->timeout,
                   "End the trial as 'timeout' after this many wall seconds, even inside a hung controller step (0 = never)")

@@ -155,7 +155,7 @@ void failure_class(TrialResult& r, const FailureTrace& f) {
 // is checked first (OpenCV only says that no backend could open it, after each backend in turn has
 // logged its own failure); OpenCV's logging is silenced while it opens, and FFmpeg is asked for by
 // name when present, so a failure does not fall through to the GStreamer and image-sequence backends.
-void open_video(cv::VideoWriter& video, const std::string& path, double fps, cv::Size size) {
+std::string open_video(cv::VideoWriter& video, const std::string& path, double fps, cv::Size size) {
   namespace fs = std::filesystem;
   const auto refuse = [&path](const std::string& why) {
     throw std::invalid_argument("cannot write video '" + path + "': " + why);
@@ -177,20 +177,25 @@ void open_video(cv::VideoWriter& video, const std::string& path, double fps, cv:
   // not) only when H.264 cannot open; .avi is MJPG. The error names every codec tried.
   const std::vector<std::pair<const char*, int>> codecs =
       ext == ".avi" ? std::vector<std::pair<const char*, int>>{{"MJPG", cv::VideoWriter::fourcc('M', 'J', 'P', 'G')}}
-                    : std::vector<std::pair<const char*, int>>{{"avc1 (H.264)", cv::VideoWriter::fourcc('a', 'v', 'c', '1')},
+                    : std::vector<std::pair<const char*, int>>{{"avc1", cv::VideoWriter::fourcc('a', 'v', 'c', '1')},
                                                                {"mp4v", cv::VideoWriter::fourcc('m', 'p', '4', 'v')}};
+  std::string used;
   const auto backends = cv::videoio_registry::getWriterBackends();
   const bool ffmpeg = std::find(backends.begin(), backends.end(), cv::CAP_FFMPEG) != backends.end();
   const auto level = cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
   std::string tried;
   for (const auto& [name, fourcc] : codecs) {
     video.open(path, ffmpeg ? cv::CAP_FFMPEG : cv::CAP_ANY, fourcc, fps, size);
-    if (video.isOpened()) break;
-    tried += std::string(tried.empty() ? "" : ", ") + name;
+    if (video.isOpened()) {
+      used = name;
+      break;
+    }
+    tried += std::string(tried.empty() ? "" : ", ") + (std::string(name) == "avc1" ? "avc1 (H.264)" : name);
   }
   cv::utils::logging::setLogLevel(level);
   if (!video.isOpened())
     refuse(std::string("OpenCV could not open it for writing (") + (ffmpeg ? "FFmpeg" : "any backend") + ", codecs " + tried + ")");
+  return used;
 }
 
 }  // namespace
@@ -229,7 +234,10 @@ TrialResult run_trial(const Scenario& s, const std::string& controller, const Tr
   std::vector<Vec2> planned_tip;
   std::vector<Vec2> contact_marks;
   const int frame_every = std::max(1, static_cast<int>(std::lround(opt.video_slowdown / opt.video_fps * s.world.physics_rate)));
-  if (!opt.video.empty()) open_video(video, opt.video, opt.video_fps, render_workspace(s, {}, world.q(), {}, {}, view, "").size());
+  if (!opt.video.empty()) {
+    r.video = opt.video;
+    r.video_codec = open_video(video, opt.video, opt.video_fps, render_workspace(s, {}, world.q(), {}, {}, view, "").size());
+  }
   auto object_states = [&]() {
     std::vector<ObjectState> v(s.objects.size());
     for (size_t i = 0; i < s.objects.size(); ++i) v[i] = world.object(static_cast<int>(i));
@@ -247,8 +255,10 @@ TrialResult run_trial(const Scenario& s, const std::string& controller, const Tr
 
   FailureTrace trace;
   std::ostringstream tick_trace;
+  int last_plan_ok = 0;  // of the latest plan (trace column plan_ok)
   if (opt.trace) {
-    tick_trace << "t,q0,q1,q2,qd0,qd1,qd2,cmd_q0,cmd_q1,cmd_q2,cmd_qd0,cmd_qd1,cmd_qd2,wrist_x,wrist_z,tip_x,tip_z,clearance";
+    tick_trace << "t,q0,q1,q2,qd0,qd1,qd2,cmd_q0,cmd_q1,cmd_q2,cmd_qd0,cmd_qd1,cmd_qd2,wrist_x,wrist_z,tip_x,tip_z,clearance,"
+                  "plan_id,planned,plan_ok,plan_contact_time";
     for (const Object& o : s.objects) tick_trace << "," << o.name << "_x," << o.name << "_z," << o.name << "_vx," << o.name << "_vz";
     tick_trace << "\n" << std::setprecision(10);
   }
@@ -316,6 +326,7 @@ TrialResult run_trial(const Scenario& s, const std::string& controller, const Tr
       if (cmd.planned) {
         ++r.plans;
         r.plans_ok += cmd.plan_ok != 0;
+        last_plan_ok = cmd.plan_ok != 0;
         r.plan_times.push_back(t);
         r.plan_ms.push_back(cmd.plan_ms);
         const std::string note = cmd.plan_note ? cmd.plan_note : "";
@@ -340,6 +351,9 @@ TrialResult run_trial(const Scenario& s, const std::string& controller, const Tr
         for (const JointVec& v : {q, qd, cmd_q, cmd_qd})
           for (int i = 0; i < 3; ++i) tick_trace << "," << v[i];
         tick_trace << "," << pose.wrist.x() << "," << pose.wrist.y() << "," << pose.tip.x() << "," << pose.tip.y() << "," << clear_now;
+        tick_trace << "," << r.plans << "," << (cmd.planned ? 1 : 0) << "," << last_plan_ok << ",";
+        if (std::isfinite(cmd.plan_contact_time)) tick_trace << cmd.plan_contact_time;
+        else tick_trace << "nan";
         for (const ObjectState& o : now)
           tick_trace << "," << o.position.x() << "," << o.position.y() << "," << o.velocity.x() << "," << o.velocity.y();
         tick_trace << "\n";
@@ -455,6 +469,12 @@ nlohmann::ordered_json result_json(const TrialResult& r, bool with_timing) {
   char hash[20];
   std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(r.final_hash));
   j["final_state_hash"] = hash;
+  // Only when a video was asked for, so that records without one stay as they were. The codec is
+  // "avc1" (H.264, plays in browsers), "mp4v" (MPEG-4 part 2: OpenCV's FFmpeg could not open H.264;
+  // browsers do not play it) or "MJPG" (.avi).
+  if (!r.video.empty())
+    j["video"] = {{"file", r.video}, {"codec", r.video_codec}, {"frames", r.video_frames},
+                  {"plays_in_browsers", r.video_codec == "avc1"}};
   if (with_timing) {
     std::vector<double> sorted = r.plan_ms;
     std::sort(sorted.begin(), sorted.end());

@@ -58,11 +58,16 @@ struct TrialResult {
   uint64_t final_hash = 0;            ///< World::state_hash() at the end
   double wall_ms = 0;                 ///< timing, not compared
   int video_frames = 0;
+  std::string video;        ///< TrialOptions::video ("" = none)
+  std::string video_codec;  ///< FOURCC written: "avc1" (H.264), "mp4v" (the fallback when H.264 cannot open), "MJPG" (.avi)
   std::string scenario, controller, controller_path, config;
   std::vector<std::string> overrides;  ///< TrialOptions::overrides
   /// With TrialOptions::trace: one CSV row per control tick (header first), SI units and radians:
   /// t, q0..q2, qd0..qd2 (measured), cmd_q0..cmd_q2, cmd_qd0..cmd_qd2 (what the controller then
   /// commanded), wrist_x, wrist_z, tip_x, tip_z, clearance (m, to what the limb must not touch),
+  /// plan_id (how many plans the controller has made so far: the id of the latest, 0 = none yet),
+  /// planned (1 if it planned in this tick), plan_ok (1 if the latest plan found a way to a target),
+  /// plan_contact_time (s, of the plan being followed; nan if none),
   /// then NAME_x, NAME_z, NAME_vx, NAME_vz of every object (true state, not the noisy observation).
   std::string trace_csv;
   uint64_t seed = 0;
