@@ -283,3 +283,34 @@ TEST(Oracle, PluginRunsEveryScenario) {
   }
 }
 
+
+TEST(Oracle, CatchesAtTheMotorsSpeedWhatIsOutOfReachAtTheWristSpeedC) {
+  // A free-fall draw (trial 35 of seed 1) with the limb hanging down and the ball 0.3 m above the
+  // shoulder line, lost at z = 0.06 m after ≈ 0.2 s: the example Python policy catches it at
+  // 0.073 s by swinging the hand at ≈ 10 m/s (benchmarks/results/eval-seed1), which eq. 17's
+  // c = 1.5 m/s does not allow.
+  const std::filesystem::path dir = std::filesystem::path(LIMBWAVE_SOURCE_DIR) / "assets" / "scenarios";
+  const sim::LoadResult l = sim::load_scenario_file(
+      (dir / "fig2_falling_ball.yaml").string(),
+      {"objects.ball.motion.position=[0.272180292, 0.297573783]", "limb.initial.shoulder=-82.4935073",
+       "limb.initial.elbow=123.628229", "limb.initial.wrist=-20.7914532", "objects.ball.lost_below=0.0600478333",
+       "world.duration=0.7"});
+  ASSERT_TRUE(l.ok()) << l.report();
+  const Scenario& s = *l.scenario;
+  // The oracle limited to stages 1-3 (all at c) finds no catch; with stage 4 (6 m/s, 40 rad/s at
+  // the joints) it catches in Bullet, through the same motors, and says the catch is narrow.
+  const sim::TrialResult slow = sim::run_trial(s, "oracle", [] {
+    sim::TrialOptions o;
+    o.config = R"({"stages": 3})";
+    return o;
+  }());
+  EXPECT_EQ(slow.outcome, sim::Outcome::missed) << slow.reason;
+  EXPECT_EQ(slow.plans_ok, 0);
+  const sim::TrialResult fast = sim::run_trial(s, "oracle");
+  EXPECT_EQ(fast.outcome, sim::Outcome::caught) << fast.reason;
+  ASSERT_FALSE(fast.plan_notes.empty());
+  EXPECT_NE(fast.plan_notes.front().second.find("faster than the wrist speed c"), std::string::npos)
+      << fast.plan_notes.front().second;
+  EXPECT_LT(fast.contact_time, 0.25);
+  EXPECT_GT(fast.peak_speed.maxCoeff(), 15.0) << "a joint beyond the 15 rad/s of stages 1-3";
+}

@@ -10,16 +10,21 @@
 // no contact, so the common case stays cheap and the ceiling is not lowered by the resolution:
 //   1. r × K lattice, ticks of dt, the scenario's obstacle margin (what the GCM keeps);
 //   2. the same lattice with the tight margin (1.5 mm: the host counts a pair within 1 mm as touching);
-//   3. the fine lattice fine_r × fine_K, ticks of fine_dt, the tight margin.
-// The plan's note says which stage found the catch (a catch only stages 2–3 find is a narrow one:
+//   3. the fine lattice fine_r × fine_K, ticks of fine_dt, the tight margin;
+//   4. stage 1's lattice and ticks, the tight margin, the wrist speed c raised to fast_wrist_speed
+//      and the joint speed bound to fast_joint_speed: c is the GCM's planning bound (eq. 17), the
+//      motors are bounded only by torque, and a controller that swings faster catches balls that
+//      fall onto the limb within ≈ 0.1 s (plugin/README.md, "The oracle").
+// The plan's note says which stage found the catch (a catch only stages 2–4 find is a narrow one:
 // the result says so). No contact at any stage: the oracle dodges — the earliest state from which
 // it can stay clear of everything until the end (same lattice, margin as stage 1, then tight) —
 // reports plan_ok = 0, and the trial's outcome (missed) is the answer "infeasible".
 //
 // Config (JSON object, every key optional): r, K, dt, move_radius, target_margin, max_joint_speed
 // (OracleParams of stages 1–2; max_joint_speed for every stage), obstacle_margin (m; default the scenario's planner.obstacle_margin), tight_margin
-// (m, 0.0015), fine_r (64), fine_K (32), fine_dt (s, 0.001), stages (1–3, default 3: the last stage
-// tried), replan_tolerance (m, default the scenario's planner.replan_tolerance).
+// (m, 0.0015), fine_r (64), fine_K (32), fine_dt (s, 0.001), fast_wrist_speed (m/s, 6),
+// fast_joint_speed (rad/s, 40), stages (1–4, default 4: the last stage tried), replan_tolerance (m,
+// default the scenario's planner.replan_tolerance).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -31,13 +36,17 @@ namespace limbwave {
 namespace {
 
 const char* const kConfigKeys[] = {"r",      "K",      "dt",      "move_radius", "obstacle_margin", "target_margin", "tight_margin",
-                                   "fine_r", "fine_K", "fine_dt", "stages",      "replan_tolerance", "max_joint_speed", nullptr};
+                                   "fine_r", "fine_K", "fine_dt", "stages",      "replan_tolerance", "max_joint_speed",
+                                   "fast_wrist_speed", "fast_joint_speed", nullptr};
 // The tight margin, m: the host counts a limb–object pair within 1 mm as touching (sim/world.hpp,
 // kContactDistance), so 1.5 mm is the least clearance that is still certainly not a contact.
 constexpr double kTightMargin = 0.0015;
 // Effort cap of the fine stage, moves checked (≈ 10 s of one core at most); a search that hits it
 // reports "not proven infeasible" in the plan note.
 constexpr size_t kFineMaxMoves = 2'000'000;
+// Stage 4: the wrist speed and joint speed bound of a search tried when no catch keeps eq. 17's c.
+constexpr double kFastWristSpeed = 6.0;
+constexpr double kFastJointSpeed = 40.0;
 // A planned contact this long past without the trial ending is a miss to plan again from, s.
 constexpr double kMissedContact = 0.01;
 // Re-plans are at least this far apart, s: a limb that cannot follow (torque limits) would
@@ -69,13 +78,19 @@ class OracleController : public sdk::Controller {
     fine_.dt = sdk::config_number(cfg, "fine_dt", 0.001);
     fine_.obstacle_margin = tight_;
     fine_.max_moves = kFineMaxMoves;
-    stages_ = config_int(cfg, "stages", 3);
+    fast_c_ = sdk::config_number(cfg, "fast_wrist_speed", kFastWristSpeed);
+    fast_ = params_;
+    fast_.obstacle_margin = tight_;
+    fast_.max_joint_speed = sdk::config_number(cfg, "fast_joint_speed", kFastJointSpeed);
+    stages_ = config_int(cfg, "stages", 4);
     replan_tol_ = sdk::config_number(cfg, "replan_tolerance", s.planner.replan_tolerance);
     if (params_.r < 2 || params_.K < 2 || fine_.r < 2 || fine_.K < 2 || !(params_.dt > 0) || !(fine_.dt > 0) ||
         !(params_.obstacle_margin >= 0) || !(tight_ >= 0) || !(params_.target_margin >= 0) || !(replan_tol_ > 0) ||
         !(params_.max_joint_speed >= 0))
       throw sdk::BadInput("r, K, fine_r and fine_K must be >= 2, dt, fine_dt and replan_tolerance > 0, margins and max_joint_speed >= 0");
-    if (stages_ < 1 || stages_ > 3) throw sdk::BadInput("config key 'stages' must be 1, 2 or 3, got " + std::to_string(stages_));
+    if (stages_ < 1 || stages_ > 4) throw sdk::BadInput("config key 'stages' must be 1, 2, 3 or 4, got " + std::to_string(stages_));
+    if (!(fast_c_ > 0) || !(fast_.max_joint_speed >= 0))
+      throw sdk::BadInput("fast_wrist_speed must be > 0 and fast_joint_speed >= 0");
     if (s.first_target() < 0) throw sdk::BadInput("the scene has no target");
     hold_ = s.initial;
   }
@@ -142,14 +157,17 @@ class OracleController : public sdk::Controller {
 
   // The stages of the header comment; the first that finds a contact wins, else the dodge.
   OracleResult cascade(const std::vector<Object>& objs, const JointVec& q, double horizon) const {
-    const char* const names[] = {"", "found only with the tight margin", "found only on the fine lattice with the tight margin"};
-    OracleParams st[3] = {params_, params_, fine_};
+    const char* const names[] = {"", "found only with the tight margin", "found only on the fine lattice with the tight margin",
+                                 "found only faster than the wrist speed c, at the motors' speed"};
+    OracleParams st[4] = {params_, params_, fine_, fast_};
     st[1].obstacle_margin = tight_;
+    LimbModel fast_limb = scene_.limb;
+    fast_limb.c = std::max(fast_limb.c, fast_c_);
     std::string why;
     for (int k = 0; k < stages_; ++k) {
       if (k == 1 && !(tight_ < params_.obstacle_margin)) continue;  // stage 2 would repeat stage 1
       st[k].horizon = horizon;
-      OracleResult r = oracle_search(scene_.limb, objs, scene_.world.gravity, q, st[k]);
+      OracleResult r = oracle_search(k == 3 ? fast_limb : scene_.limb, objs, scene_.world.gravity, q, st[k]);
       if (r.feasible) {
         if (k > 0) r.reason = std::string("a narrow catch: ") + names[k] + " (" + why + ")";
         return r;
@@ -176,7 +194,8 @@ class OracleController : public sdk::Controller {
   }
 
   Scenario scene_;
-  OracleParams params_, fine_;
+  OracleParams params_, fine_, fast_;
+  double fast_c_ = kFastWristSpeed;
   double tight_ = kTightMargin;
   int stages_ = 3;
   double replan_tol_ = 0.02;
