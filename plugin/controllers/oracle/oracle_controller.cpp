@@ -11,8 +11,9 @@
 //   1. r × K lattice, ticks of dt, the scenario's obstacle margin (what the GCM keeps);
 //   2. the same lattice with the tight margin (1.5 mm: the host counts a pair within 1 mm as touching);
 //   3. the fine lattice fine_r × fine_K, ticks of fine_dt, the tight margin;
-//   4. stage 1's lattice and ticks, the tight margin, the wrist speed c raised to fast_wrist_speed
-//      and the joint speed bound to fast_joint_speed: c is the GCM's planning bound (eq. 17), the
+//   4. stage 1's lattice and ticks, the tight margin, the wrist speed c doubled (then doubled again,
+//      up to fast_wrist_speed) and the joint speed bound raised to fast_joint_speed: the slowest
+//      speed that finds a catch wins. c is the GCM's planning bound (eq. 17), the
 //      motors are bounded only by torque, and a controller that swings faster catches balls that
 //      fall onto the limb within ≈ 0.1 s (plugin/README.md, "The oracle").
 // The plan's note says which stage found the catch (a catch only stages 2–4 find is a narrow one:
@@ -28,6 +29,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "limbwave/controller_sdk.hpp"
 #include "oracle_search.hpp"
@@ -158,16 +160,14 @@ class OracleController : public sdk::Controller {
   // The stages of the header comment; the first that finds a contact wins, else the dodge.
   OracleResult cascade(const std::vector<Object>& objs, const JointVec& q, double horizon) const {
     const char* const names[] = {"", "found only with the tight margin", "found only on the fine lattice with the tight margin",
-                                 "found only faster than the wrist speed c, at the motors' speed"};
-    OracleParams st[4] = {params_, params_, fine_, fast_};
+                                 "found only faster than the wrist speed c"};
+    OracleParams st[3] = {params_, params_, fine_};
     st[1].obstacle_margin = tight_;
-    LimbModel fast_limb = scene_.limb;
-    fast_limb.c = std::max(fast_limb.c, fast_c_);
     std::string why;
-    for (int k = 0; k < stages_; ++k) {
+    for (int k = 0; k < std::min(stages_, 3); ++k) {
       if (k == 1 && !(tight_ < params_.obstacle_margin)) continue;  // stage 2 would repeat stage 1
       st[k].horizon = horizon;
-      OracleResult r = oracle_search(k == 3 ? fast_limb : scene_.limb, objs, scene_.world.gravity, q, st[k]);
+      OracleResult r = oracle_search(scene_.limb, objs, scene_.world.gravity, q, st[k]);
       if (r.feasible) {
         if (k > 0) r.reason = std::string("a narrow catch: ") + names[k] + " (" + why + ")";
         return r;
@@ -175,6 +175,23 @@ class OracleController : public sdk::Controller {
       if (why.empty()) why = r.reason;
       if (r.gave_up) why += "; the fine stage " + r.reason;
     }
+    // Stage 4: the wrist speed doubled, and doubled again, up to fast_wrist_speed: the slowest
+    // speed that finds a catch, since the motors lag a faster plan further.
+    if (stages_ >= 4 && fast_c_ > scene_.limb.c)
+      for (double c = std::min(2 * scene_.limb.c, fast_c_);; c = std::min(2 * c, fast_c_)) {
+        LimbModel fast_limb = scene_.limb;
+        fast_limb.c = c;
+        OracleParams sp = fast_;
+        sp.horizon = horizon;
+        OracleResult r = oracle_search(fast_limb, objs, scene_.world.gravity, q, sp);
+        if (r.feasible) {
+          char at[64];
+          std::snprintf(at, sizeof at, ", at %.2g m/s", c);
+          r.reason = std::string("a narrow catch: ") + names[3] + at + " (" + why + ")";
+          return r;
+        }
+        if (c >= fast_c_) break;
+      }
     // No catch: the earliest state that stays clear until the end, robust margin first.
     for (const double m : {params_.obstacle_margin, tight_}) {
       OracleParams sv = params_;
