@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "limbwave/sim/scenario_io.hpp"
+#include "limbwave/gcm.hpp"
 #include "limbwave/motion.hpp"
 #include "limbwave/sim/trial.hpp"
 #include "limbwave/sim/world.hpp"
@@ -539,4 +540,60 @@ TEST(Trial, TraceHasARowPerControlTickThatAgreesWithPhysicsAndKinematics) {
   EXPECT_LE(last_t, r.contact_time + 1e-9);
   EXPECT_GT(last_t, r.contact_time - 0.01 - 1e-9);
   EXPECT_TRUE(run_trial(s, "gcm-h2").trace_csv.empty()) << "no trace unless asked";
+}
+
+TEST(Trial, TheGcmCutsTheDetoursOfItsDescentAndCatchesInTime) {
+  // Two-balls trial 9 of seed 1: the target falls past the ball to avoid, and the front meets it
+  // before it is lost (0.368 s), but the descent of G wanders along the rim of the obstacle's
+  // effective object: 0.83 m of path where 0.36 m is the straight line, which eq. 17 retimes to a
+  // contact at 0.563 s — long after the target is gone (the limb then gave up: "plan-lost").
+  const std::vector<std::string> nine = {"objects.ball.motion.position=[0.600143505, 0.614352882]",
+                                         "objects.other.motion.position=[0.388224237, 0.36355686]",
+                                         "objects.other.motion.velocity=[-0.0174539698, -0.3]",
+                                         "objects.other.shape.radius=0.05", "limb.initial.shoulder=-63.6722473"};
+  const Scenario s = load("two_balls.yaml", nine);
+  GcmPlanner g(s.limb, s.planner);
+  const Plan p = g.plan(s.initial, s.objects, s.world.gravity, s.world.duration, s.world.ground_z);
+  ASSERT_TRUE(p.ok()) << p.reason;
+  const Lattice& lat = g.lattice();
+  const Vec2 xh0 = forward_kinematics(s.limb, s.initial).wrist;
+  std::vector<double> front;
+  const Trajectory raw = descend(lat, g.workspace(), p.info, p.trajectory.target_cell, xh0, s.initial[2], &front);
+  ASSERT_FALSE(raw.points.empty());
+  const Trajectory cut = shortcut(lat, g.workspace(), raw, front);
+  // The cut keeps a subset of the descent's points, in order, from the exact start to the target cell.
+  ASSERT_GE(cut.points.size(), 2u);
+  size_t k = 0;
+  for (const PathPoint& pt : cut.points) {
+    while (k < raw.points.size() && (raw.points[k].xh - pt.xh).norm() > 1e-12) ++k;
+    ASSERT_LT(k, raw.points.size()) << "a point of the cut that the descent does not have";
+  }
+  EXPECT_EQ((cut.points.back().xh - raw.points.back().xh).norm(), 0.0);
+  // Earlier, but never before the front met the target there (the map's own contact time), and
+  // never faster than c: measured on the executed path, 1 ms apart, in eq. 17's metric (5% for the
+  // ±5 ms velocity window of Trajectory::sample at the corners).
+  EXPECT_LT(cut.contact_time, raw.contact_time - 0.02);
+  EXPECT_GE(cut.contact_time, front.back() - 1e-12);
+  JointVec q, qd, qp, qdp;
+  cut.sample(0, qp, qdp);
+  for (double t = 1e-3; t <= cut.contact_time; t += 1e-3) {
+    cut.sample(t, q, qd);
+    const LimbPose a = forward_kinematics(s.limb, qp), b = forward_kinematics(s.limb, q);
+    const double ds = std::sqrt((b.wrist - a.wrist).squaredNorm() + s.limb.gamma0 * std::pow(q[2] - qp[2], 2));
+    EXPECT_LE(ds / 1e-3, 1.05 * s.limb.c) << "t = " << t;
+    EXPECT_TRUE(within_limits(s.limb, q, 1e-6)) << "t = " << t;
+    qp = q;
+  }
+  // The planner takes the cut where the moving objects allow it: its plan is earlier than the descent's.
+  EXPECT_LT(p.trajectory.contact_time, raw.contact_time - 0.02);
+  // In closed loop, trial 6 of the same campaign, which gcm-h3 missed before the cut (the oracle
+  // caught it at 0.308 s), is caught.
+  const Scenario six = load("two_balls.yaml", {"objects.ball.motion.position=[0.596056055, 0.596766259]",
+                                               "objects.other.motion.position=[0.418733928, 0.226226526]",
+                                               "objects.other.motion.velocity=[-0.152227266, 0.131246138]",
+                                               "objects.other.shape.radius=0.03", "limb.initial.shoulder=-64.7314285"});
+  TrialOptions o;
+  o.seed = 12583807468764063347ull;
+  const TrialResult r = run_trial(six, "gcm-h3", o);
+  EXPECT_EQ(r.outcome, Outcome::caught) << r.reason;
 }

@@ -4,6 +4,7 @@
 #include "limbwave/waiting.hpp"
 
 #include <algorithm>
+#include <functional>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -826,7 +827,7 @@ std::vector<size_t> rank_targets(const Lattice& lat, const GcmWorkspace& ws, con
 }
 
 Trajectory descend(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& info, size_t target, const Vec2& xh0,
-                   double alpha0) {
+                   double alpha0, std::vector<double>* front_times) {
   Trajectory tr;
   if (target == Lattice::npos) return tr;
   const LimbModel& m = lat.model();
@@ -947,6 +948,10 @@ Trajectory descend(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& in
     p.q[0] = tr.points.back().q[0] + wrap_angle(p.q[0] - tr.points.back().q[0]);
     tr.points.push_back(p);
   }
+  if (front_times) {
+    front_times->clear();
+    for (const PathPoint& p : tr.points) front_times->push_back(p.t);
+  }
   // Inside the start spheroid b is 0 (it is held at u = 1), so the map gives the first points too
   // early; near a frozen target the last step may be short in τ. A forward pass enforces eq. (17)
   // exactly: no segment is faster than c in the metric ‖Δx‖² + γ0 Δα².
@@ -959,6 +964,75 @@ Trajectory descend(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& in
   }
   tr.contact_time = tr.points.back().t;
   return tr;
+}
+
+Trajectory shortcut(const Lattice& lat, const GcmWorkspace& ws, const Trajectory& tr, const std::vector<double>& front_times,
+                    const std::function<bool(const JointVec&, double)>& free_at) {
+  const size_t n = tr.points.size();
+  if (n < 3 || front_times.size() != n) return tr;
+  const LimbModel& m = lat.model();
+  const bool h3 = lat.h3();
+  // The time the new path reaches point b from point a (left at ta).
+  const auto arrive = [&](const PathPoint& A, double ta, size_t b) {
+    const PathPoint& B = tr.points[b];
+    const double da = h3 ? B.alpha - A.alpha : 0.0;
+    return std::max(front_times[b], ta + std::sqrt((B.xh - A.xh).squaredNorm() + m.gamma0 * da * da) / m.c);
+  };
+  // Whether the straight segment from point a (left at ta) to point b passes only where the map
+  // allows, and (free_at) clear of the moving objects at the times it passes.
+  const auto clear = [&](size_t a, double ta, size_t b) {
+    const PathPoint &A = tr.points[a], &B = tr.points[b];
+    const double tb = arrive(A, ta, b);
+    const double da = h3 ? B.alpha - A.alpha : 0.0;
+    const double cells = std::max((B.xh - A.xh).norm() / lat.cell_m(), h3 && lat.dalpha() > 0 ? std::abs(da) / lat.dalpha() : 0.0);
+    const int steps = std::max(1, static_cast<int>(std::ceil(3 * cells)));
+    double q0 = A.q[0];
+    for (int k = 1; k <= steps; ++k) {
+      const double u = static_cast<double>(k) / steps;
+      const Vec2 x = A.xh + u * (B.xh - A.xh);
+      const double al = A.alpha + u * da;
+      const IkResult ik = inverse_kinematics(m, x, al, 1e-9);
+      if (!ik.ok() || !within_limits(m, ik.q, 1e-9)) return false;
+      if (std::abs(wrap_angle(ik.q[0] - q0)) > 0.3) return false;  // a shoulder jump (the cut)
+      q0 = q0 + wrap_angle(ik.q[0] - q0);
+      const size_t c = grid_nearest(lat, lat.to_grid(x, al));
+      if (c == Lattice::npos) return false;
+      const bool end_cell = b == n - 1 && c == tr.target_cell;
+      if (!end_cell && !valid_cell(ws, c)) return false;
+      if (free_at && !free_at(ik.q, ta + u * (tb - ta))) return false;
+    }
+    return true;
+  };
+  std::vector<size_t> keep{0};
+  double ti = 0;
+  for (size_t i = 0; i + 1 < n;) {
+    size_t best = i + 1;
+    for (size_t step = 2;; step *= 2) {
+      const size_t j = std::min(n - 1, i + step);
+      if (!clear(i, ti, j)) break;
+      best = j;
+      if (j == n - 1) break;
+    }
+    ti = arrive(tr.points[i], ti, best);
+    keep.push_back(best);
+    i = best;
+  }
+  if (keep.size() == n) return tr;
+  Trajectory out = tr;
+  out.points.clear();
+  for (const size_t k : keep) {
+    PathPoint p = tr.points[k];
+    if (!out.points.empty()) {
+      const PathPoint& a = out.points.back();
+      const double da = h3 ? p.alpha - a.alpha : 0.0;
+      const double ds = std::sqrt((p.xh - a.xh).squaredNorm() + m.gamma0 * da * da);
+      p.t = std::max(front_times[k], a.t + ds / m.c);
+      p.q[0] = a.q[0] + wrap_angle(p.q[0] - a.q[0]);
+    }
+    out.points.push_back(p);
+  }
+  out.contact_time = out.points.back().t;
+  return out;
 }
 
 void Trajectory::sample(double t, JointVec& q, JointVec& qd) const {
@@ -1133,10 +1207,22 @@ Plan GcmPlanner::plan(const JointVec& q0, const std::vector<Object>& objects, do
   auto w0 = Clock::now();
   Trajectory tr;
   int rejected = 0;
+  std::vector<double> front_t;
   for (const size_t c : rank_targets(lat_, ws_, ps_, q0, extended ? kTargetTries : 1)) {
-    tr = descend(lat_, ws_, p.info, c, pose0.wrist, alpha0);
+    tr = descend(lat_, ws_, p.info, c, pose0.wrist, alpha0, extended ? &front_t : nullptr);
     if (tr.points.empty()) continue;
-    if (!extended || catches(tr)) break;
+    if (!extended) break;
+    // The descent can wander along the rim of Ω and take longer than the front did (eq. 17 retiming
+    // then makes the contact late): its detours cut, when the cut path is safe too.
+    const auto free_at = [&](const JointVec& q, double t) {
+      vext.set_time(t);
+      return vext.classify(forward_kinematics(model_, q)).cls != CellClass::obstacle;
+    };
+    if (Trajectory cut = shortcut(lat_, ws_, tr, front_t, free_at); cut.contact_time < tr.contact_time - 1e-9 && catches(cut)) {
+      tr = std::move(cut);
+      break;
+    }
+    if (catches(tr)) break;
     tr = Trajectory{};
     ++rejected;
   }

@@ -182,9 +182,21 @@ std::vector<size_t> rank_targets(const Lattice& lat, const GcmWorkspace& ws, con
 /// Descends G from a cell to the start with sub-cell (multi-linear) interpolation; the points
 /// carry their real arrival times. From an effective target (frozen) the path ends at its freezing
 /// time, the contact; from a reached cell it ends at t(b) there (contact_time is then that arrival;
-/// the caller adds any wait). Empty points if the descent fails.
+/// the caller adds any wait). Empty points if the descent fails. `front_times` (optional) receives
+/// each point's arrival time by the map alone, before eq. (17) retiming (shortcut() uses them).
 Trajectory descend(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& info, size_t target_cell,
-                   const Vec2& xh0, double alpha0);
+                   const Vec2& xh0, double alpha0, std::vector<double>* front_times = nullptr);
+
+/// The descended path with its detours cut: from each point, the farthest later point reachable by
+/// one straight handspace segment whose every pose (sampled at a third of a cell) solves the IK
+/// within the joint limits, keeps the shoulder continuous and lies on open, reached, unfrozen cells
+/// (the target cell at the end). Times: each kept point no earlier than the front reached it
+/// (`front_times`, from descend) and no segment faster than c (eq. 17), so the contact never comes
+/// before the front met the target there. `free_at(q, t)` (optional) must hold at every sampled
+/// pose at the time the new path passes it: the moving objects (a segment that meets an obstacle
+/// is not taken, a shorter one is).
+Trajectory shortcut(const Lattice& lat, const GcmWorkspace& ws, const Trajectory& tr, const std::vector<double>& front_times,
+                    const std::function<bool(const JointVec&, double)>& free_at = nullptr);
 
 /// The whole planner of one limb and one lattice: lattice, calibration and workspace are built
 /// once; plan() reuses them.
