@@ -597,3 +597,45 @@ TEST(Trial, TheGcmCutsTheDetoursOfItsDescentAndCatchesInTime) {
   const TrialResult r = run_trial(six, "gcm-h3", o);
   EXPECT_EQ(r.outcome, Outcome::caught) << r.reason;
 }
+
+TEST(Trial, Fig4AsThePaperDrawsItFromTheFirstMap) {
+  // assets/scenarios/fig4_paper.yaml: the tossed ball is reachable over the bar's top for an
+  // interval, then drops behind the bar (out of play at z = 0.23 m, 3 cm below the top).
+  const Scenario s = load("fig4_paper.yaml");
+  const Object& ball = s.objects[0];
+  const Object& bar = s.objects[1];
+  const double lost = lost_time(ball, s.world.gravity);
+  const ObjectState at_loss = predict(ball, lost, s.world.gravity);
+  const double bar_top = bar.motion.position.y() + 0.5 * bar.shape.size.y();
+  // Hidden: when it is lost the ball is behind the bar (farther from the shoulder) and below its top.
+  EXPECT_GT(at_loss.position.x(), bar.motion.position.x() + 0.5 * bar.shape.size.x() + ball.shape.radius);
+  EXPECT_LT(at_loss.position.y(), bar_top);
+  // The map of t = 0 in H3 has the effective target, and its path bends the wrist down: α falls
+  // by more than 10° (monotonically, within one lattice level) and ends off the α* plane.
+  GcmPlanner h3(s.limb, s.planner);
+  const Plan p = h3.plan(s.initial, s.objects, s.world.gravity, s.world.duration, s.world.ground_z);
+  ASSERT_TRUE(p.ok()) << p.reason;
+  EXPECT_GT(p.info.n_target, 0);
+  const auto& pts = p.trajectory.points;
+  const double da = h3.lattice().dalpha();
+  for (size_t i = 1; i < pts.size(); ++i) EXPECT_LE(pts[i].alpha, pts[i - 1].alpha + da) << "point " << i;
+  EXPECT_LT(pts.back().alpha - pts.front().alpha, -10 * kPi / 180);
+  EXPECT_GT(std::abs(pts.back().alpha - s.planner.alpha_star), 10 * kPi / 180);
+  EXPECT_LT(p.trajectory.contact_time, lost) << "the catch is in the reachable interval";
+  // H2 (the rigid wrist at α*): no effective target at all in the map of t = 0.
+  PlannerSettings ps2 = s.planner;
+  ps2.space = Space::H2;
+  GcmPlanner h2(s.limb, ps2);
+  JointVec q2 = s.initial;
+  q2[2] = ps2.alpha_star;
+  const Plan p2 = h2.plan(q2, s.objects, s.world.gravity, s.world.duration, s.world.ground_z);
+  EXPECT_FALSE(p2.ok());
+  EXPECT_EQ(p2.info.n_target, 0) << p2.reason;
+  // In Bullet: gcm-h3 catches where its first plan said (within a control tick), gcm-h2 misses
+  // without touching anything.
+  const TrialResult r3 = run_trial(s, "gcm-h3");
+  ASSERT_EQ(r3.outcome, Outcome::caught) << r3.reason;
+  EXPECT_NEAR(r3.contact_time, p.trajectory.contact_time, 0.01);
+  const TrialResult r2 = run_trial(s, "gcm-h2");
+  EXPECT_EQ(r2.outcome, Outcome::missed) << r2.reason;
+}
