@@ -616,13 +616,15 @@ TEST(Gcm, PlansFromEveryStartWithinTheJointLimits) {
 
 TEST(Gcm, TheWristsShareOfTheMotionFallsAsGamma0Grows) {
   // The paper's effort bias (eq. 17: ‖ẋ‖² + γ0 α̇² = c²): a larger γ0 makes turning the wrist
-  // dearer, so the first plan of Fig. 2 turns it less while the wrist point travels as far. A
-  // decade apart the turn changes by more than a factor of 2 (0.69, 0.23, 0.10 rad when this was
-  // written); values closer together can swap by a lattice level or two (Δα = 3.75° = 0.065 rad:
-  // the chosen target cell moves by levels), so the test takes decades. h follows the wave's
-  // monotone bound, which falls with γ0 (benchmarks/effort_bias.cpp does the same).
+  // dearer, so the first plan of Fig. 2 turns it less while the wrist point travels as far. The
+  // turn saturates at the least the contact allows: 0.49, 0.098, 0.098 rad at 0.005, 0.05, 0.5
+  // when this was written (the descent's detours cut; 0.69, 0.23, 0.10 before, wiggles included).
+  // Values closer together can swap by a lattice level (Δα = 3.75° = 0.065 rad: the chosen target
+  // cell moves by levels), so the test takes decades: never more turn for a dearer wrist (within
+  // a level), and over the two decades less than half. h follows the wave's monotone bound,
+  // which falls with γ0 (benchmarks/effort_bias.cpp does the same).
   const Fig2 f2;
-  double prev_turn = 1e9, travel0 = -1;
+  double prev_turn = 1e9, travel0 = -1, first_turn = -1, last_turn = -1;
   for (const double g0 : {0.005, 0.05, 0.5}) {
     LimbModel m;
     m.gamma0 = g0;
@@ -638,11 +640,14 @@ TEST(Gcm, TheWristsShareOfTheMotionFallsAsGamma0Grows) {
       turn += std::abs(pts[i].alpha - pts[i - 1].alpha);
       travel += (pts[i].xh - pts[i - 1].xh).norm();
     }
-    EXPECT_LT(turn, 0.7 * prev_turn) << "gamma0 " << g0 << ": the wrist turns " << turn << " rad";
+    EXPECT_LE(turn, prev_turn + 0.5 * lat.dalpha()) << "gamma0 " << g0 << ": the wrist turns " << turn << " rad";
+    if (first_turn < 0) first_turn = turn;
+    last_turn = turn;
     // The wrist point's travel is set by the ball, not by the bias: within 10% across the sweep
     // (it varied by 1% when this was written; a cell of detour is 3%).
     if (travel0 < 0) travel0 = travel;
     EXPECT_NEAR(travel / travel0, 1.0, 0.1) << "gamma0 " << g0;
     prev_turn = turn;
   }
+  EXPECT_LT(last_turn, 0.5 * first_turn) << "over two decades of gamma0 the wrist turns " << first_turn << " -> " << last_turn << " rad";
 }

@@ -640,17 +640,5 @@ TEST(WorldDeterminism, AnotherProcessGivesTheSameHashes) {
   EXPECT_EQ(theirs, digest(fig2_hashes()));
 }
 
-// ---- speed (reported, not asserted: shared machines) -----------------------------------------
-
-TEST(WorldSpeed, Fig2StepsPerSecond) {
-  const LoadResult r = load_scenario_file(kFig2);
-  ASSERT_TRUE(r.ok()) << r.report();
-  sim::World w(*r.scenario);
-  const int n = 20000;  // 20 s of simulated time: the ball lands and rests on the ground
-  const auto t0 = std::chrono::steady_clock::now();
-  for (int i = 0; i < n; ++i) w.step();
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("fig2 world: %.0f steps/s (%d steps in %.3f s)\n", n / s, n, s);
-  RecordProperty("steps_per_second", std::to_string(static_cast<long long>(n / s)));
-  EXPECT_GT(n / s, 0.0);
-}
+// Stepping speed is measured by benchmarks/bench_gcm.cpp (BM_BulletStep), not here: a unit test
+// cannot assert a speed on a shared machine, and one that only reports it cannot fail.

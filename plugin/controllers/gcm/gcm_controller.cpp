@@ -225,17 +225,15 @@ class GcmController : public sdk::Controller {
     eo.ground_z = scene_.world.ground_z;
     ExtendedObjects ext(scene_.limb, objs, scene_.world.gravity, eo);
     const double end = plan_t0_ + plan_.trajectory.contact_time;
-    bool touched = false;
     for (double t = now; t <= end + 0.01; t += 0.0025) {
       JointVec q, qd;
       plan_.trajectory.sample(t - plan_t0_, q, qd);
       ext.set_time(t - now);
       const Touch tc = ext.classify(forward_kinematics(scene_.limb, q));
-      if (tc.cls == CellClass::obstacle) return touched;  // forbidden before any catch: invalid
-      if (tc.cls == CellClass::target) touched = true;
-      if (touched) return true;
+      if (tc.cls == CellClass::obstacle) return false;  // forbidden before any catch: invalid
+      if (tc.cls == CellClass::target) return true;     // the catch ends the trial first
     }
-    return touched;
+    return false;  // the hand never meets the target on the rest of the plan
   }
 
   static constexpr double kCheckStep = 0.0025;     // s: sampling of the plan checks (as still_valid)
