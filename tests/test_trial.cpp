@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -631,6 +632,22 @@ TEST(Trial, Fig4AsThePaperDrawsItFromTheFirstMap) {
   const Plan p2 = h2.plan(q2, s.objects, s.world.gravity, s.world.duration, s.world.ground_z);
   EXPECT_FALSE(p2.ok());
   EXPECT_EQ(p2.info.n_target, 0) << p2.reason;
+  // Its closest path (Fig. 4C's blue one) stays in the α* plane and goes close to the ball, within
+  // 5 cm (29 mm when this was written), without touching it: the hand's surface distance to the
+  // ball at the instant the path ends, measured here from the pose and the ballistic ball.
+  double gap = 0;
+  const Trajectory near = closest_approach(h2.lattice(), h2.workspace(), p2.info, s.objects, s.world.gravity,
+                                           forward_kinematics(s.limb, q2).wrist, ps2.alpha_star, gap);
+  ASSERT_FALSE(near.points.empty());
+  for (const PathPoint& pt : near.points) EXPECT_NEAR(pt.q[2], ps2.alpha_star, 1e-9);
+  EXPECT_GT(gap, 0.0);
+  EXPECT_LT(gap, 0.05);
+  const LimbPose end = forward_kinematics(s.limb, near.points.back().q);
+  const ObjectState b = predict(ball, near.points.back().t, s.world.gravity);
+  const Vec2 d = end.tip - end.wrist;
+  const double u = std::clamp((b.position - end.wrist).dot(d) / d.squaredNorm(), 0.0, 1.0);
+  const double surface = (end.wrist + u * d - b.position).norm() - s.limb.radius - ball.shape.radius;
+  EXPECT_NEAR(surface, gap, 0.5 * h2.lattice().cell_m()) << "the end pose is the cell's, within half a cell";
   // In Bullet: gcm-h3 catches where its first plan said (within a control tick), gcm-h2 misses
   // without touching anything.
   const TrialResult r3 = run_trial(s, "gcm-h3");

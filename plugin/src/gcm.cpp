@@ -2,6 +2,8 @@
 
 #include "wave_kernel.hpp"
 #include "limbwave/waiting.hpp"
+#include "limbwave/geometry2d.hpp"
+#include "limbwave/motion.hpp"
 
 #include <algorithm>
 #include <functional>
@@ -1033,6 +1035,39 @@ Trajectory shortcut(const Lattice& lat, const GcmWorkspace& ws, const Trajectory
   }
   out.contact_time = out.points.back().t;
   return out;
+}
+
+Trajectory closest_approach(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& info, const std::vector<Object>& objects,
+                            double g, const Vec2& xh0, double alpha0, double& gap) {
+  gap = std::numeric_limits<double>::infinity();
+  const LimbModel& m = lat.model();
+  struct Cand {
+    double d;
+    size_t idx;
+  };
+  std::vector<Cand> cands;
+  for (size_t idx = 0; idx < lat.size(); ++idx) {
+    if (!valid_cell(ws, idx)) continue;
+    const double t = info.map.t(ws.b[idx]);
+    const LimbPose pose = lat.pose(idx);
+    double best = std::numeric_limits<double>::infinity();
+    for (const Object& o : objects) {
+      if (o.role != Role::target || !(t < lost_time(o, g))) continue;
+      const double d = segment_shape_distance(pose.wrist, pose.tip, place(o.shape, predict(o, t, g))) - m.radius;
+      best = std::min(best, d);
+    }
+    if (std::isfinite(best)) cands.push_back({best, idx});
+  }
+  // Nearest first (index as the tie-break: the same answer for any thread count); a descent can
+  // fail from a cell next to Ω, so a few are tried.
+  std::sort(cands.begin(), cands.end(), [](const Cand& a, const Cand& b) { return a.d < b.d || (a.d == b.d && a.idx < b.idx); });
+  for (size_t k = 0; k < std::min<size_t>(cands.size(), 16); ++k) {
+    Trajectory tr = descend(lat, ws, info, cands[k].idx, xh0, alpha0);
+    if (tr.points.empty()) continue;
+    gap = cands[k].d;
+    return tr;
+  }
+  return Trajectory{};
 }
 
 void Trajectory::sample(double t, JointVec& q, JointVec& qd) const {

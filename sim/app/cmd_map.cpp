@@ -135,6 +135,30 @@ int run_map(const MapArgs& a) {
   const GcmWorkspace& ws = planner.workspace();
   const FrontCalibration& cal = planner.calibration();
 
+  // The rigid wrist next to the bending one (the paper's Fig. 4B/C): in H3, the H2 map of the same
+  // instant — its plan when it has one, else the path to where it comes closest to the target.
+  Trajectory rigid;
+  double rigid_gap = std::numeric_limits<double>::quiet_NaN();
+  std::string rigid_status;
+  if (lat.h3()) {
+    PlannerSettings ps2 = sc.planner;
+    ps2.space = Space::H2;
+    ps2.r = 0;  // H2's own default resolution
+    GcmPlanner h2(sc.limb, ps2);
+    JointVec q2 = sc.initial;
+    q2[2] = ps2.alpha_star;
+    const Plan p2 = h2.plan(q2, sc.objects, sc.world.gravity, horizon, sc.world.ground_z);
+    if (p2.ok()) {
+      rigid = p2.trajectory;
+      rigid_gap = 0;
+      rigid_status = "ok";
+    } else {
+      rigid = closest_approach(h2.lattice(), h2.workspace(), p2.info, sc.objects, sc.world.gravity,
+                               forward_kinematics(sc.limb, q2).wrist, ps2.alpha_star, rigid_gap);
+      rigid_status = plan_status_name(p2.status);
+    }
+  }
+
   // Pictures.
   if (!snaps.empty()) {
     for (size_t i = 0; i < snaps.size(); ++i) save_png(out / ("wave_tau" + fmt(taus[i], 1) + ".png"), snaps[i], written);
@@ -152,7 +176,10 @@ int run_map(const MapArgs& a) {
       caps.push_back("alpha = " + fmt(rad2deg(lat.alpha_of_level(k)), 1) + " deg");
     }
     save_png(out / "gcm_slices.png", sim::montage(sl, caps, 4), written);
-    save_png(out / "gcm_oblique.png", sim::render_oblique(lat, ws, plan.ok() ? &plan.trajectory : nullptr, sc.initial[2]), written);
+    save_png(out / "gcm_oblique.png",
+             sim::render_oblique(lat, ws, plan.ok() ? &plan.trajectory : nullptr, sc.planner.alpha_star,
+                                 rigid.points.empty() ? nullptr : &rigid),
+             written);
   } else {
     cv::Mat img = sim::render_gcm_slice(lat, ws, 0, scale);
     if (plan.ok()) sim::draw_path(img, lat, plan.trajectory, scale);
@@ -193,7 +220,18 @@ int run_map(const MapArgs& a) {
                             (plan.ok() ? "contact at t = " + fmt(tc + a.at) + " s, hand angle " +
                                              fmt(rad2deg(plan.trajectory.hand_angle), 1) + " deg"
                                        : std::string(plan_status_name(plan.status)));
-    save_png(out / "workspace.png", sim::render_workspace(sc, at, q, ghosts, tips, {}, cap), written);
+    std::vector<Vec2> rigid_tips;
+    JointVec rq = sc.initial;
+    for (const PathPoint& p : rigid.points) rigid_tips.push_back(forward_kinematics(sc.limb, p.q).tip);
+    if (!rigid.points.empty()) rq = rigid.points.back().q;
+    const std::string rcap =
+        rigid.points.empty() ? std::string()
+                             : "\nrigid wrist, H2 (blue): " + (rigid_gap == 0 ? std::string("catches too")
+                                                                             : "no target; closest " + fmt(1e3 * rigid_gap, 0) +
+                                                                                   " mm at t = " + fmt(rigid.points.back().t + a.at) + " s");
+    save_png(out / "workspace.png",
+             sim::render_workspace(sc, at, q, ghosts, tips, {}, cap + rcap, rigid_tips, rigid.points.empty() ? nullptr : &rq),
+             written);
   }
 
   // Exports.
@@ -222,6 +260,15 @@ int run_map(const MapArgs& a) {
         << p.q[2] << "\n";
     ok &= static_cast<bool>(f);
     written.push_back("trajectory.csv");
+  }
+  if (!rigid.points.empty()) {
+    std::ofstream f(out / "trajectory_h2.csv");
+    f << "t,x1,x2,alpha,shoulder,elbow,wrist\n" << std::setprecision(10);
+    for (const PathPoint& p : rigid.points)
+      f << p.t << "," << p.xh.x() << "," << p.xh.y() << "," << p.alpha << "," << p.q[0] << "," << p.q[1] << ","
+        << p.q[2] << "\n";
+    ok &= static_cast<bool>(f);
+    written.push_back("trajectory_h2.csv");
   }
   nlohmann::ordered_json j;
   j["scenario"] = sc.name;
@@ -284,6 +331,13 @@ int run_map(const MapArgs& a) {
     j["refuge"] = {{"points", plan.trajectory.points.size()},
                    {"arrival", plan.trajectory.points.empty() ? 0.0 : plan.trajectory.points.back().t},
                    {"clear_until", plan.clear_until}};
+  if (lat.h3())
+    j["h2"] = {{"status", rigid_status},
+               {"closest_gap_m", std::isfinite(rigid_gap) ? nlohmann::ordered_json(rigid_gap) : nlohmann::ordered_json()},
+               {"time", rigid.points.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(rigid.points.back().t)},
+               {"points", rigid.points.size()},
+               {"meaning", "the rigid wrist's map of the same instant: its plan (gap 0), or the path to the reached cell "
+                           "whose hand comes closest to a target in play when the front gets there (trajectory_h2.csv)"}};
   {
     std::ofstream f(out / "gcm.json");
     f << j.dump(2) << "\n";
@@ -331,7 +385,9 @@ void add_map(CLI::App& app, int& exit_code) {
   sub->add_option("--set", a->sets, "Override a scenario field, key.path=value (repeatable)");
   sub->footer("G.npy holds b_I in mental time tau (+inf never reached, NaN outside the handspace); classes.npy "
               "holds 0 reached, 1 effective target, 2 effective obstacle, 3 never reached, 4 outside; gcm.json "
-              "has the lattice geometry and the tau -> t map.");
+              "has the lattice geometry and the tau -> t map. In H3 the rigid wrist's map of the same instant is "
+              "drawn too (blue, in the alpha* plane and in workspace.png): its plan, or the path to where it comes "
+              "closest to the target (trajectory_h2.csv; gcm.json \"h2\").");
   sub->callback([a, &exit_code] { exit_code = run_map(*a); });
 }
 

@@ -84,7 +84,8 @@ void draw_path(cv::Mat& img, const Lattice& lat, const Trajectory& tr, int scale
                   colour::path, 2, cv::LINE_AA, 0, 0.5);
 }
 
-cv::Mat render_oblique(const Lattice& lat, const GcmWorkspace& ws, const Trajectory* tr, double alpha_star) {
+cv::Mat render_oblique(const Lattice& lat, const GcmWorkspace& ws, const Trajectory* tr, double alpha_star,
+                       const Trajectory* rigid) {
   // Screen = (x, z) of the wrist plus α pushed up-right; voxels are painted far (high α) to near.
   const int W = 900, H = 760;
   cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
@@ -125,6 +126,9 @@ cv::Mat render_oblique(const Lattice& lat, const GcmWorkspace& ws, const Traject
           cv::circle(img, P(lat.xh(idx), a), tgt ? 4 : 2, c, -1, cv::LINE_AA);
         }
     }
+  if (rigid && !rigid->points.empty())
+    for (size_t i = 1; i < rigid->points.size(); ++i)
+      cv::line(img, P(rigid->points[i - 1].xh, alpha_star), P(rigid->points[i].xh, alpha_star), colour::rigid, 3, cv::LINE_AA);
   if (tr && !tr->points.empty()) {
     for (size_t i = 1; i < tr->points.size(); ++i)
       cv::line(img, P(tr->points[i - 1].xh, tr->points[i - 1].alpha), P(tr->points[i].xh, tr->points[i].alpha),
@@ -208,7 +212,8 @@ void draw_limb(cv::Mat& img, const WorkspaceView& v, const LimbModel& m, const J
 
 cv::Mat render_workspace(const Scenario& s, const std::vector<ObjectState>& objects, const JointVec& q,
                          const std::vector<JointVec>& ghosts, const std::vector<Vec2>& tip_path,
-                         const WorkspaceView& v, const std::string& caption) {
+                         const WorkspaceView& v, const std::string& caption, const std::vector<Vec2>& second_tip_path,
+                         const JointVec* second_q) {
   const int W = static_cast<int>((v.hi.x() - v.lo.x()) * v.px_per_m), H = static_cast<int>((v.hi.y() - v.lo.y()) * v.px_per_m);
   cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
   const LimbModel& m = s.limb;
@@ -223,8 +228,17 @@ cv::Mat render_workspace(const Scenario& s, const std::vector<ObjectState>& obje
     draw_limb(img, v, m, ghosts[g], {120, 120, 120}, 0.25 + 0.35 * g / std::max<size_t>(1, ghosts.size()));
   for (size_t i = 1; i < tip_path.size(); ++i)
     cv::line(img, to_pixel(v, tip_path[i - 1]), to_pixel(v, tip_path[i]), colour::path, 2, cv::LINE_AA);
+  if (second_q) draw_limb(img, v, m, *second_q, colour::rigid, 0.55);
+  for (size_t i = 1; i < second_tip_path.size(); ++i)
+    cv::line(img, to_pixel(v, second_tip_path[i - 1]), to_pixel(v, second_tip_path[i]), colour::rigid, 2, cv::LINE_AA);
   draw_limb(img, v, m, q, colour::limb, 1.0);
-  cv::putText(img, caption, {10, 24}, cv::FONT_HERSHEY_SIMPLEX, 0.6, {0, 0, 0}, 1, cv::LINE_AA);
+  int y = 24;  // one line per '\n' of the caption
+  for (size_t a = 0; a <= caption.size(); y += 24) {
+    size_t b = caption.find('\n', a);
+    if (b == std::string::npos) b = caption.size();
+    cv::putText(img, caption.substr(a, b - a), {10, y}, cv::FONT_HERSHEY_SIMPLEX, 0.6, {0, 0, 0}, 1, cv::LINE_AA);
+    a = b + 1;
+  }
   return img;
 }
 

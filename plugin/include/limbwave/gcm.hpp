@@ -198,6 +198,14 @@ Trajectory descend(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& in
 Trajectory shortcut(const Lattice& lat, const GcmWorkspace& ws, const Trajectory& tr, const std::vector<double>& front_times,
                     const std::function<bool(const JointVec&, double)>& free_at = nullptr);
 
+/// Where a map without a target comes closest: over every reached cell, the hand's distance
+/// (surface to surface, m) to each target at the instant the front reaches the cell (targets not
+/// yet lost), and the descent to the nearest such cell — the paper's Fig. 4C, the rigid wrist's
+/// path that "goes closely to the target" but fails. `gap` receives that distance (+inf and an
+/// empty trajectory when no reached cell sees a target in play).
+Trajectory closest_approach(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& info, const std::vector<Object>& objects,
+                            double g, const Vec2& xh0, double alpha0, double& gap);
+
 /// The whole planner of one limb and one lattice: lattice, calibration and workspace are built
 /// once; plan() reuses them.
 class GcmPlanner {

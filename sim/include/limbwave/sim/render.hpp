@@ -20,6 +20,7 @@ inline const cv::Scalar bar{200, 120, 40};       ///< obstacles in the workspace
 inline const cv::Scalar limb{30, 30, 30};
 inline const cv::Scalar path{255, 0, 200};       ///< planned path: magenta
 inline const cv::Scalar start{255, 80, 0};       ///< start of the limb: blue
+inline const cv::Scalar rigid{230, 140, 20};     ///< the rigid wrist's (H2) path next to H3's: blue
 inline const cv::Scalar closed{70, 70, 70};      ///< outside the handspace
 }  // namespace colour
 
@@ -35,7 +36,10 @@ cv::Mat render_image_slice(const Lattice& lat, const std::vector<uint8_t>& ext_c
 void draw_path(cv::Mat& img, const Lattice& lat, const Trajectory& tr, int scale);
 /// An oblique 3-D view of Ω in H3 (targets green, obstacles red), the plane α = α* in yellow, the
 /// start in blue and the path in magenta — the counterpart of the paper's Fig. 4B.
-cv::Mat render_oblique(const Lattice& lat, const GcmWorkspace& ws, const Trajectory* tr, double alpha_star);
+/// `rigid` (optional): a path of the rigid wrist, drawn in blue in the α* plane (Fig. 4C's path that
+/// "goes closely to the target").
+cv::Mat render_oblique(const Lattice& lat, const GcmWorkspace& ws, const Trajectory* tr, double alpha_star,
+                       const Trajectory* rigid = nullptr);
 /// Tiles pictures into a grid with captions.
 cv::Mat montage(const std::vector<cv::Mat>& imgs, const std::vector<std::string>& captions, int cols);
 
@@ -45,9 +49,12 @@ struct WorkspaceView {
   double px_per_m = 400;
   Vec2 lo{-0.8, -0.8}, hi{0.9, 1.0};  ///< visible region, m
 };
+/// `second_tip_path` and `second_q` (optional): another limb's hand-tip path and final pose, in blue
+/// (the rigid wrist next to the bending one).
 cv::Mat render_workspace(const Scenario& s, const std::vector<ObjectState>& objects, const JointVec& q,
                          const std::vector<JointVec>& ghosts, const std::vector<Vec2>& tip_path,
-                         const WorkspaceView& view, const std::string& caption);
+                         const WorkspaceView& view, const std::string& caption,
+                         const std::vector<Vec2>& second_tip_path = {}, const JointVec* second_q = nullptr);
 /// Pixel of a world point in a workspace picture.
 cv::Point to_pixel(const WorkspaceView& v, const Vec2& p);
 
