@@ -314,3 +314,32 @@ TEST(Oracle, CatchesAtTheMotorsSpeedWhatIsOutOfReachAtTheWristSpeedC) {
   EXPECT_LT(fast.contact_time, 0.25);
   EXPECT_GT(fast.peak_speed.maxCoeff(), 15.0) << "a joint beyond the 15 rad/s of stages 1-3";
 }
+
+TEST(Oracle, TakesTheFasterCatchWhenTheSlowerOneLeavesTheMotorsNoTimeToLag) {
+  // A free-fall draw (trial 96 of seed 1): the ball is lost at 0.0875 s, 0.18 m from the hand. Stage
+  // 4 finds a catch at 3 m/s planned within 20 ms of the loss; the torque-limited motors follow that
+  // plan 44 mm behind (≈ 15 ms at 3 m/s) and the ball is gone first — the oracle missed it, the
+  // example Python policy caught it at 0.079 s. Such a catch is now searched again at 6 m/s, whose
+  // earlier contact leaves the motors the time.
+  const std::filesystem::path dir = std::filesystem::path(LIMBWAVE_SOURCE_DIR) / "assets" / "scenarios";
+  const sim::LoadResult l = sim::load_scenario_file(
+      (dir / "fig2_falling_ball.yaml").string(),
+      {"objects.ball.motion.position=[0.631322137, 0.179626548]", "limb.initial.shoulder=-74.8207821",
+       "limb.initial.elbow=77.2490833", "limb.initial.wrist=5.58821776", "objects.ball.lost_below=0.141274032",
+       "world.duration=0.7"});
+  ASSERT_TRUE(l.ok()) << l.report();
+  const Scenario& s = *l.scenario;
+  // At most 3 m/s: the late catch, missed in Bullet.
+  const sim::TrialResult slow = sim::run_trial(s, "oracle", [] {
+    sim::TrialOptions o;
+    o.config = R"({"fast_wrist_speed": 3})";
+    return o;
+  }());
+  EXPECT_EQ(slow.outcome, sim::Outcome::missed) << slow.reason;
+  EXPECT_EQ(slow.plans_ok, 1) << "planned a catch the motors cannot make in time";
+  const sim::TrialResult fast = sim::run_trial(s, "oracle");
+  EXPECT_EQ(fast.outcome, sim::Outcome::caught) << fast.reason;
+  ASSERT_FALSE(fast.plan_notes.empty());
+  EXPECT_NE(fast.plan_notes.front().second.find("at 6 m/s"), std::string::npos) << fast.plan_notes.front().second;
+  EXPECT_LT(fast.contact_time, 0.0875);
+}

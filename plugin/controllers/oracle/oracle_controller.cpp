@@ -48,6 +48,9 @@ constexpr double kTightMargin = 0.0015;
 constexpr size_t kFineMaxMoves = 2'000'000;
 // Stage 4: the wrist speed and joint speed bound of a search tried when no catch keeps eq. 17's c.
 constexpr double kFastWristSpeed = 6.0;
+// Stage 4: how late the torque-limited motors follow a fast plan, s. Measured in the campaigns
+// (plan_contact_time against the wrist's trace): 5–20 mm behind a 3 m/s plan, i.e. up to ≈ 15 ms.
+constexpr double kLagAllowance = 0.02;
 constexpr double kFastJointSpeed = 40.0;
 // A planned contact this long past without the trial ending is a miss to plan again from, s.
 constexpr double kMissedContact = 0.01;
@@ -176,22 +179,33 @@ class OracleController : public sdk::Controller {
       if (r.gave_up) why += "; the fine stage " + r.reason;
     }
     // Stage 4: the wrist speed doubled, and doubled again, up to fast_wrist_speed: the slowest
-    // speed that finds a catch, since the motors lag a faster plan further.
-    if (stages_ >= 4 && fast_c_ > scene_.limb.c)
+    // speed whose catch leaves the motors kLagAllowance before the search's end (the last target
+    // lost, or the horizon), since they lag a faster plan further; when every catch found is that
+    // late, the earliest one (a faster plan arrives sooner even when it lags).
+    if (stages_ >= 4 && fast_c_ > scene_.limb.c) {
+      OracleResult best;
+      double best_c = 0;
       for (double c = std::min(2 * scene_.limb.c, fast_c_);; c = std::min(2 * c, fast_c_)) {
         LimbModel fast_limb = scene_.limb;
         fast_limb.c = c;
         OracleParams sp = fast_;
         sp.horizon = horizon;
         OracleResult r = oracle_search(fast_limb, objs, scene_.world.gravity, q, sp);
-        if (r.feasible) {
-          char at[64];
-          std::snprintf(at, sizeof at, ", at %.2g m/s", c);
-          r.reason = std::string("a narrow catch: ") + names[3] + at + " (" + why + ")";
-          return r;
+        if (r.feasible && (!best.feasible || r.contact_time < best.contact_time)) {
+          best = std::move(r);
+          best_c = c;
+          if (best.contact_time + kLagAllowance <= best.ticks * sp.dt) break;
         }
         if (c >= fast_c_) break;
       }
+      if (best.feasible) {
+        char at[96];
+        const bool late = best.contact_time + kLagAllowance > best.ticks * fast_.dt;
+        std::snprintf(at, sizeof at, ", at %.2g m/s%s", best_c, late ? ", less than 20 ms before the target is lost" : "");
+        best.reason = std::string("a narrow catch: ") + names[3] + at + " (" + why + ")";
+        return best;
+      }
+    }
     // No catch: the earliest state that stays clear until the end, robust margin first.
     for (const double m : {params_.obstacle_margin, tight_}) {
       OracleParams sv = params_;
