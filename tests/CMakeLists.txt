@@ -23,6 +23,7 @@ add_dependencies(test_scenario_io limbwave)  # the test runs the built `limbwave
 limbwave_test(test_scenario_json SOURCES test_scenario_json.cpp LIBS limbwave::scenario_json limbwave::sim)
 limbwave_test(test_world SOURCES test_world.cpp LIBS limbwave::sim)
 limbwave_test(test_rollout SOURCES test_rollout.cpp LIBS limbwave::sim)
+limbwave_test(test_object_contacts SOURCES test_object_contacts.cpp LIBS limbwave::sim)
 
 # The installed package works for a project of its own (find_package(limbwave)).
 add_test(NAME consumer_build
