@@ -682,3 +682,47 @@ TEST(Trial, FromEdgeStartsGcmH3CatchesWithinTensOfMsOfTheOracle) {
     }
   EXPECT_EQ(n, 6);
 }
+
+TEST(Trial, TheGcmPredictsTheBarKnockingTheBallAndCatchesIt) {
+  // Moving-obstacle trial 1 of seed 1: the sliding bar (1.15 m/s) pushes the falling ball sideways
+  // at 0.25 s. Flown on its own, the predicted ball falls straight on past the bar: the plan made
+  // for it is lost at the knock, and 0.1 s before the ball is lost no map meets it at c (gcm-h3
+  // missed it in the campaign, the oracle caught it at 0.258 s). With the objects' contacts in the
+  // prediction (object_contacts.hpp) the first plan already goes where the knocked ball will be.
+  const Scenario s = load("moving_bar.yaml", {"objects.ball.motion.position=[0.532620089, 0.653515512]",
+                                              "objects.bar.motion.position=[0.214056577, 0.349008751]",
+                                              "objects.bar.motion.velocity=[1.14928685, 0.0244966537]",
+                                              "objects.bar.shape.size=[0.02, 0.226401584]", "limb.initial.shoulder=-62.3155732"});
+  TrialOptions alone;
+  alone.config = R"({"object_contacts": false, "fast_wrist_speed": 0})";
+  const TrialResult a = run_trial(s, "gcm-h3", alone);
+  EXPECT_EQ(a.outcome, Outcome::missed) << a.reason;
+  TrialOptions with;
+  with.config = R"({"fast_wrist_speed": 0})";  // the contacts alone, at c
+  const TrialResult r = run_trial(s, "gcm-h3", with);
+  EXPECT_EQ(r.outcome, Outcome::caught) << r.reason;
+  // The knock is at ≈ 0.25 s; the catch comes after it, on the pushed ball.
+  EXPECT_GT(r.contact_time, 0.25);
+  EXPECT_LT(r.contact_time, 0.3);
+}
+
+TEST(Trial, TheGcmTriesASecondMapFasterThanCWhenTheFirstMeetsNoTarget) {
+  // Free-fall trial 35 of seed 1 (the oracle's stage-4 test): the limb hangs down, the ball is lost
+  // 0.3 m above the shoulder line after ≈ 0.2 s. No map at c = 1.5 m/s meets it before it is lost;
+  // the map at 2c (fast_wrist_speed, default) does and the motors make the catch in Bullet.
+  const Scenario s = load("fig2_falling_ball.yaml", {"objects.ball.motion.position=[0.272180292, 0.297573783]",
+                                                     "limb.initial.shoulder=-82.4935073", "limb.initial.elbow=123.628229",
+                                                     "limb.initial.wrist=-20.7914532", "objects.ball.lost_below=0.0600478333",
+                                                     "world.duration=0.7"});
+  TrialOptions slow;
+  slow.config = R"({"fast_wrist_speed": 0})";
+  const TrialResult a = run_trial(s, "gcm-h3", slow);
+  EXPECT_EQ(a.outcome, Outcome::missed) << a.reason;
+  EXPECT_EQ(a.plans_ok, 0) << "no map at c meets the ball";
+  const TrialResult r = run_trial(s, "gcm-h3");
+  EXPECT_EQ(r.outcome, Outcome::caught) << r.reason;
+  ASSERT_FALSE(r.plan_notes.empty());
+  bool fast = false;
+  for (const auto& [t, note] : r.plan_notes) fast |= note.find("faster than the wrist speed c, at 3 m/s") != std::string::npos;
+  EXPECT_TRUE(fast) << r.plan_notes.front().second;
+}

@@ -5,12 +5,15 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <string>
+#include <cstdio>
+#include <limits>
 #include <optional>
+#include <string>
 #include <utility>
 
 #include "limbwave/controller_sdk.hpp"
 #include "limbwave/gcm.hpp"
+#include "limbwave/object_contacts.hpp"
 
 #ifndef LIMBWAVE_GCM_SPACE
 #error "define LIMBWAVE_GCM_SPACE to 2 or 3"
@@ -21,7 +24,7 @@ namespace {
 
 constexpr bool kH3 = LIMBWAVE_GCM_SPACE == 3;
 const char* const kConfigKeys[] = {"replan_period", "retry_period", "replan_tolerance", "commit_time", "plan_latency",
-                                   "mode",          "threat_horizon", nullptr};
+                                   "mode",          "threat_horizon", "object_contacts", "fast_wrist_speed", nullptr};
 
 class GcmController : public sdk::Controller {
  public:
@@ -56,8 +59,22 @@ class GcmController : public sdk::Controller {
     // holding still) is checked against the predicted objects this far ahead; a forbidden contact
     // there re-plans at once (at most every retry_period).
     threat_horizon_ = sdk::config_number(cfg, "threat_horizon", 0.3);
-    const std::pair<const char*, double> nonneg[] = {
-        {"replan_period", replan_period_}, {"commit_time", commit_}, {"plan_latency", latency_}, {"threat_horizon", threat_horizon_}};
+    // Whether the prediction includes the objects' contacts with each other (object_contacts.hpp: a
+    // bar that sweeps into a falling ball knocks it, a ball bounces off a bar). Default: in the
+    // extended mode; the paper mode flies every object on its own, as the paper's experiments do.
+    contacts_ = extended_;
+    if (cfg.contains("object_contacts")) {
+      if (!cfg["object_contacts"].is_boolean()) throw sdk::BadInput("config key 'object_contacts' must be true or false");
+      contacts_ = cfg["object_contacts"].get<bool>();
+    }
+    // Extended mode: when the map at the wrist speed c (eq. 17) meets no target, a second map at
+    // this speed is tried, and its catch taken: c is the planner's bound, the motors are bounded
+    // by torque only and follow a 3 m/s plan within 5–20 mm (the oracle's stage 4 shows the same
+    // catches exist). 0: never; default 2c.
+    fast_c_ = sdk::config_number(cfg, "fast_wrist_speed", 2 * s.limb.c);
+    const std::pair<const char*, double> nonneg[] = {{"replan_period", replan_period_}, {"commit_time", commit_},
+                                                     {"plan_latency", latency_},        {"threat_horizon", threat_horizon_},
+                                                     {"fast_wrist_speed", fast_c_}};
     for (const auto& [k, v] : nonneg)
       if (!(v >= 0)) throw sdk::BadInput(std::string(k) + " must be >= 0 (s), got " + std::to_string(v));
     const std::pair<const char*, double> pos[] = {{"replan_tolerance", replan_tol_}, {"retry_period", retry_}};
@@ -66,6 +83,7 @@ class GcmController : public sdk::Controller {
     target_ = s.first_target();
     if (target_ < 0) throw sdk::BadInput("the scene has no target");
     planner_ = std::make_unique<GcmPlanner>(s.limb, ps);
+    ps_ = ps;
     hold_ = s.initial;
     if (!kH3) hold_[2] = ps.alpha_star;
   }
@@ -110,6 +128,22 @@ class GcmController : public sdk::Controller {
   }
 
  private:
+  // The objects as now estimated, re-anchored at t, their contacts with each other predicted until
+  // the trial's end when contacts_ (one computation per instant: the threat check and a re-plan of
+  // the same tick share it).
+  const std::vector<Object>& predicted(double t) const {
+    if (cache_t_ != t) {
+      cache_ = tracker_.objects(t);
+      if (contacts_) {
+        ContactPrediction cp;
+        cp.horizon = std::max(0.0, scene_.world.duration - t);
+        cache_ = predict_object_contacts(cache_, scene_.world.gravity, cp).objects;
+      }
+      cache_t_ = t;
+    }
+    return cache_;
+  }
+
   // Distance between the target's current estimate and where the plan predicted it, m.
   double target_deviation(const lw_observation& obs) const {
     const std::vector<Object> now = tracker_.objects(obs.t);
@@ -124,7 +158,7 @@ class GcmController : public sdk::Controller {
     eo.obstacle_margin = 0.5 * (has_plan_ ? plan_.margin_used : scene_.planner.obstacle_margin);
     eo.target_margin = scene_.planner.target_margin;
     eo.ground_z = scene_.world.ground_z;
-    ExtendedObjects ext(scene_.limb, tracker_.objects(now), scene_.world.gravity, eo);
+    ExtendedObjects ext(scene_.limb, predicted(now), scene_.world.gravity, eo);
     Trajectory tr;
     double t0 = now;
     if (has_plan_) {
@@ -152,7 +186,7 @@ class GcmController : public sdk::Controller {
     last_plan_ = obs.t;
     // The plan starts at t0 = now + latency: from where the limb will be then, objects predicted to then.
     const double t0 = obs.t + latency_;
-    std::vector<Object> objs = tracker_.objects(obs.t);
+    std::vector<Object> objs = predicted(obs.t);
     if (latency_ > 0)
       for (Object& o : objs) o = advance(o, latency_, scene_.world.gravity);
     const double horizon = std::max(0.0, (scene_.planner.horizon > 0 ? std::min(scene_.planner.horizon, scene_.world.duration - t0)
@@ -169,6 +203,24 @@ class GcmController : public sdk::Controller {
     if (!kH3) q0[2] = scene_.planner.alpha_star;
     const auto w0 = std::chrono::steady_clock::now();
     Plan p = planner_->plan(q0, objs, scene_.world.gravity, horizon, scene_.world.ground_z);
+    if (extended_ && fast_c_ > scene_.limb.c && !p.ok()) {
+      if (!fast_planner_) {
+        LimbModel m = scene_.limb;
+        m.c = fast_c_;
+        fast_planner_ = std::make_unique<GcmPlanner>(m, ps_);
+      }
+      Plan f = fast_planner_->plan(q0, objs, scene_.world.gravity, horizon, scene_.world.ground_z);
+      // Its catch; or, when the refuge at c is hit before the horizon, its refuge if that one stays
+      // clear longer (a stone about to land on the arm: the faster limb gets out of the way).
+      const bool hit = p.status == PlanStatus::refuge && p.clear_until < horizon - 1e-9;
+      if (f.ok() || (hit && f.status == PlanStatus::refuge && f.clear_until > p.clear_until + 1e-9)) {
+        char at[48];
+        std::snprintf(at, sizeof at, "%.2g m/s", fast_c_);
+        f.reason = std::string(f.ok() ? "a catch" : "a refuge clear for longer") + " found only faster than the wrist speed c, at " + at +
+                   " (" + p.reason + ")" + (f.reason.empty() ? "" : ": " + f.reason);
+        p = std::move(f);
+      }
+    }
     cmd.planned = 1;
     cmd.plan_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - w0).count();
     cmd.plan_ok = p.ok();
@@ -246,6 +298,12 @@ class GcmController : public sdk::Controller {
   double replan_period_ = 0.1, replan_tol_ = 0.02, commit_ = 0.05, retry_ = 0.02, latency_ = 0.0;
   bool extended_ = true;
   double threat_horizon_ = 0.3;
+  bool contacts_ = false;  // predict the objects' contacts with each other
+  double fast_c_ = 0;      // wrist speed of the second map, m/s (0: none)
+  PlannerSettings ps_;
+  std::unique_ptr<GcmPlanner> fast_planner_;  // built at the first plan that needs it
+  mutable std::vector<Object> cache_;
+  mutable double cache_t_ = std::numeric_limits<double>::quiet_NaN();
   bool refuge_ = false;     // the plan being followed leads to a refuge, not to a target
   double last_plan_ = -1e9;  // sim time of the last plan, s
   struct Pending {

@@ -21,7 +21,8 @@
 //   rho0_target 0.03 m · rho_min 0.002 m · ground 1 (0/1) · eta_limit 4e-4 N·m·rad³ ·
 //   rho0_limit 0.15 rad · limit_margin 0.02 rad · joint_gain 10 rad/(N·m·s) · speed 0 m/s (= the
 //   limb's c) · max_joint_speed 15 rad/s · substeps 10 · tracking_tolerance 0.05 rad;
-// pf-intercept also: predict_step 0.005 s · horizon 0 s (= until the target is lost / the trial ends);
+// pf-intercept also: predict_step 0.005 s · horizon 0 s (= until the target is lost / the trial ends) ·
+//   object_contacts 1 (0/1: the prediction includes the objects' contacts with each other);
 // pf-dynamic also: k_v 4 N·s/m · a_max 40 m/s² · static_repulsion 1 (0/1) · velocity_lag 0.005 s.
 #include <chrono>
 #include <cmath>
@@ -30,6 +31,7 @@
 #include <vector>
 
 #include "limbwave/controller_sdk.hpp"
+#include "limbwave/object_contacts.hpp"
 #include "pf_field.hpp"
 
 #ifndef LIMBWAVE_PF_KIND
@@ -47,7 +49,7 @@ constexpr pf::Kind kKind = static_cast<pf::Kind>(LIMBWAVE_PF_KIND);
 #if LIMBWAVE_PF_KIND == 0
 const char* const kConfigKeys[] = {LW_PF_COMMON_KEYS, nullptr};
 #elif LIMBWAVE_PF_KIND == 1
-const char* const kConfigKeys[] = {LW_PF_COMMON_KEYS, "predict_step", "horizon", nullptr};
+const char* const kConfigKeys[] = {LW_PF_COMMON_KEYS, "predict_step", "horizon", "object_contacts", nullptr};
 #else
 const char* const kConfigKeys[] = {LW_PF_COMMON_KEYS, "k_v", "a_max", "static_repulsion", "velocity_lag", nullptr};
 #endif
@@ -77,6 +79,7 @@ class PfController : public sdk::Controller {
     if (kKind == pf::Kind::intercept) {
       num("predict_step", p_.predict_step);
       num("horizon", p_.horizon);
+      num("object_contacts", contacts_);
     }
     if (kKind == pf::Kind::dynamic) {
       num("k_v", p_.k_v);
@@ -97,6 +100,7 @@ class PfController : public sdk::Controller {
     require(p_.speed >= 0, "speed must be >= 0 (0 = the limb's c)");
     require(p_.max_joint_speed > 0, "max_joint_speed must be > 0");
     require(track_tol_ > 0, "tracking_tolerance must be > 0");
+    require(contacts_ == 0 || contacts_ == 1, "object_contacts must be 0 or 1");
     require(p_.substeps >= 1 && p_.substeps <= 1000, "substeps must be in [1, 1000]");
     require(p_.predict_step > 0 && p_.horizon >= 0, "predict_step must be > 0 and horizon >= 0");
     require(p_.a_max > 0, "a_max must be > 0");
@@ -130,6 +134,14 @@ class PfController : public sdk::Controller {
     const Vec2 hand = pose.wrist + sh * Vec2(std::cos(pose.hand_angle), std::sin(pose.hand_angle));
     double best = std::numeric_limits<double>::infinity();
     double contact_t = std::nan("");
+    // pf-intercept looks ahead along the predicted paths, with the objects' contacts with each other
+    // in them (object_contacts.hpp) unless object_contacts is 0: the same prediction as the GCM's.
+    std::vector<Object> future;
+    if (kKind == pf::Kind::intercept) {
+      ContactPrediction cp;
+      cp.horizon = std::max(0.0, scene_.world.duration - obs.t);
+      future = contacts_ != 0 ? predict_object_contacts(objs, g, cp).objects : objs;
+    }
     for (size_t i = 0; i < objs.size(); ++i) {
       if (!in.objects[i].target || !in_play(objs[i], in.objects[i].shape.center)) continue;
       Vec2 goal = in.objects[i].shape.center;
@@ -139,7 +151,7 @@ class PfController : public sdk::Controller {
         const double horizon = p_.horizon > 0 ? std::min(p_.horizon, remaining) : remaining;
         const double contact = objs[i].shape.bounding_radius() + scene_.limb.radius;
         const pf::Intercept ic =
-            pf::earliest_intercept(objs[i], g, hand, pf::speed_cap(scene_.limb, p_), contact,
+            pf::earliest_intercept(future[i], g, hand, pf::speed_cap(scene_.limb, p_), contact,
                                    scene_.limb.workspace_radius() + contact, horizon, p_.predict_step, scene_.world.ground_z);
         // Found interceptions rank by their time; the fallbacks (current centre) after all of them.
         key = ic.found ? ic.t : 1e6 + key;
@@ -190,6 +202,7 @@ class PfController : public sdk::Controller {
   pf::Params p_;
   double dt_ = 0.01;
   double track_tol_ = 0.05;  ///< rad: restart the reference from the observed q beyond this
+  double contacts_ = 1;      ///< pf-intercept: predict the objects' contacts with each other (0/1)
   bool have_prev_ = false;
   std::vector<Object> prev_;
   double prev_t_ = 0;
