@@ -343,3 +343,56 @@ TEST(Oracle, TakesTheFasterCatchWhenTheSlowerOneLeavesTheMotorsNoTimeToLag) {
   EXPECT_NE(fast.plan_notes.front().second.find("at 6 m/s"), std::string::npos) << fast.plan_notes.front().second;
   EXPECT_LT(fast.contact_time, 0.0875);
 }
+
+TEST(Oracle, KeepsThePlannersMarginAtTheFasterSpeedsWhereTheMotorsLag) {
+  // Dodge trial 2 of seed 1: a 3.5 cm stone lands on the resting forearm at ≈ 0.1 s and the target
+  // is within reach from ≈ 0.35 s. No catch keeps c; at 3 m/s the hand passes under the falling
+  // stone. Stage 4 used to search with the tight margin alone (1.5 mm), and its plan was followed
+  // 4 mm behind by the motors (the trial's max tracking error): the hand hit the stone at 0.109 s
+  // while gcm-h3, keeping its 10 mm margin, caught the ball — the "ceiling" lost to a controller.
+  // Now each speed tries the scenario's margin first.
+  const std::filesystem::path dir = std::filesystem::path(LIMBWAVE_SOURCE_DIR) / "assets" / "scenarios";
+  const sim::LoadResult l = sim::load_scenario_file(
+      (dir / "dodge.yaml").string(),
+      {"objects.ball.motion.position=[0.63710418, 0.916567816]", "objects.stone.motion.position=[0.232138979, 0.0554180459]",
+       "objects.stone.shape.radius=0.035", "objects.dart.motion.position=[0.971833647, 0.146129389]",
+       "objects.dart.motion.velocity=[-1.87437542, 0.0851112071]", "limb.initial.shoulder=-55.6442344"});
+  ASSERT_TRUE(l.ok()) << l.report();
+  const Scenario& s = *l.scenario;
+  const Scenario future = sim::physics_future(s);
+  LimbModel fast = s.limb;
+  fast.c = 2 * s.limb.c;
+  OracleParams p;
+  p.ground_z = s.world.ground_z;
+  p.max_joint_speed = 40;
+  p.horizon = s.world.duration;
+  p.dt *= s.limb.c / fast.c;
+  // Whether the plan's capsules, inflated by the 4 mm the motors lagged, touch an obstacle before
+  // the contact (sampled every 0.25 ms, 10 times denser than the search's ticks).
+  auto hit_when_lagging = [&](const OracleResult& r) {
+    ExtendedOptions eo;
+    eo.obstacle_margin = 0.004;
+    ExtendedObjects ext(fast, future.objects, s.world.gravity, eo);
+    for (int n = 0; n * 2.5e-4 < r.contact_time - 0.01; ++n) {
+      JointVec q, qd;
+      r.trajectory.sample(n * 2.5e-4, q, qd);
+      ext.set_time(n * 2.5e-4);
+      if (ext.classify(forward_kinematics(fast, q)).cls == CellClass::obstacle) return true;
+    }
+    return false;
+  };
+  p.obstacle_margin = 0.0015;
+  const OracleResult tight = oracle_search(fast, future.objects, s.world.gravity, s.initial, p);
+  ASSERT_TRUE(tight.feasible) << tight.reason;
+  EXPECT_TRUE(hit_when_lagging(tight)) << "the tight plan passes the stone closer than the motors' lag";
+  p.obstacle_margin = s.planner.obstacle_margin;
+  const OracleResult kept = oracle_search(fast, future.objects, s.world.gravity, s.initial, p);
+  ASSERT_TRUE(kept.feasible) << kept.reason;
+  EXPECT_FALSE(hit_when_lagging(kept));
+  const sim::TrialResult r = sim::run_trial(s, "oracle", [] {
+    sim::TrialOptions o;
+    o.seed = 13128936800150057726ull;
+    return o;
+  }());
+  EXPECT_EQ(r.outcome, sim::Outcome::caught) << r.reason;
+}

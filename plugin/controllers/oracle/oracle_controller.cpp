@@ -11,9 +11,10 @@
 //   1. r × K lattice, ticks of dt, the scenario's obstacle margin (what the GCM keeps);
 //   2. the same lattice with the tight margin (1.5 mm: the host counts a pair within 1 mm as touching);
 //   3. the fine lattice fine_r × fine_K, ticks of fine_dt, the tight margin;
-//   4. stage 1's lattice and ticks, the tight margin, the wrist speed c doubled (then doubled again,
-//      up to fast_wrist_speed) and the joint speed bound raised to fast_joint_speed: the slowest
-//      speed that finds a catch wins. c is the GCM's planning bound (eq. 17), the
+//   4. stage 1's lattice, the wrist speed c doubled (then doubled again, up to fast_wrist_speed)
+//      with the ticks shortened as much, the joint speed bound raised to fast_joint_speed, the
+//      obstacle margin then the tight one: the slowest speed whose catch leaves the motors time to
+//      lag wins. c is the GCM's planning bound (eq. 17), the
 //      motors are bounded only by torque, and a controller that swings faster catches balls that
 //      fall onto the limb within ≈ 0.1 s (plugin/README.md, "The oracle").
 // The plan's note says which stage found the catch (a catch only stages 2–4 find is a narrow one:
@@ -30,6 +31,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <vector>
 
 #include "limbwave/controller_sdk.hpp"
 #include "oracle_search.hpp"
@@ -185,23 +187,40 @@ class OracleController : public sdk::Controller {
     if (stages_ >= 4 && fast_c_ > scene_.limb.c) {
       OracleResult best;
       double best_c = 0;
-      for (double c = std::min(2 * scene_.limb.c, fast_c_);; c = std::min(2 * c, fast_c_)) {
+      // At each speed the scenario's obstacle margin first, then the tight one: the motors follow
+      // a fast plan 5–20 mm behind, which a 1.5 mm margin does not absorb near a falling stone.
+      double best_margin = 0;
+      bool done = false;
+      for (double c = std::min(2 * scene_.limb.c, fast_c_); !done; c = std::min(2 * c, fast_c_)) {
         LimbModel fast_limb = scene_.limb;
         fast_limb.c = c;
-        OracleParams sp = fast_;
-        sp.horizon = horizon;
-        OracleResult r = oracle_search(fast_limb, objs, scene_.world.gravity, q, sp);
-        if (r.feasible && (!best.feasible || r.contact_time < best.contact_time)) {
-          best = std::move(r);
-          best_c = c;
-          if (best.contact_time + kLagAllowance <= best.ticks * sp.dt) break;
+        std::vector<double> margins = {params_.obstacle_margin};
+        if (tight_ < params_.obstacle_margin) margins.push_back(tight_);
+        for (const double m : margins) {
+          OracleParams sp = fast_;
+          sp.obstacle_margin = m;
+          sp.horizon = horizon;
+          // Ticks shortened by c0/c: the limb moves as far per tick as at c0 (≤ 3.75 mm in eq.
+          // 17's metric), so the checks between samples miss no more overlap than at stage 1.
+          sp.dt = fast_.dt * scene_.limb.c / c;
+          OracleResult r = oracle_search(fast_limb, objs, scene_.world.gravity, q, sp);
+          if (r.feasible && (!best.feasible || r.contact_time < best.contact_time)) {
+            best = std::move(r);
+            best_c = c;
+            best_margin = m;
+            if (best.contact_time + kLagAllowance <= best.ticks * sp.dt) {
+              done = true;
+              break;
+            }
+          }
         }
         if (c >= fast_c_) break;
       }
       if (best.feasible) {
-        char at[96];
-        const bool late = best.contact_time + kLagAllowance > best.ticks * fast_.dt;
-        std::snprintf(at, sizeof at, ", at %.2g m/s%s", best_c, late ? ", less than 20 ms before the target is lost" : "");
+        char at[128];
+        const bool late = best.contact_time + kLagAllowance > best.ticks * fast_.dt * scene_.limb.c / best_c;
+        std::snprintf(at, sizeof at, ", at %.2g m/s%s%s", best_c, best_margin < params_.obstacle_margin ? " with the tight margin" : "",
+                      late ? ", less than 20 ms before the target is lost" : "");
         best.reason = std::string("a narrow catch: ") + names[3] + at + " (" + why + ")";
         return best;
       }
