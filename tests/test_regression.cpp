@@ -9,7 +9,7 @@
 // The full rates (caught of 200) come from the campaign in benchmarks/results/eval-seed1/ (README
 // "Campaigns": `limbwave bench --suite free-fall hidden-ball thrown moving-obstacle two-balls dodge
 // --controllers gcm-h3,gcm-h3@paper,gcm-h2,pf-khatib,pf-intercept,pf-dynamic,oracle
-// --config 'gcm-h3@paper={"mode": "paper"}' --trials 200 --seed 1`, 2026-12-19, the 2-core AMD EPYC
+// --config 'gcm-h3@paper={"mode": "paper"}' --trials 200 --seed 1`, 2026-12-19/20, the 2-core AMD EPYC
 // of this project), via tests/regression_rates.inc. Regenerate both together. (The campaign's
 // python@intercept row is left out here: the python plugin is optional.)
 #include <gtest/gtest.h>
@@ -19,6 +19,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <vector>
 
 #include "limbwave/sim/campaign.hpp"
 
@@ -70,10 +71,18 @@ TEST(CatchRates, SubsetStaysAboveTheFullCampaignLessItsSpread) {
         << r.suite << " × " << r.controller << ": " << k << "/" << kSubset << " caught; the full campaign caught "
         << r.caught << "/200, so at least " << threshold * 100 << "% was expected";
   }
-  // The oracle is a ceiling: no trial of the subset that some controller caught is missed by it.
-  for (const auto& su : j["suites"])
-    EXPECT_EQ(su["oracle_gap"].get<int>(), 0) << su["suite"].get<std::string>() << ": the oracle missed trials "
-                                               << su["oracle_gap_trials"].dump() << " that another controller caught";
+  // The oracle is a ceiling: no trial of the subset that some controller caught is missed by it —
+  // but for the ones the full campaign lists as its known gap (summary.md "The ceiling"; the cause,
+  // the motors lagging a fast plan near a falling stone, in benchmarks/README.md): a new gap trial,
+  // or a known one gone, fails.
+  const std::map<std::string, std::vector<int>> known_gap = {{"dodge", {21}}};
+  for (const auto& su : j["suites"]) {
+    const std::string name = su["suite"].get<std::string>();
+    const auto it = known_gap.find(name);
+    const std::vector<int> expected = it == known_gap.end() ? std::vector<int>{} : it->second;
+    EXPECT_EQ(su["oracle_gap_trials"].get<std::vector<int>>(), expected)
+        << name << ": the oracle missed trials " << su["oracle_gap_trials"].dump() << " that another controller caught";
+  }
   // The paper's claims, as orderings on the same trials.
   auto at = [&](const char* s, const char* c) { return caught.at({s, c}); };
   EXPECT_GE(at("hidden-ball", "gcm-h3"), at("hidden-ball", "gcm-h2")) << "a bending wrist reaches what a rigid one reaches";
