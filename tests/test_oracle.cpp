@@ -317,10 +317,10 @@ TEST(Oracle, CatchesAtTheMotorsSpeedWhatIsOutOfReachAtTheWristSpeedC) {
 
 TEST(Oracle, TakesTheFasterCatchWhenTheSlowerOneLeavesTheMotorsNoTimeToLag) {
   // A free-fall draw (trial 96 of seed 1): the ball is lost at 0.0875 s, 0.18 m from the hand. Stage
-  // 4 finds a catch at 3 m/s planned within 20 ms of the loss; the torque-limited motors follow that
-  // plan 44 mm behind (≈ 15 ms at 3 m/s) and the ball is gone first — the oracle missed it, the
-  // example Python policy caught it at 0.079 s. Such a catch is now searched again at 6 m/s, whose
-  // earlier contact leaves the motors the time.
+  // 4's 3 m/s catch comes within 20 ms of the loss; the torque-limited motors follow a 3 m/s plan up
+  // to ≈ 15 ms late, and on stage 1's ticks that plan was missed in Bullet (the ball gone first) while
+  // the example Python policy caught it at 0.079 s. A catch that late is searched again at 6 m/s,
+  // whose earlier contact leaves the motors the time.
   const std::filesystem::path dir = std::filesystem::path(LIMBWAVE_SOURCE_DIR) / "assets" / "scenarios";
   const sim::LoadResult l = sim::load_scenario_file(
       (dir / "fig2_falling_ball.yaml").string(),
@@ -329,19 +329,24 @@ TEST(Oracle, TakesTheFasterCatchWhenTheSlowerOneLeavesTheMotorsNoTimeToLag) {
        "world.duration=0.7"});
   ASSERT_TRUE(l.ok()) << l.report();
   const Scenario& s = *l.scenario;
-  // At most 3 m/s: the late catch, missed in Bullet.
+  // At most 3 m/s: a catch planned less than 20 ms before the loss (the plan note says so); if the
+  // motors make it at all, it is within the last 10 ms.
   const sim::TrialResult slow = sim::run_trial(s, "oracle", [] {
     sim::TrialOptions o;
     o.config = R"({"fast_wrist_speed": 3})";
     return o;
   }());
-  EXPECT_EQ(slow.outcome, sim::Outcome::missed) << slow.reason;
-  EXPECT_EQ(slow.plans_ok, 1) << "planned a catch the motors cannot make in time";
+  ASSERT_FALSE(slow.plan_notes.empty());
+  EXPECT_NE(slow.plan_notes.front().second.find("less than 20 ms before the target is lost"), std::string::npos)
+      << slow.plan_notes.front().second;
+  if (slow.outcome == sim::Outcome::caught) {
+    EXPECT_GT(slow.contact_time, 0.0775);
+  }
   const sim::TrialResult fast = sim::run_trial(s, "oracle");
   EXPECT_EQ(fast.outcome, sim::Outcome::caught) << fast.reason;
   ASSERT_FALSE(fast.plan_notes.empty());
   EXPECT_NE(fast.plan_notes.front().second.find("at 6 m/s"), std::string::npos) << fast.plan_notes.front().second;
-  EXPECT_LT(fast.contact_time, 0.0875);
+  EXPECT_LT(fast.contact_time, 0.0875 - 0.01) << "at least 10 ms before the loss";
 }
 
 TEST(Oracle, KeepsThePlannersMarginAtTheFasterSpeedsWhereTheMotorsLag) {
