@@ -72,18 +72,17 @@ class GcmController : public sdk::Controller {
     // by torque only and follow a 3 m/s plan within 5–20 mm (the oracle's stage 4 shows the same
     // catches exist). 0: never; default 2c.
     fast_c_ = sdk::config_number(cfg, "fast_wrist_speed", 2 * s.limb.c);
-    const std::pair<const char*, double> nonneg[] = {{"replan_period", replan_period_}, {"commit_time", commit_},
-                                                     {"plan_latency", latency_},        {"threat_horizon", threat_horizon_},
-                                                     {"fast_wrist_speed", fast_c_}};
+    const std::pair<const char*, double> nonneg[] = {
+        {"replan_period", replan_period_}, {"commit_time", commit_}, {"plan_latency", latency_}, {"threat_horizon", threat_horizon_}};
     for (const auto& [k, v] : nonneg)
       if (!(v >= 0)) throw sdk::BadInput(std::string(k) + " must be >= 0 (s), got " + std::to_string(v));
+    if (!(fast_c_ >= 0)) throw sdk::BadInput("fast_wrist_speed must be >= 0 (m/s; 0 = no second map), got " + std::to_string(fast_c_));
     const std::pair<const char*, double> pos[] = {{"replan_tolerance", replan_tol_}, {"retry_period", retry_}};
     for (const auto& [k, v] : pos)
       if (!(v > 0)) throw sdk::BadInput(std::string(k) + " must be > 0, got " + std::to_string(v));
     target_ = s.first_target();
     if (target_ < 0) throw sdk::BadInput("the scene has no target");
     planner_ = std::make_unique<GcmPlanner>(s.limb, ps);
-    ps_ = ps;
     hold_ = s.initial;
     if (!kH3) hold_[2] = ps.alpha_star;
   }
@@ -207,7 +206,7 @@ class GcmController : public sdk::Controller {
       if (!fast_planner_) {
         LimbModel m = scene_.limb;
         m.c = fast_c_;
-        fast_planner_ = std::make_unique<GcmPlanner>(m, ps_);
+        fast_planner_ = std::make_unique<GcmPlanner>(m, planner_->settings());
       }
       Plan f = fast_planner_->plan(q0, objs, scene_.world.gravity, horizon, scene_.world.ground_z);
       // Its catch; or, when the refuge at c is hit before the horizon, its refuge if that one stays
@@ -300,7 +299,6 @@ class GcmController : public sdk::Controller {
   double threat_horizon_ = 0.3;
   bool contacts_ = false;  // predict the objects' contacts with each other
   double fast_c_ = 0;      // wrist speed of the second map, m/s (0: none)
-  PlannerSettings ps_;
   std::unique_ptr<GcmPlanner> fast_planner_;  // built at the first plan that needs it
   mutable std::vector<Object> cache_;
   mutable double cache_t_ = std::numeric_limits<double>::quiet_NaN();
