@@ -189,7 +189,7 @@ class OracleController : public sdk::Controller {
       double best_c = 0;
       // At each speed the scenario's obstacle margin first, then the tight one: the motors follow
       // a fast plan 5–20 mm behind, which a 1.5 mm margin does not absorb near a falling stone.
-      double best_margin = 0;
+      double best_margin = 0, best_end = 0;  // the catch's margin and its search's end, s
       bool done = false;
       for (double c = std::min(2 * scene_.limb.c, fast_c_); !done; c = std::min(2 * c, fast_c_)) {
         LimbModel fast_limb = scene_.limb;
@@ -208,7 +208,8 @@ class OracleController : public sdk::Controller {
             best = std::move(r);
             best_c = c;
             best_margin = m;
-            if (best.contact_time + kLagAllowance <= best.ticks * sp.dt) {
+            best_end = best.ticks * sp.dt;
+            if (best.contact_time + kLagAllowance <= best_end) {
               done = true;
               break;
             }
@@ -218,7 +219,7 @@ class OracleController : public sdk::Controller {
       }
       if (best.feasible) {
         char at[128];
-        const bool late = best.contact_time + kLagAllowance > best.ticks * fast_.dt * scene_.limb.c / best_c;
+        const bool late = best.contact_time + kLagAllowance > best_end;
         std::snprintf(at, sizeof at, ", at %.2g m/s%s%s", best_c, best_margin < params_.obstacle_margin ? " with the tight margin" : "",
                       late ? ", less than 20 ms before the target is lost" : "");
         best.reason = std::string("a narrow catch: ") + names[3] + at + " (" + why + ")";
