@@ -1,5 +1,6 @@
 // The physics future (sim/src/rollout.cpp): the objects' motion as the trial world plays it,
-// against the world itself and against the ballistic prediction it replaces.
+// against the world itself and against the ballistic prediction it replaces; and the rollout of
+// commands (LW_FLAG_PHYSICS_ROLLOUT) against the trial that gives them.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,6 +8,7 @@
 #include "limbwave/motion.hpp"
 #include "limbwave/sim/rollout.hpp"
 #include "limbwave/sim/scenario_io.hpp"
+#include "limbwave/sim/trial.hpp"
 #include "limbwave/sim/world.hpp"
 
 using namespace limbwave;
@@ -78,4 +80,45 @@ TEST(Rollout, GroundAndWorkspaceLossesSetLostAt) {
   s = load("fig2_falling_ball.yaml", {"objects.ball.lost_below=-.inf", "objects.ball.motion.velocity=[20, 0]"});
   const Scenario g = sim::physics_future(s);
   EXPECT_NEAR(g.objects[0].lost_at, (3.0 - 0.58) / 20.0, 0.01);
+}
+
+TEST(Rollout, PlaysCommandsExactlyAsTheTrialWould) {
+  // The rollout rebuilds the world and replays the commands given so far, which must put it in the
+  // trial's very state (steps are deterministic): the same future commands then give the same
+  // outcome at the same step, whether played from t = 0 or after any prefix.
+  const Scenario s = load("fig2_falling_ball.yaml", {});
+  // A shoulder sweep at 3 rad/s up into the falling ball's way, then held: decided by contacts.
+  sim::CommandLog all;
+  const double tc = 1.0 / s.world.control_rate;
+  for (int k = 0; k < 40; ++k) {
+    all.q.push_back(s.initial + JointVec(3.0 * k * tc, 0, 0));
+    all.qd.push_back(JointVec(3.0, 0, 0));
+  }
+  const lw_rollout_result whole = sim::play_commands(s, false, 0.0, {}, all);
+  ASSERT_NE(whole.outcome, LW_ROLLOUT_NONE) << "the sweep meets the ball, or the ball is lost";
+  for (const size_t k : {1u, 7u, 25u}) {
+    sim::CommandLog past, future;
+    past.q.assign(all.q.begin(), all.q.begin() + static_cast<long>(k));
+    past.qd.assign(all.qd.begin(), all.qd.begin() + static_cast<long>(k));
+    future.q.assign(all.q.begin() + static_cast<long>(k), all.q.end());
+    future.qd.assign(all.qd.begin() + static_cast<long>(k), all.qd.end());
+    const lw_rollout_result split = sim::play_commands(s, false, 0.0, past, future);
+    EXPECT_EQ(split.outcome, whole.outcome) << "prefix " << k;
+    EXPECT_EQ(split.time, whole.time) << "prefix " << k;
+    EXPECT_EQ(split.link, whole.link) << "prefix " << k;
+    EXPECT_EQ(split.object, whole.object) << "prefix " << k;
+  }
+  // Against the trial itself: test-hold commands the initial pose at rest at every tick, so its
+  // trial and the rollout of that one command (then held) end the same way at the same instant.
+  const sim::TrialResult hold = sim::run_trial(s, "test-hold");
+  sim::CommandLog one;
+  one.q.push_back(s.initial);
+  one.qd.push_back(JointVec::Zero());
+  const lw_rollout_result held = sim::play_commands(s, false, 0.0, {}, one);
+  EXPECT_EQ(held.outcome, hold.outcome == sim::Outcome::missed ? LW_ROLLOUT_MISSED
+                          : hold.outcome == sim::Outcome::caught ? LW_ROLLOUT_CAUGHT
+                          : hold.outcome == sim::Outcome::collided ? LW_ROLLOUT_COLLIDED
+                                                                   : LW_ROLLOUT_NONE)
+      << hold.reason;
+  EXPECT_EQ(held.time, hold.sim_time) << hold.reason;
 }

@@ -78,7 +78,7 @@ TEST(Trial, PluginHostErrorsAreClear) {
   } catch (const PluginError& e) {
     const std::string m = e.what();
     EXPECT_NE(m.find("ABI version 42"), std::string::npos) << m;
-    EXPECT_NE(m.find("speaks versions 1 to 2"), std::string::npos) << m;
+    EXPECT_NE(m.find("speaks versions 1 to 3"), std::string::npos) << m;
   }
   try {
     ControllerPlugin::load("no-such-controller");

@@ -200,242 +200,301 @@ std::string open_video(cv::VideoWriter& video, const std::string& path, double f
 
 }  // namespace
 
-TrialResult run_trial(const Scenario& s, const std::string& controller, const TrialOptions& opt) {
-  const auto wall0 = std::chrono::steady_clock::now();
-  TrialResult r;
-  r.scenario = s.name;
-  r.config = opt.config;
-  r.overrides = opt.overrides;
-  r.seed = opt.seed;
-  auto plugin = ControllerPlugin::load(controller);
-  r.controller = plugin->name();
-  r.controller_path = plugin->path();
-  const bool rigid = plugin->api().dof == 2;
-  World world(s, rigid, s.planner.alpha_star);
-  // An oracle may know the future exactly: the objects as the physics will move them.
-  ControllerInstance ctrl(plugin, (plugin->flags() & LW_FLAG_PHYSICS_FUTURE) ? physics_future(s) : s, opt.config);
+namespace {
 
-  const int per_ctrl = s.steps_per_control();
-  const int total = static_cast<int>(std::llround(s.world.duration * s.world.physics_rate));
-  Rng rng{opt.seed};  // portable_rng.hpp: the same noise with every standard library
-  const int latency_steps = static_cast<int>(std::llround(s.noise.latency * s.world.physics_rate));
-  std::deque<std::vector<ObjectState>> history;  // true object states, newest last (latency)
+// The host's side of lw_rollout_fn (LW_FLAG_PHYSICS_ROLLOUT): the trial's commands so far, and the
+// world to replay them in.
+struct RolloutCtx {
+  const Scenario* s;
+  bool rigid;
+  const CommandLog* past;
 
-  std::vector<lw_object_obs> obs_objects(s.objects.size());
-  lw_command cmd{};
-  JointVec cmd_q = world.q(), cmd_qd = JointVec::Zero();
-  double cmd_t = 0;
-  bool have_cmd = false;
-  double track_sq = 0;
-  int track_n = 0;
-
-  cv::VideoWriter video;
-  const WorkspaceView view;
-  std::vector<Vec2> planned_tip;
-  std::vector<Vec2> contact_marks;
-  const int frame_every = std::max(1, static_cast<int>(std::lround(opt.video_slowdown / opt.video_fps * s.world.physics_rate)));
-  if (!opt.video.empty()) {
-    r.video = opt.video;
-    r.video_codec = open_video(video, opt.video, opt.video_fps, render_workspace(s, {}, world.q(), {}, {}, view, "").size());
+  static int32_t call(void* ctx, int32_t n, const double* q, const double* qd, lw_rollout_result* out) {
+    const auto& c = *static_cast<const RolloutCtx*>(ctx);
+    if (n < 1 || !q || !qd || !out) return LW_BAD_INPUT;
+    CommandLog future;
+    for (int32_t k = 0; k < n; ++k) {
+      const JointVec a(q[3 * k], q[3 * k + 1], q[3 * k + 2]), b(qd[3 * k], qd[3 * k + 1], qd[3 * k + 2]);
+      if (!finite(a) || !finite(b)) return LW_BAD_INPUT;
+      future.q.push_back(a);
+      future.qd.push_back(b);
+    }
+    *out = play_commands(*c.s, c.rigid, c.s->planner.alpha_star, *c.past, future);
+    return LW_OK;
   }
-  auto object_states = [&]() {
-    std::vector<ObjectState> v(s.objects.size());
-    for (size_t i = 0; i < s.objects.size(); ++i) v[i] = world.object(static_cast<int>(i));
+};
+
+// One trial, stage by stage: observe (noise, latency, drops), the controller's tick and what it
+// reports, one physics step and what its contacts decide; the recording (trace, video, tracking,
+// failure class) beside them. run() is the loop.
+class TrialRun {
+ public:
+  TrialRun(const Scenario& s, const std::string& controller, const TrialOptions& opt)
+      : s_(s), opt_(opt), plugin_(ControllerPlugin::load(controller)), rigid_(plugin_->api().dof == 2),
+        world_(s, rigid_, s.planner.alpha_star),
+        // An oracle may know the future exactly: the objects as the physics will move them.
+        ctrl_(plugin_, (plugin_->flags() & LW_FLAG_PHYSICS_FUTURE) ? physics_future(s) : s, opt.config),
+        rng_{opt.seed},  // portable_rng.hpp: the same noise with every standard library
+        latency_steps_(static_cast<int>(std::llround(s.noise.latency * s.world.physics_rate))),
+        obs_objects_(s.objects.size()), cmd_q_(world_.q()),
+        frame_every_(std::max(1, static_cast<int>(std::lround(opt.video_slowdown / opt.video_fps * s.world.physics_rate)))),
+        rollout_ctx_{&s_, rigid_, &log_}, offer_rollout_((plugin_->flags() & LW_FLAG_PHYSICS_ROLLOUT) != 0) {
+    r_.scenario = s.name;
+    r_.config = opt.config;
+    r_.overrides = opt.overrides;
+    r_.seed = opt.seed;
+    r_.controller = plugin_->name();
+    r_.controller_path = plugin_->path();
+    if (!opt.video.empty()) {
+      r_.video = opt.video;
+      r_.video_codec = open_video(video_, opt.video, opt.video_fps, render_workspace(s, {}, world_.q(), {}, {}, view_, "").size());
+    }
+    if (opt.trace) {
+      trace_ << "t,q0,q1,q2,qd0,qd1,qd2,cmd_q0,cmd_q1,cmd_q2,cmd_qd0,cmd_qd1,cmd_qd2,wrist_x,wrist_z,tip_x,tip_z,clearance,"
+                "plan_id,planned,plan_ok,plan_contact_time";
+      for (const Object& o : s.objects) trace_ << "," << o.name << "_x," << o.name << "_z," << o.name << "_vx," << o.name << "_vz";
+      trace_ << "\n" << std::setprecision(10);
+    }
+  }
+
+  TrialResult run() {
+    const int per_ctrl = s_.steps_per_control();
+    const int total = static_cast<int>(std::llround(s_.world.duration * s_.world.physics_rate));
+    for (int step = 0; step <= total && !done_; ++step) {
+      const std::vector<ObjectState> now = object_states();
+      history_.push_back(now);
+      while (static_cast<int>(history_.size()) > latency_steps_ + 1) history_.pop_front();
+      if (step % per_ctrl == 0 && !control_tick(now)) break;
+      if (step % frame_every_ == 0) write_frame("");
+      if (step == total) {
+        finish(Outcome::missed, "time ran out at t = " + std::to_string(world_.time()) + " s without a catch");
+        break;
+      }
+      // The command holds until the next tick; the world advances its position target by the
+      // velocity target every physics step in between (World::set_joint_targets).
+      if (step % per_ctrl == 0) world_.set_joint_targets(cmd_q_, cmd_qd_);
+      physics_step();
+    }
+    if (video_.isOpened()) {
+      for (int k = 0; k < static_cast<int>(opt_.video_fps); ++k) write_frame(std::string("  ") + outcome_name(r_.outcome));
+      video_.release();
+    }
+    r_.steps = world_.steps();
+    r_.sim_time = world_.time();
+    r_.final_hash = world_.state_hash();
+    r_.rms_tracking_error = track_n_ ? std::sqrt(track_sq_ / track_n_) : 0.0;
+    failure_class(r_, failure_);
+    r_.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall0_).count();
+    if (opt_.trace) r_.trace_csv = trace_.str();
+    return std::move(r_);
+  }
+
+ private:
+  void finish(Outcome o, std::string why) {
+    r_.outcome = o;
+    r_.reason = std::move(why);
+    done_ = true;
+  }
+
+  std::vector<ObjectState> object_states() const {
+    std::vector<ObjectState> v(s_.objects.size());
+    for (size_t i = 0; i < s_.objects.size(); ++i) v[i] = world_.object(static_cast<int>(i));
     return v;
-  };
-  auto write_frame = [&](const std::string& extra) {
-    if (!video.isOpened()) return;
-    std::vector<ObjectState> st = object_states();
-    cv::Mat img = render_workspace(s, st, world.q(), {}, planned_tip, view,
-                                   s.name + "  " + r.controller + "  t = " + std::to_string(world.time()).substr(0, 5) + " s" + extra);
-    for (const Vec2& c : contact_marks) cv::circle(img, to_pixel(view, c), 9, colour::obstacle, 2, cv::LINE_AA);
-    video.write(img);
-    ++r.video_frames;
-  };
-
-  FailureTrace trace;
-  std::ostringstream tick_trace;
-  int last_plan_ok = 0;  // of the latest plan (trace column plan_ok)
-  if (opt.trace) {
-    tick_trace << "t,q0,q1,q2,qd0,qd1,qd2,cmd_q0,cmd_q1,cmd_q2,cmd_qd0,cmd_qd1,cmd_qd2,wrist_x,wrist_z,tip_x,tip_z,clearance,"
-                  "plan_id,planned,plan_ok,plan_contact_time";
-    for (const Object& o : s.objects) tick_trace << "," << o.name << "_x," << o.name << "_z," << o.name << "_vx," << o.name << "_vz";
-    tick_trace << "\n" << std::setprecision(10);
   }
-  bool done = false;
-  auto finish = [&](Outcome o, std::string why) {
-    r.outcome = o;
-    r.reason = std::move(why);
-    done = true;
-  };
-  for (int step = 0; step <= total && !done; ++step) {
-    const double t = world.time();
-    std::vector<ObjectState> now = object_states();
-    history.push_back(now);
-    while (static_cast<int>(history.size()) > latency_steps + 1) history.pop_front();
-    if (step % per_ctrl == 0) {
-      if (opt.wall_timeout > 0 &&
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count() > opt.wall_timeout) {
-        finish(Outcome::timeout, "the trial exceeded its wall-clock limit of " + std::to_string(opt.wall_timeout) + " s");
-        break;
-      }
-      // The observation: joints exact; objects from `latency` ago with Gaussian noise, some dropped.
-      const std::vector<ObjectState>& seen = history.front();
-      for (size_t i = 0; i < s.objects.size(); ++i) {
-        lw_object_obs& o = obs_objects[i];
-        const ObjectState& st = seen[i];
-        o.id = static_cast<int32_t>(i);
-        o.role = abi_role(s.objects[i].role);
-        o.shape = abi_shape(s.objects[i].shape.type);
-        o.motion = abi_motion(s.objects[i].motion.type);
-        const bool drop = s.noise.drop_probability > 0 && rng.uniform01() < s.noise.drop_probability;
-        o.visible = !drop;
-        if (drop) continue;
-        const double pn = s.noise.position_sigma, vn = s.noise.velocity_sigma;
-        o.position[0] = st.position.x() + (pn > 0 ? pn * rng.normal() : 0.0);
-        o.position[1] = st.position.y() + (pn > 0 ? pn * rng.normal() : 0.0);
-        o.velocity[0] = st.velocity.x() + (vn > 0 ? vn * rng.normal() : 0.0);
-        o.velocity[1] = st.velocity.y() + (vn > 0 ? vn * rng.normal() : 0.0);
-        o.angle = st.angle;
-        o.angular_velocity = st.angular_velocity;
-      }
-      lw_observation obs{};
-      obs.t = t;
-      const JointVec q = world.q(), qd = world.qd();
-      for (int i = 0; i < 3; ++i) {
-        obs.q[i] = q[i];
-        obs.qd[i] = qd[i];
-      }
-      obs.n_objects = static_cast<int32_t>(obs_objects.size());
-      obs.objects = obs_objects.data();
-      // Tracking: the wrist against where the previous command put it for this instant.
-      if (have_cmd) {
-        const JointVec want = cmd_q + cmd_qd * (t - cmd_t);
-        const double e = (forward_kinematics(s.limb, q).wrist - forward_kinematics(s.limb, want).wrist).norm();
-        r.max_tracking_error = std::max(r.max_tracking_error, e);
-        track_sq += e * e;
-        ++track_n;
-      }
-      std::string err;
-      cmd = lw_command{};  // a version-1 plugin clears only the fields it knows
-      const int32_t rc = ctrl.step(obs, cmd, err);
-      if (rc != LW_OK) {
-        finish(Outcome::controller_error, "controller step failed (status " + std::to_string(rc) + "): " + err);
-        break;
-      }
-      if (cmd.planned) {
-        ++r.plans;
-        r.plans_ok += cmd.plan_ok != 0;
-        last_plan_ok = cmd.plan_ok != 0;
-        r.plan_times.push_back(t);
-        r.plan_ms.push_back(cmd.plan_ms);
-        const std::string note = cmd.plan_note ? cmd.plan_note : "";
-        if (!note.empty() && (r.plan_notes.empty() || r.plan_notes.back().second != note)) r.plan_notes.emplace_back(t, note);
-      }
-      cmd_q = JointVec(cmd.q[0], cmd.q[1], cmd.q[2]);
-      cmd_qd = JointVec(cmd.qd[0], cmd.qd[1], cmd.qd[2]);
-      if (!finite(cmd_q) || !finite(cmd_qd)) {
-        finish(Outcome::controller_error, "controller commanded a non-finite joint target");
-        break;
-      }
-      cmd_t = t;
-      have_cmd = true;
-      planned_tip.clear();
-      for (int32_t k = 0; k < cmd.n_path && cmd.path; ++k) planned_tip.emplace_back(cmd.path[2 * k], cmd.path[2 * k + 1]);
-      const LimbPose pose = forward_kinematics(s.limb, q);
-      const double clear_now = clearance(s, pose, now);
-      r.min_clearance = std::min(r.min_clearance, clear_now);
-      trace.observe(s, pose, now, cmd);
-      if (opt.trace) {
-        tick_trace << t;
-        for (const JointVec& v : {q, qd, cmd_q, cmd_qd})
-          for (int i = 0; i < 3; ++i) tick_trace << "," << v[i];
-        tick_trace << "," << pose.wrist.x() << "," << pose.wrist.y() << "," << pose.tip.x() << "," << pose.tip.y() << "," << clear_now;
-        tick_trace << "," << r.plans << "," << (cmd.planned ? 1 : 0) << "," << last_plan_ok << ",";
-        if (std::isfinite(cmd.plan_contact_time)) tick_trace << cmd.plan_contact_time;
-        else tick_trace << "nan";
-        for (const ObjectState& o : now)
-          tick_trace << "," << o.position.x() << "," << o.position.y() << "," << o.velocity.x() << "," << o.velocity.y();
-        tick_trace << "\n";
-      }
+
+  void write_frame(const std::string& extra) {
+    if (!video_.isOpened()) return;
+    const std::vector<ObjectState> st = object_states();
+    cv::Mat img = render_workspace(s_, st, world_.q(), {}, planned_tip_, view_,
+                                   s_.name + "  " + r_.controller + "  t = " + std::to_string(world_.time()).substr(0, 5) + " s" + extra);
+    for (const Vec2& c : contact_marks_) cv::circle(img, to_pixel(view_, c), 9, colour::obstacle, 2, cv::LINE_AA);
+    video_.write(img);
+    ++r_.video_frames;
+  }
+
+  // The observation: joints exact; objects from `latency` ago with Gaussian noise, some dropped.
+  lw_observation observe() {
+    const std::vector<ObjectState>& seen = history_.front();
+    for (size_t i = 0; i < s_.objects.size(); ++i) {
+      lw_object_obs& o = obs_objects_[i];
+      const ObjectState& st = seen[i];
+      o.id = static_cast<int32_t>(i);
+      o.role = abi_role(s_.objects[i].role);
+      o.shape = abi_shape(s_.objects[i].shape.type);
+      o.motion = abi_motion(s_.objects[i].motion.type);
+      const bool drop = s_.noise.drop_probability > 0 && rng_.uniform01() < s_.noise.drop_probability;
+      o.visible = !drop;
+      if (drop) continue;
+      const double pn = s_.noise.position_sigma, vn = s_.noise.velocity_sigma;
+      o.position[0] = st.position.x() + (pn > 0 ? pn * rng_.normal() : 0.0);
+      o.position[1] = st.position.y() + (pn > 0 ? pn * rng_.normal() : 0.0);
+      o.velocity[0] = st.velocity.x() + (vn > 0 ? vn * rng_.normal() : 0.0);
+      o.velocity[1] = st.velocity.y() + (vn > 0 ? vn * rng_.normal() : 0.0);
+      o.angle = st.angle;
+      o.angular_velocity = st.angular_velocity;
     }
-    if (step % frame_every == 0) write_frame("");
-    if (step == total) {
-      finish(Outcome::missed, "time ran out at t = " + std::to_string(t) + " s without a catch");
-      break;
+    lw_observation obs{};
+    obs.t = world_.time();
+    const JointVec q = world_.q(), qd = world_.qd();
+    for (int i = 0; i < 3; ++i) {
+      obs.q[i] = q[i];
+      obs.qd[i] = qd[i];
     }
-    // The command holds until the next tick; the world advances its position target by the velocity
-    // target every physics step in between (World::set_joint_targets).
-    if (step % per_ctrl == 0) world.set_joint_targets(cmd_q, cmd_qd);
-    world.step();
-    const JointVec q = world.q(), qd = world.qd(), tau = world.applied_torque();
+    obs.n_objects = static_cast<int32_t>(obs_objects_.size());
+    obs.objects = obs_objects_.data();
+    if (offer_rollout_) {
+      obs.rollout = &RolloutCtx::call;
+      obs.rollout_ctx = &rollout_ctx_;
+    }
+    return obs;
+  }
+
+  // One control tick: observe, measure the tracking, step the controller and take its command;
+  // false when that ended the trial (timeout, controller error).
+  bool control_tick(const std::vector<ObjectState>& now) {
+    const double t = world_.time();
+    if (opt_.wall_timeout > 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count() > opt_.wall_timeout) {
+      finish(Outcome::timeout, "the trial exceeded its wall-clock limit of " + std::to_string(opt_.wall_timeout) + " s");
+      return false;
+    }
+    const lw_observation obs = observe();
+    const JointVec q = world_.q(), qd = world_.qd();
+    // Tracking: the wrist against where the previous command put it for this instant.
+    if (have_cmd_) {
+      const JointVec want = cmd_q_ + cmd_qd_ * (t - cmd_t_);
+      const double e = (forward_kinematics(s_.limb, q).wrist - forward_kinematics(s_.limb, want).wrist).norm();
+      r_.max_tracking_error = std::max(r_.max_tracking_error, e);
+      track_sq_ += e * e;
+      ++track_n_;
+    }
+    std::string err;
+    cmd_ = lw_command{};  // a version-1 plugin clears only the fields it knows
+    const int32_t rc = ctrl_.step(obs, cmd_, err);
+    if (rc != LW_OK) {
+      finish(Outcome::controller_error, "controller step failed (status " + std::to_string(rc) + "): " + err);
+      return false;
+    }
+    record_plan(t);
+    cmd_q_ = JointVec(cmd_.q[0], cmd_.q[1], cmd_.q[2]);
+    cmd_qd_ = JointVec(cmd_.qd[0], cmd_.qd[1], cmd_.qd[2]);
+    if (!finite(cmd_q_) || !finite(cmd_qd_)) {
+      finish(Outcome::controller_error, "controller commanded a non-finite joint target");
+      return false;
+    }
+    cmd_t_ = t;
+    have_cmd_ = true;
+    log_.q.push_back(cmd_q_);
+    log_.qd.push_back(cmd_qd_);
+    planned_tip_.clear();
+    for (int32_t k = 0; k < cmd_.n_path && cmd_.path; ++k) planned_tip_.emplace_back(cmd_.path[2 * k], cmd_.path[2 * k + 1]);
+    const LimbPose pose = forward_kinematics(s_.limb, q);
+    const double clear_now = clearance(s_, pose, now);
+    r_.min_clearance = std::min(r_.min_clearance, clear_now);
+    failure_.observe(s_, pose, now, cmd_);
+    if (opt_.trace) trace_row(t, q, qd, pose, clear_now, now);
+    return true;
+  }
+
+  // What the controller said about a plan it made in this tick.
+  void record_plan(double t) {
+    if (!cmd_.planned) return;
+    ++r_.plans;
+    r_.plans_ok += cmd_.plan_ok != 0;
+    last_plan_ok_ = cmd_.plan_ok != 0;
+    r_.plan_times.push_back(t);
+    r_.plan_ms.push_back(cmd_.plan_ms);
+    const std::string note = cmd_.plan_note ? cmd_.plan_note : "";
+    if (!note.empty() && (r_.plan_notes.empty() || r_.plan_notes.back().second != note)) r_.plan_notes.emplace_back(t, note);
+  }
+
+  void trace_row(double t, const JointVec& q, const JointVec& qd, const LimbPose& pose, double clear_now,
+                 const std::vector<ObjectState>& now) {
+    trace_ << t;
+    for (const JointVec& v : {q, qd, cmd_q_, cmd_qd_})
+      for (int i = 0; i < 3; ++i) trace_ << "," << v[i];
+    trace_ << "," << pose.wrist.x() << "," << pose.wrist.y() << "," << pose.tip.x() << "," << pose.tip.y() << "," << clear_now;
+    trace_ << "," << r_.plans << "," << (cmd_.planned ? 1 : 0) << "," << last_plan_ok_ << ",";
+    if (std::isfinite(cmd_.plan_contact_time)) trace_ << cmd_.plan_contact_time;
+    else trace_ << "nan";
+    for (const ObjectState& o : now) trace_ << "," << o.position.x() << "," << o.position.y() << "," << o.velocity.x() << "," << o.velocity.y();
+    trace_ << "\n";
+  }
+
+  // One physics step and what it decides: a fault, a contact (rollout.hpp, judge_step), a loss.
+  void physics_step() {
+    world_.step();
+    const JointVec q = world_.q(), qd = world_.qd(), tau = world_.applied_torque();
     if (!finite(q) || !finite(qd)) {
-      finish(Outcome::physics_error, "the physics state became non-finite at t = " + std::to_string(world.time()) + " s");
-      break;
+      finish(Outcome::physics_error, "the physics state became non-finite at t = " + std::to_string(world_.time()) + " s");
+      return;
     }
     // An object's state too: a NaN ball touches nothing and is never lost, so the trial would
     // only run out of time and pass for an ordinary miss.
-    if (const int bad = non_finite_object(world, s); bad >= 0) {
-      finish(Outcome::physics_error, "the physics state of " + object_name(s, bad) + " became non-finite at t = " +
-                                         std::to_string(world.time()) + " s (extreme mass, speed or size?)");
-      break;
+    if (const int bad = non_finite_object(world_, s_); bad >= 0) {
+      finish(Outcome::physics_error, "the physics state of " + object_name(s_, bad) + " became non-finite at t = " +
+                                         std::to_string(world_.time()) + " s (extreme mass, speed or size?)");
+      return;
     }
-    r.peak_speed = r.peak_speed.cwiseMax(qd.cwiseAbs());
-    r.peak_torque = r.peak_torque.cwiseMax(tau.cwiseAbs());
-    // Outcome from Bullet's contacts: a forbidden contact in the same step as a catch wins.
-    const ContactEvent* caught = nullptr;
-    const ContactEvent* forbidden = nullptr;
-    for (const ContactEvent& c : world.contacts()) {
-      if (c.link < 0) continue;  // target–ground: a loss, judged below
-      const bool tgt = c.object >= 0 && s.objects[c.object].role == Role::target;
-      if (tgt && c.link == static_cast<int>(Segment::hand)) {
-        if (!caught) caught = &c;
-      } else if (!forbidden) {
-        forbidden = &c;
-      }
-    }
-    const ContactEvent* decisive = forbidden ? forbidden : caught;
-    if (decisive) {
-      trace.qd_at_contact = qd;
-      trace.cmd_qd_at_contact = cmd_qd;
-      const LimbPose p = forward_kinematics(s.limb, q);
-      r.contact_time = world.time();
-      r.hand_angle = p.hand_angle;
-      r.contact_link = decisive->link;
-      r.contact_object = decisive->object;
-      contact_marks.push_back(decisive->point);
-      if (forbidden)
-        finish(Outcome::collided, std::string("the ") + segment_name(Segment(decisive->link)) + " touched " +
-                                      object_name(s, decisive->object) + " at t = " + std::to_string(world.time()) + " s");
+    r_.peak_speed = r_.peak_speed.cwiseMax(qd.cwiseAbs());
+    r_.peak_torque = r_.peak_torque.cwiseMax(tau.cwiseAbs());
+    // Bullet's contacts decide (a forbidden contact in the same step as a catch wins), then the
+    // targets leaving play: ground, loss height, workspace.
+    const StepVerdict verdict = judge_step(s_, world_);
+    const std::string at = " at t = " + std::to_string(world_.time()) + " s";
+    if (verdict.contact) {
+      const ContactEvent& c = *verdict.contact;
+      failure_.qd_at_contact = qd;
+      failure_.cmd_qd_at_contact = cmd_qd_;
+      r_.contact_time = world_.time();
+      r_.hand_angle = forward_kinematics(s_.limb, q).hand_angle;
+      r_.contact_link = c.link;
+      r_.contact_object = c.object;
+      contact_marks_.push_back(c.point);
+      if (verdict.kind == StepVerdict::collided)
+        finish(Outcome::collided, std::string("the ") + segment_name(Segment(c.link)) + " touched " + object_name(s_, c.object) + at);
       else
-        finish(Outcome::caught, "the hand touched " + object_name(s, decisive->object) + " at t = " +
-                                    std::to_string(world.time()) + " s");
-      break;
+        finish(Outcome::caught, "the hand touched " + object_name(s_, c.object) + at);
+    } else if (verdict.kind == StepVerdict::missed) {
+      finish(Outcome::missed, verdict.lost_why + at);
     }
-    // The target leaves play: ground, loss height, workspace.
-    bool any_target = false, all_lost = true;
-    std::string lost_why;
-    for (size_t i = 0; i < s.objects.size(); ++i) {
-      if (s.objects[i].role != Role::target) continue;
-      any_target = true;
-      const std::string why = target_out_of_play(s, world, static_cast<int>(i));
-      if (why.empty()) all_lost = false;
-      else lost_why = why;
-    }
-    if (any_target && all_lost) finish(Outcome::missed, lost_why + " at t = " + std::to_string(world.time()) + " s");
   }
-  if (video.isOpened()) {
-    for (int k = 0; k < static_cast<int>(opt.video_fps); ++k) write_frame(std::string("  ") + outcome_name(r.outcome));
-    video.release();
-  }
-  r.steps = world.steps();
-  r.sim_time = world.time();
-  r.final_hash = world.state_hash();
-  r.rms_tracking_error = track_n ? std::sqrt(track_sq / track_n) : 0.0;
-  failure_class(r, trace);
-  r.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall0).count();
-  if (opt.trace) r.trace_csv = tick_trace.str();
-  return r;
+
+  const std::chrono::steady_clock::time_point wall0_ = std::chrono::steady_clock::now();
+  const Scenario& s_;
+  const TrialOptions& opt_;
+  TrialResult r_;
+  std::shared_ptr<const ControllerPlugin> plugin_;
+  const bool rigid_;
+  World world_;
+  ControllerInstance ctrl_;
+  Rng rng_;
+  const int latency_steps_;
+  std::deque<std::vector<ObjectState>> history_;  // true object states, newest last (latency)
+  std::vector<lw_object_obs> obs_objects_;
+  lw_command cmd_{};
+  JointVec cmd_q_, cmd_qd_ = JointVec::Zero();
+  double cmd_t_ = 0;
+  bool have_cmd_ = false;
+  double track_sq_ = 0;
+  int track_n_ = 0;
+  int last_plan_ok_ = 0;  // of the latest plan (trace column plan_ok)
+  FailureTrace failure_;
+  std::ostringstream trace_;
+  cv::VideoWriter video_;
+  const WorkspaceView view_;
+  const int frame_every_;
+  std::vector<Vec2> planned_tip_;
+  std::vector<Vec2> contact_marks_;
+  CommandLog log_;  // every command given, for the rollouts
+  RolloutCtx rollout_ctx_;
+  const bool offer_rollout_;
+  bool done_ = false;
+};
+
+}  // namespace
+
+TrialResult run_trial(const Scenario& s, const std::string& controller, const TrialOptions& opt) {
+  return TrialRun(s, controller, opt).run();
 }
 
 nlohmann::ordered_json result_json(const TrialResult& r, bool with_timing) {

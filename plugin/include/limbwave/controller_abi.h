@@ -23,9 +23,10 @@
 extern "C" {
 #endif
 
-/* Version 2 appended lw_controller_api::flags and lw_command::plan_note; the host still loads
- * version-1 plugins (flags 0, no notes). */
-#define LW_CONTROLLER_ABI_VERSION 2u
+/* Version 2 appended lw_controller_api::flags and lw_command::plan_note; version 3 appended
+ * lw_observation::rollout and rollout_ctx (LW_FLAG_PHYSICS_ROLLOUT). The host still loads
+ * version-1 and -2 plugins (flags 0 and no notes for version 1; neither reads the new fields). */
+#define LW_CONTROLLER_ABI_VERSION 3u
 #define LW_CONTROLLER_ENTRY "limbwave_controller_api"
 
 /* Status codes of create/step. */
@@ -50,6 +51,30 @@ extern "C" {
  * the instant the trial would call it lost. For oracles, which may know the future; a controller
  * that sets it is not comparable with the others. */
 #define LW_FLAG_PHYSICS_FUTURE 1u
+/* Since version 3: every observation carries lw_observation::rollout, with which the controller
+ * asks what its own commands would do: the host plays them in a fresh copy of the trial's world
+ * (rebuilt and replayed with every command given so far, so it is in exactly the trial's present
+ * state) and reports the outcome by the trial's own rules. For oracles, which may know how their
+ * motors will follow a plan; a controller that sets it is not comparable with the others. */
+#define LW_FLAG_PHYSICS_ROLLOUT 2u
+
+/* lw_rollout_result::outcome. */
+#define LW_ROLLOUT_NONE 0     /* nothing decided before the trial's duration ran out */
+#define LW_ROLLOUT_CAUGHT 1   /* the hand touched a target, nothing else touched the limb */
+#define LW_ROLLOUT_COLLIDED 2 /* a forbidden contact (any object on the arm, an obstacle on the hand) */
+#define LW_ROLLOUT_MISSED 3   /* every target went out of play */
+
+typedef struct lw_rollout_result {
+  int32_t outcome; /* LW_ROLLOUT_* */
+  double time;     /* s since the trial started, when it was decided (the duration for NONE) */
+  int32_t link;    /* 0 upper arm, 1 forearm, 2 hand: the decisive contact's link; -1 if none */
+  int32_t object;  /* index into the scene's objects (-2 the ground); -1 if none */
+} lw_rollout_result;
+
+/* Plays n commands, command k (q[3k..3k+2], qd[3k..3k+2], as in lw_command) applied at control
+ * tick k from the observation's instant on, then holds the last position (velocity target 0), and
+ * fills out. LW_OK, or LW_BAD_INPUT (n < 1, a non-finite value); valid during the step call only. */
+typedef int32_t (*lw_rollout_fn)(void* ctx, int32_t n, const double* q, const double* qd, lw_rollout_result* out);
 
 /* One object as observed (ground truth, or noisy where the scenario says so). */
 typedef struct lw_object_obs {
@@ -70,6 +95,10 @@ typedef struct lw_observation {
   double qd[3];     /* joint speeds, rad/s */
   int32_t n_objects;
   const lw_object_obs* objects; /* (n_objects), valid during the call */
+  /* Since version 3: the physics rollout (LW_FLAG_PHYSICS_ROLLOUT), NULL for other controllers;
+   * call it as rollout(rollout_ctx, ...) during this step only. */
+  lw_rollout_fn rollout;
+  void* rollout_ctx;
 } lw_observation;
 
 typedef struct lw_command {
