@@ -315,38 +315,40 @@ TEST(Oracle, CatchesAtTheMotorsSpeedWhatIsOutOfReachAtTheWristSpeedC) {
   EXPECT_GT(fast.peak_speed.maxCoeff(), 15.0) << "a joint beyond the 15 rad/s of stages 1-3";
 }
 
-TEST(Oracle, TakesTheFasterCatchWhenTheSlowerOneLeavesTheMotorsNoTimeToLag) {
-  // A free-fall draw (trial 96 of seed 1): the ball is lost at 0.0875 s, 0.18 m from the hand. Stage
-  // 4's 3 m/s catch comes within 20 ms of the loss; the torque-limited motors follow a 3 m/s plan up
-  // to ≈ 15 ms late, and on stage 1's ticks that plan was missed in Bullet (the ball gone first) while
-  // the example Python policy caught it at 0.079 s. A catch that late is searched again at 6 m/s,
-  // whose earlier contact leaves the motors the time.
+TEST(Oracle, TakesOnlyTheCatchThePhysicsRolloutConfirms) {
+  // A two-balls draw (trial 151 of seed 1) that the GCM caught and the oracle of the last campaign
+  // did not: its earliest catch, at 3 m/s, swings the forearm past the falling second ball, and the
+  // torque-limited motors, lagging and then overshooting that plan by 1–3 cm, touch it. The oracle
+  // plays each catch it finds in the host's physics (LW_FLAG_PHYSICS_ROLLOUT) and takes the first
+  // one that catches there.
   const std::filesystem::path dir = std::filesystem::path(LIMBWAVE_SOURCE_DIR) / "assets" / "scenarios";
   const sim::LoadResult l = sim::load_scenario_file(
-      (dir / "fig2_falling_ball.yaml").string(),
-      {"objects.ball.motion.position=[0.631322137, 0.179626548]", "limb.initial.shoulder=-74.8207821",
-       "limb.initial.elbow=77.2490833", "limb.initial.wrist=5.58821776", "objects.ball.lost_below=0.141274032",
-       "world.duration=0.7"});
+      (dir / "two_balls.yaml").string(),
+      {"objects.ball.motion.position=[0.577109044, 0.627163306]", "objects.other.motion.position=[0.311865504, 0.216693265]",
+       "objects.other.motion.velocity=[-0.145355682, -0.0449085799]", "objects.other.shape.radius=0.05",
+       "limb.initial.shoulder=-67.3593937"});
   ASSERT_TRUE(l.ok()) << l.report();
   const Scenario& s = *l.scenario;
-  // At most 3 m/s: a catch planned less than 20 ms before the loss (the plan note says so); if the
-  // motors make it at all, it is within the last 10 ms.
-  const sim::TrialResult slow = sim::run_trial(s, "oracle", [] {
+  const sim::TrialResult r = sim::run_trial(s, "oracle");
+  ASSERT_EQ(r.outcome, sim::Outcome::caught) << r.reason;
+  ASSERT_FALSE(r.plan_notes.empty());
+  const std::string& note = r.plan_notes.front().second;
+  EXPECT_EQ(r.plans, 1) << "a confirmed catch is never planned again";
+  // The rollout played the very commands the trial then gave: its catch instant is the trial's, to
+  // the note's printed millisecond (both are whole physics steps of 1 ms).
+  char at[64];
+  std::snprintf(at, sizeof at, "the physics rollout confirms it: caught at t = %.3f s", r.contact_time);
+  EXPECT_NE(note.find(at), std::string::npos) << note;
+  EXPECT_NE(note.find("the motors would not follow, the first collided"), std::string::npos) << note;
+  // Without the rollout the oracle follows the first catch it finds, and the trial shows what the
+  // rollout said of it: the limb touches the second ball.
+  const sim::TrialResult plain = sim::run_trial(s, "oracle", [] {
     sim::TrialOptions o;
-    o.config = R"({"fast_wrist_speed": 3})";
+    o.config = R"({"rollout": 0})";
     return o;
   }());
-  ASSERT_FALSE(slow.plan_notes.empty());
-  EXPECT_NE(slow.plan_notes.front().second.find("less than 20 ms before the target is lost"), std::string::npos)
-      << slow.plan_notes.front().second;
-  if (slow.outcome == sim::Outcome::caught) {
-    EXPECT_GT(slow.contact_time, 0.0775);
-  }
-  const sim::TrialResult fast = sim::run_trial(s, "oracle");
-  EXPECT_EQ(fast.outcome, sim::Outcome::caught) << fast.reason;
-  ASSERT_FALSE(fast.plan_notes.empty());
-  EXPECT_NE(fast.plan_notes.front().second.find("at 6 m/s"), std::string::npos) << fast.plan_notes.front().second;
-  EXPECT_LT(fast.contact_time, 0.0875 - 0.01) << "at least 10 ms before the loss";
+  EXPECT_EQ(plain.outcome, sim::Outcome::collided) << plain.reason;
+  EXPECT_EQ(plain.contact_object, 1) << "the second ball";
 }
 
 TEST(Oracle, KeepsThePlannersMarginAtTheFasterSpeedsWhereTheMotorsLag) {

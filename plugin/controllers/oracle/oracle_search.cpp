@@ -51,7 +51,8 @@ struct Contact {
 class Search {
  public:
   Search(const LimbModel& model, const std::vector<Object>& objects, double g, const JointVec& q0, const OracleParams& p)
-      : model_(model), p_(p), lat_(model, LatticeSpec{Space::H3, p.r, p.K, 0.0}), q0_(q0) {
+      : model_(model), p_(p), lat_(model, LatticeSpec{Space::H3, p.r, p.K, 0.0}), q0_(q0),
+        lag_(static_cast<int>(std::lround(p.lag / p.dt))) {
     split_objects(objects, g);
   }
 
@@ -280,11 +281,48 @@ class Search {
     runs_.resize(tmp.size());
     std::vector<int32_t> fill(run_begin_.begin(), run_begin_.end() - 1);
     for (const Run& r : tmp) runs_[fill[r.cell]++] = r;
+    if (lag_ > 0) erode_runs();
     label_.assign(runs_.size(), kNever);
     parent_.assign(runs_.size(), kStart);
     parent_dep_.assign(runs_.size(), 0);
     expanded_at_.assign(runs_.size(), kNever);
     buckets_.assign(N_ + 1, {});
+  }
+
+  // The lag (OracleParams::lag): every chain of safe ticks that an obstacle ends loses its last
+  // lag_ ticks, run by run from the end (a run shorter than what is left goes whole), so a limb
+  // that reaches a pose lag_ ticks late is still gone when the obstacle comes. A chain the
+  // search's end closes keeps every tick. Runs left empty are removed and the CSR rebuilt.
+  void erode_runs() {
+    const size_t nc = run_begin_.size() - 1;
+    std::vector<Run> kept;
+    kept.reserve(runs_.size());
+    std::vector<int32_t> begin(nc + 1, 0);
+    std::vector<Run> cell_runs;
+    for (size_t c = 0; c < nc; ++c) {
+      cell_runs.assign(runs_.begin() + run_begin_[c], runs_.begin() + run_begin_[c + 1]);
+      int rem = 0;
+      for (size_t q = cell_runs.size(); q-- > 0;) {
+        Run& R = cell_runs[q];
+        const bool last = q + 1 == cell_runs.size();
+        const bool obstacle_next = last ? R.e < N_ : cell_runs[q + 1].s > R.e + 1;
+        if (obstacle_next) rem = lag_;
+        if (rem == 0) continue;
+        const int len = R.e - R.s + 1;
+        if (len <= rem) {
+          rem -= len;
+          R.e = R.s - 1;  // emptied
+        } else {
+          R.e -= rem;
+          rem = 0;
+        }
+      }
+      for (const Run& R : cell_runs)
+        if (R.e >= R.s) kept.push_back(R);
+      begin[c + 1] = static_cast<int32_t>(kept.size());
+    }
+    runs_ = std::move(kept);
+    run_begin_ = std::move(begin);
   }
 
   // The targets' bounds at every tick, for the contact bound below.
@@ -373,7 +411,7 @@ class Search {
       const int j = d + 1 + static_cast<int>(s);
       ++poses_checked_;
       const Touch t = dyn_[j]->classify(S[s]);
-      if (t.cls == CellClass::obstacle) {
+      if (t.cls == CellClass::obstacle || lagged_obstacle(S[s], j)) {
         blocked = static_cast<int>(s);
         return -1;
       }
@@ -383,6 +421,18 @@ class Search {
       }
     }
     return 0;
+  }
+
+  // With a lag: pose lp, planned for tick j, touches an obstacle lag_/2 or lag_ ticks later
+  // (within the search's end), when the motors may only be reaching it.
+  bool lagged_obstacle(const LimbPose& lp, int j) {
+    if (lag_ == 0) return false;
+    for (const int k : {std::min(N_, j + (lag_ + 1) / 2), std::min(N_, j + lag_)}) {
+      if (k <= j) continue;
+      ++poses_checked_;
+      if (dyn_[k]->classify(lp).cls == CellClass::obstacle) return true;
+    }
+    return false;
   }
 
   bool start_ok(OracleResult& res) {
@@ -407,6 +457,9 @@ class Search {
       res.reason = "the start configuration is in collision at t = 0";
       return false;
     }
+    // The limb leaves the start lag_ ticks late too (at worst): a start an obstacle reaches must be
+    // left that much earlier — at once, if the obstacle comes sooner.
+    if (lag_ > 0 && start_end_ >= 0 && start_end_ < N_ && best_.n == kNever) start_end_ = std::max(0, start_end_ - lag_);
     if (p_.survive && start_end_ == N_) record({0, kStart, 0, -1, 0, 0, -1});  // holding still is safe
     // Moves from the start: every cell within the move radius (the start need not be a cell centre).
     const Vec3 g = lat_.to_grid(p0.wrist, q0_[2]);
@@ -657,9 +710,16 @@ class Search {
       PathPoint p = point((n0 + k) * p_.dt, xh, al, &tr.points.back());
       if (!continuous(tr.points.back().q[0], p.q[0])) break;
       if (p_.max_joint_speed > 0 && (p.q - tr.points.back().q).cwiseAbs().maxCoeff() > p_.max_joint_speed * p_.dt) break;
-      if (classify_pose(forward_kinematics(model_, p.q), n0 + k).cls == CellClass::obstacle) break;
+      const LimbPose lp = forward_kinematics(model_, p.q);
+      if (classify_pose(lp, n0 + k).cls == CellClass::obstacle || lagged_obstacle_const(lp, n0 + k)) break;
       tr.points.push_back(p);
     }
+  }
+
+  bool lagged_obstacle_const(const LimbPose& lp, int j) const {
+    for (const int k : {std::min(N_, j + (lag_ + 1) / 2), std::min(N_, j + lag_)})
+      if (k > j && dyn_[k]->classify(lp).cls == CellClass::obstacle) return true;
+    return false;
   }
 
   struct Column {
@@ -680,6 +740,7 @@ class Search {
   std::vector<int> dyn_ids_;
   std::vector<std::unique_ptr<ExtendedObjects>> dyn_;  // the moving objects posed at every tick
   int N_ = 0;
+  int lag_ = 0;  // OracleParams::lag in ticks
 
   std::vector<int> id_of_;  // lattice index → compact cell, −1 if never enterable
   std::vector<size_t> cell_idx_;
@@ -721,6 +782,7 @@ OracleResult oracle_search(const LimbModel& model, const std::vector<Object>& ob
   if (!(params.dt > 0) || !(params.horizon > 0)) throw std::invalid_argument("oracle: dt and horizon must be > 0");
   if (!(params.obstacle_margin >= 0) || !(params.target_margin >= 0))
     throw std::invalid_argument("oracle: margins must be >= 0");
+  if (!(params.lag >= 0) || !(params.lag <= 1)) throw std::invalid_argument("oracle: lag must be in [0, 1] s, got " + std::to_string(params.lag));
   const double cell = (model.upper_arm + model.forearm) / params.r;
   const double level = std::sqrt(model.gamma0) * model.wrist.width() / params.K;
   if (!(params.move_radius >= std::max(cell, level)))

@@ -80,6 +80,13 @@ struct OracleParams {
   double obstacle_margin = 0.002;
   /// Hand inflation against targets, m (0: a contact is a true touch).
   double target_margin = 0.0;
+  /// How late the motors may reach the plan's poses, s (0: on time). A pose the plan occupies at
+  /// tick n must then stay clear of obstacles over ticks n … n + lag/dt: a cell's safe intervals
+  /// lose their last lag/dt ticks before an obstacle arrives (the limb must leave that much
+  /// earlier), and a move's intermediate poses are also checked lag/2 and lag later. Torque-limited
+  /// motors follow a fast plan late (up to ≈ 15 ms behind a 3 m/s plan, 20–40 mm), which no
+  /// spatial margin of a few millimetres absorbs beside a falling ball.
+  double lag = 0.0;
   /// Height of the ground plane, m (a limb below it is in collision).
   double ground_z = -std::numeric_limits<double>::infinity();
   /// Instead of a contact, search the earliest state from which the limb can stay where it is,
