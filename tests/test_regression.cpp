@@ -71,16 +71,11 @@ TEST(CatchRates, SubsetStaysAboveTheFullCampaignLessItsSpread) {
         << r.suite << " × " << r.controller << ": " << k << "/" << kSubset << " caught; the full campaign caught "
         << r.caught << "/200, so at least " << threshold * 100 << "% was expected";
   }
-  // The oracle is a ceiling: no trial of the subset that some controller caught is missed by it —
-  // but for the ones the full campaign lists as its known gap (summary.md "The ceiling"; the cause,
-  // the motors lagging a fast plan near a falling stone, in benchmarks/README.md): a new gap trial,
-  // or a known one gone, fails.
-  const std::map<std::string, std::vector<int>> known_gap = {{"dodge", {21}}};
+  // The oracle is a ceiling: no trial of the subset that some controller caught is missed by it
+  // (the full campaign's gap is 0 on every suite, summary.md "The ceiling").
   for (const auto& su : j["suites"]) {
     const std::string name = su["suite"].get<std::string>();
-    const auto it = known_gap.find(name);
-    const std::vector<int> expected = it == known_gap.end() ? std::vector<int>{} : it->second;
-    EXPECT_EQ(su["oracle_gap_trials"].get<std::vector<int>>(), expected)
+    EXPECT_EQ(su["oracle_gap"].get<int>(), 0)
         << name << ": the oracle missed trials " << su["oracle_gap_trials"].dump() << " that another controller caught";
   }
   // The paper's claims, as orderings on the same trials.
