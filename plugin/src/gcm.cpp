@@ -289,394 +289,478 @@ size_t nearest_open_cell(const Lattice& lat, const Vec3& g, double radius, doubl
 
 }  // namespace
 
-GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibration& cal, const GcmInput& in,
-                  ExtendedObjects& ext, GcmWorkspace& ws, const GcmOptions& opt) {
-  const auto wall0 = std::chrono::steady_clock::now();
-#ifdef LIMBWAVE_PROFILE
-  auto _pt = wall0;
-#endif
-  GcmInfo info;
-  info.map = cfg.map_v > 0 ? TimeMap{0.0, cfg.map_tau0, cfg.map_v, lat.cell_m(), lat.model().c}
-                           : TimeMap{0.0, cal.tau_offset, cal.v_radial, lat.cell_m(), lat.model().c};
-  info.gamma_eff = lat.h3() ? cal.gamma_eff : 0.0;
-  info.h = cfg.h;
-  const auto& open = lat.open();
-  const size_t n = lat.size();
-  const int nx = lat.nx(), ny = lat.ny(), nz = lat.nz(), ntx = ws.ntx;
-  const long sy = static_cast<long>(lat.stride_y()), sz = static_cast<long>(lat.stride_z());
-  const bool iso = cfg.stencil == StencilKind::isotropic;
-  const float wz = static_cast<float>(info.gamma_eff);
-  if (ws.cs_key != wz + static_cast<float>(cfg.stencil) * 1000.f) {
-    // The weight sums of the open lattice depend only on the lattice, the stencil and γ: once.
-    ws.cs_key = wz + static_cast<float>(cfg.stencil) * 1000.f;
-    for (size_t i = 0; i < n; ++i) ws.cs_open[i] = open[i] ? conduction_sum(lat, open, i, cfg.stencil, wz) : -1.f;
+namespace {
+
+// One build_gcm call as named stages over the workspace: reset, the start region L, then per step
+// the kernel of eq. 19 with the front's queries (eqs. 21–22) on the thread team, the merge of the
+// threads' results, the effective objects' freezing (and, extended mode, re-opening), and the
+// tile sets of the next step.
+class WaveBuild {
+ public:
+  WaveBuild(const Lattice& lat, const WaveConfig& cfg, const FrontCalibration& cal, const GcmInput& in, ExtendedObjects& ext,
+            GcmWorkspace& ws, const GcmOptions& opt)
+      : lat_(lat), cfg_(cfg), cal_(cal), in_(in), ext_(ext), ws_(ws), opt_(opt), open_(lat.open()), n_(lat.size()),
+        nx_(lat.nx()), ny_(lat.ny()), nz_(lat.nz()), sy_(static_cast<long>(lat.stride_y())), sz_(static_cast<long>(lat.stride_z())),
+        iso_(cfg.stencil == StencilKind::isotropic),
+        chg_(ws.tile_chg.data() + ws.tile_guard), elo_(ws.tile_elo.data() + ws.tile_guard), ehi_(ws.tile_ehi.data() + ws.tile_guard),
+        tmc_(ws.tile_tmp1.data() + ws.tile_guard), tmy_(ws.tile_tmp2.data() + ws.tile_guard), act_(ws.tile_active.data()),
+        keep_(ws.tile_keep.data() + ws.tile_guard), steppable_(ws.tile_steppable.data()), nw_(static_cast<long>(ws.tile_words)),
+        sy_bits_(ws.ntx), sz_bits_(static_cast<long>(ws.ntx) * lat.ny()), ps_(lat.plane_size()), ps32_(static_cast<uint32_t>(ps_)) {
+    info_.map = cfg.map_v > 0 ? TimeMap{0.0, cfg.map_tau0, cfg.map_v, lat.cell_m(), lat.model().c}
+                              : TimeMap{0.0, cal.tau_offset, cal.v_radial, lat.cell_m(), lat.model().c};
+    info_.gamma_eff = lat.h3() ? cal.gamma_eff : 0.0;
+    info_.h = cfg.h;
+    wz_ = static_cast<float>(info_.gamma_eff);
+    chg_lo_ = keep_lo_ = nw_;
   }
-  std::fill(ws.u.begin(), ws.u.end(), 0.f);
-  std::fill(ws.b.begin(), ws.b.end(), kInf);
-  ws.descendable.clear();  // every reached cell is valid for the descent until mark_descendable()
-  std::fill(ws.cls.begin(), ws.cls.end(), 0);
-  std::fill(ws.obj.begin(), ws.obj.end(), -1);
-  std::fill(ws.freeze_step.begin(), ws.freeze_step.end(), -1);
-  std::fill(ws.plane_stamp.begin(), ws.plane_stamp.end(), 0);
-  std::fill(ws.plane_clear.begin(), ws.plane_clear.end(), -static_cast<double>(kInf));
-  for (ThreadPart& tp : ws.parts) tp.clear_step();
-  for (auto* v : {&ws.tile_chg, &ws.tile_elo, &ws.tile_ehi, &ws.tile_keep, &ws.tile_tmp1, &ws.tile_tmp2, &ws.tile_active})
-    std::fill(v->begin(), v->end(), 0ull);
-  for (size_t i = 0; i < n; ++i) ws.flag[i] = open[i] ? kCellOpen : 0;
+
+  GcmInfo run() {
+    const auto wall0 = std::chrono::steady_clock::now();
+#ifdef LIMBWAVE_PROFILE
+    auto _pt = wall0;
+#endif
+    reset_workspace();
+    if (!seed_start()) return info_;
+    PROF(0);
+    spread_changes();
+    if (opt_.full_sweep) sweep_all();
+    set_kernel();
+    // The thread team: T threads (this one and T − 1 workers) split the tile words of each step,
+    // and each queries the front cells of its own words; every per-cell result is independent of
+    // the split, so G is bit-identical for any T. One team run (two barriers) per step.
+    T_ = std::max(1, std::min(opt_.threads, static_cast<int>(ws_.parts.size())));
+    Team team(T_, ws_.parts);
+    split_.assign(static_cast<size_t>(T_) + 1, 0);
+    ws_.frozen_obstacles.clear();
+    cur_ = ws_.u.data();
+    nxt_ = ws_.un.data();
+    auto part = [this](int t, ThreadPart& tp) { kernel_part(t, tp); };
+    int step = 0;
+    for (step = 1; step <= in_.max_steps; ++step) {
+      step_ = step;
+      st_ = static_cast<uint32_t>(step);
+      kp_.tau_prev = h_ * static_cast<float>(step - 1);  // read by the team after the barrier
+      // Eq. (19) on every active tile, then, per tile while it is in cache: did it change, which
+      // cells crossed u_th (eq. 21) and which lie on the front. Then effective objects (eq. 22):
+      // front cells occupied by an extended object at this step's real time join Ω and freeze;
+      // they stop evolving and stop conducting (zero flux).
+      const double tau = cfg_.h * step;
+      treal_ = info_.map.t(tau);
+      ext_.set_time(treal_);  // before the team runs: the threads only read the objects
+      split_words();
+      team.run(part);
+      PROF(1);
+      size_t frozen_unreached = 0;
+      const bool alive = merge_parts(frozen_unreached);
+      std::swap(cur_, nxt_);
+      // The front has died out when no cell changed at all (with the snap rule a settled wave is
+      // exactly stationary); the lattice is covered when every evolving cell has its b (counted
+      // before this step's freezing, as the step is defined).
+      const bool covered = unreached_ == 0;
+      unreached_ -= frozen_unreached;
+      PROF(3);
+      freeze_new();
+      if (cfg_.reopen_dt > 0 && treal_ >= next_reopen_) reopen_passed();
+      PROF(4);
+      spread_changes();
+      if (opt_.full_sweep) sweep_all();
+      PROF(5);
+      info_.steps = step;
+      info_.tau_end = tau;
+      if (opt_.on_step) opt_.on_step(step, tau, treal_, cur_, ws_, ext_);
+      // No target left to meet (all lost) or past the horizon: the rest cannot change the plan.
+      if (treal_ >= in_.horizon || !ext_.target_ahead()) { info_.stop = StopReason::horizon; break; }
+      if (!alive) { info_.stop = StopReason::front_died; break; }
+      if (covered) { info_.stop = StopReason::covered; break; }
+    }
+    team.finish();
+    if (step > in_.max_steps) info_.stop = StopReason::step_limit;
+    if (cur_ != ws_.u.data()) std::copy(ws_.un.begin(), ws_.un.end(), ws_.u.begin());
+    info_.reached = updatable_ - unreached_ - info_.n_target - info_.n_obstacle + info_.source_cells;
+    info_.build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall0).count();
+    return info_;
+  }
+
+ private:
+  // Every per-build array to its initial state; the open lattice's weight sums once per (lattice,
+  // stencil, γ).
+  void reset_workspace() {
+    if (ws_.cs_key != wz_ + static_cast<float>(cfg_.stencil) * 1000.f) {
+      ws_.cs_key = wz_ + static_cast<float>(cfg_.stencil) * 1000.f;
+      for (size_t i = 0; i < n_; ++i) ws_.cs_open[i] = open_[i] ? conduction_sum(lat_, open_, i, cfg_.stencil, wz_) : -1.f;
+    }
+    std::fill(ws_.u.begin(), ws_.u.end(), 0.f);
+    std::fill(ws_.b.begin(), ws_.b.end(), kInf);
+    ws_.descendable.clear();  // every reached cell is valid for the descent until mark_descendable()
+    std::fill(ws_.cls.begin(), ws_.cls.end(), 0);
+    std::fill(ws_.obj.begin(), ws_.obj.end(), -1);
+    std::fill(ws_.freeze_step.begin(), ws_.freeze_step.end(), -1);
+    std::fill(ws_.plane_stamp.begin(), ws_.plane_stamp.end(), 0);
+    std::fill(ws_.plane_clear.begin(), ws_.plane_clear.end(), -static_cast<double>(kInf));
+    for (ThreadPart& tp : ws_.parts) tp.clear_step();
+    for (auto* v : {&ws_.tile_chg, &ws_.tile_elo, &ws_.tile_ehi, &ws_.tile_keep, &ws_.tile_tmp1, &ws_.tile_tmp2, &ws_.tile_active})
+      std::fill(v->begin(), v->end(), 0ull);
+    for (size_t i = 0; i < n_; ++i) ws_.flag[i] = open_[i] ? kCellOpen : 0;
+  }
 
   // Tile bookkeeping: a tile is stepped when it or one of its 26 neighbour tiles changed in the
   // previous step; otherwise its update would reproduce its values exactly (all inputs equal), so
   // stepping a tile that need not be stepped is harmless too. Rows are padded to a multiple of
   // kTile cells, so tile T holds the cells [8T, 8T + 8) and one flat bitset over all tiles holds
   // a tile per bit: the neighbour along x is the next bit, along j the bit ntx on, along α the
-  // bit ntx·ny on. ws.tile_chg / tile_elo / tile_ehi: tiles that changed, whose first / last cell
-  // changed (so the tile before / after must be stepped); chg_lo..chg_hi bounds their words.
-  uint64_t* const chg = ws.tile_chg.data() + ws.tile_guard;
-  uint64_t* const elo = ws.tile_elo.data() + ws.tile_guard;
-  uint64_t* const ehi = ws.tile_ehi.data() + ws.tile_guard;
-  uint64_t* const tmc = ws.tile_tmp1.data() + ws.tile_guard;
-  uint64_t* const tmy = ws.tile_tmp2.data() + ws.tile_guard;
-  uint64_t* const act = ws.tile_active.data();
-  const uint64_t* const steppable = ws.tile_steppable.data();
-  const long nw = static_cast<long>(ws.tile_words);
-  const long sy_bits = ntx, sz_bits = static_cast<long>(ntx) * ny;
-  // ws.tile_keep: tiles with a front cell after their step; they are stepped again next step even
-  // if nothing around them changed (that reproduces their values), so every front cell is in a
-  // stepped tile and the kernel lists the whole front (the objects move, so a resting front cell
-  // must still be queried every step).
-  uint64_t* const keep = ws.tile_keep.data() + ws.tile_guard;
-  long chg_lo = nw, chg_hi = -1, keep_lo = nw, keep_hi = -1;
-  auto changed_at = [&](size_t idx) {
+  // bit ntx·ny on. chg_ / elo_ / ehi_: tiles that changed, whose first / last cell changed (so
+  // the tile before / after must be stepped); chg_lo_..chg_hi_ bounds their words. keep_: tiles
+  // with a front cell after their step; they are stepped again next step even if nothing around
+  // them changed (that reproduces their values), so every front cell is in a stepped tile and the
+  // kernel lists the whole front (the objects move, so a resting front cell must still be queried
+  // every step).
+  void changed_at(size_t idx) {
     const size_t T = idx / kTile, lane = idx % kTile;
     const long q = static_cast<long>(T / 64);
     const uint64_t bit = 1ull << (T % 64);
-    chg[q] |= bit;
-    if (lane == 0) elo[q] |= bit;
-    if (lane == kTile - 1) ehi[q] |= bit;
-    chg_lo = std::min(chg_lo, q);
-    chg_hi = std::max(chg_hi, q);
-  };
-  // Tiles to step next (act, ws.active_words): the changed tiles spread along x at their edges,
+    chg_[q] |= bit;
+    if (lane == 0) elo_[q] |= bit;
+    if (lane == kTile - 1) ehi_[q] |= bit;
+    chg_lo_ = std::min(chg_lo_, q);
+    chg_hi_ = std::max(chg_hi_, q);
+  }
+
+  // Tiles to step next (act_, ws.active_words): the changed tiles spread along x at their edges,
   // then dilated by one row in j and one level in α (the 3 × 3 rows around each), restricted to
   // tiles with an open cell. Clears the changed sets and the scratch.
-  auto spread_changes = [&]() {
-    ws.active_words.clear();
-    if (chg_hi < 0 && keep_hi < 0) return;
-    const long dy = sy_bits / 64 + 1, dz = lat.h3() ? sz_bits / 64 + 1 : 0;
-    if (chg_hi < 0) chg_lo = chg_hi = keep_lo;  // only kept tiles: an empty changed range there
-    const long clo = chg_lo - 1, chi = chg_hi + 1;
+  void spread_changes() {
+    ws_.active_words.clear();
+    if (chg_hi_ < 0 && keep_hi_ < 0) return;
+    const long dy = sy_bits_ / 64 + 1, dz = lat_.h3() ? sz_bits_ / 64 + 1 : 0;
+    if (chg_hi_ < 0) chg_lo_ = chg_hi_ = keep_lo_;  // only kept tiles: an empty changed range there
+    const long clo = chg_lo_ - 1, chi = chg_hi_ + 1;
     for (long q = clo; q <= chi; ++q)
-      tmc[q] = chg[q] | (elo[q] >> 1) | (elo[q + 1] << 63) | (ehi[q] << 1) | (ehi[q - 1] >> 63);
+      tmc_[q] = chg_[q] | (elo_[q] >> 1) | (elo_[q + 1] << 63) | (ehi_[q] << 1) | (ehi_[q - 1] >> 63);
     const long ylo = clo - dy, yhi = chi + dy;
-    for (long q = ylo; q <= yhi; ++q) tmy[q] = tmc[q] | shl_word(tmc, q, sy_bits) | shr_word(tmc, q, sy_bits);
-    long alo = std::max(0L, ylo - dz), ahi = std::min(nw - 1, yhi + dz);
-    if (keep_hi >= 0) {
-      alo = std::min(alo, keep_lo);
-      ahi = std::max(ahi, keep_hi);
+    for (long q = ylo; q <= yhi; ++q) tmy_[q] = tmc_[q] | shl_word(tmc_, q, sy_bits_) | shr_word(tmc_, q, sy_bits_);
+    long alo = std::max(0L, ylo - dz), ahi = std::min(nw_ - 1, yhi + dz);
+    if (keep_hi_ >= 0) {
+      alo = std::min(alo, keep_lo_);
+      ahi = std::max(ahi, keep_hi_);
     }
     for (long q = alo; q <= ahi; ++q) {
-      uint64_t m = tmy[q];
-      if (dz) m |= shl_word(tmy, q, sz_bits) | shr_word(tmy, q, sz_bits);
-      m = (m | keep[q]) & steppable[q];
-      act[q] = m;
-      if (m) ws.active_words.push_back(static_cast<uint32_t>(q));
+      uint64_t m = tmy_[q];
+      if (dz) m |= shl_word(tmy_, q, sz_bits_) | shr_word(tmy_, q, sz_bits_);
+      m = (m | keep_[q]) & steppable_[q];
+      act_[q] = m;
+      if (m) ws_.active_words.push_back(static_cast<uint32_t>(q));
     }
-    std::fill(tmc + clo, tmc + chi + 1, 0ull);
-    std::fill(tmy + ylo, tmy + yhi + 1, 0ull);
-    std::fill(chg + chg_lo, chg + chg_hi + 1, 0ull);
-    std::fill(elo + chg_lo, elo + chg_hi + 1, 0ull);
-    std::fill(ehi + chg_lo, ehi + chg_hi + 1, 0ull);
-    if (keep_hi >= 0) std::fill(keep + keep_lo, keep + keep_hi + 1, 0ull);
-    chg_lo = keep_lo = nw;
-    chg_hi = keep_hi = -1;
-  };
-  auto sweep_all = [&]() {
-    ws.active_words.clear();
-    for (long q = 0; q < nw; ++q) {
-      act[q] = steppable[q];
-      if (act[q]) ws.active_words.push_back(static_cast<uint32_t>(q));
-    }
-  };
-
-  // The start spheroid L: radius R0 cells in x, R0·√γ levels in α (the ellipsoid of eq. 17).
-  const double alpha0 = lat.h3() ? in.alpha0 : lat.spec().alpha_star;
-  const Vec3 g0 = lat.to_grid(in.xh0, alpha0);
-  // The start cell: the nearest one if open, else the nearest open cell of the start spheroid's
-  // box. A valid pose can round to a closed cell: with the elbow near straight the wrist lies
-  // within a cell of the outer reach, and the nearest cell centre beyond it; its inner neighbour is
-  // a fraction of a cell away and the descent's last step joins it to the true pose.
-  size_t s0 = lat.nearest(in.xh0, alpha0);
-  if (s0 == Lattice::npos || !open[s0]) {
-    const IkResult ik = inverse_kinematics(lat.model(), in.xh0, alpha0, 1e-6);
-    s0 = ik.status == IkStatus::outside_annulus ? Lattice::npos : nearest_open_cell(lat, g0, cfg.start_radius, ik.q[0]);
+    std::fill(tmc_ + clo, tmc_ + chi + 1, 0ull);
+    std::fill(tmy_ + ylo, tmy_ + yhi + 1, 0ull);
+    std::fill(chg_ + chg_lo_, chg_ + chg_hi_ + 1, 0ull);
+    std::fill(elo_ + chg_lo_, elo_ + chg_hi_ + 1, 0ull);
+    std::fill(ehi_ + chg_lo_, ehi_ + chg_hi_ + 1, 0ull);
+    if (keep_hi_ >= 0) std::fill(keep_ + keep_lo_, keep_ + keep_hi_ + 1, 0ull);
+    chg_lo_ = keep_lo_ = nw_;
+    chg_hi_ = keep_hi_ = -1;
   }
-  if (s0 == Lattice::npos) return info;
-  info.start_cell = s0;
-  const double R0 = cfg.start_radius, Ra = lat.h3() ? std::max(R0 * std::sqrt(cal.gamma_model), 0.5) : 0.0;
-  const int rx = static_cast<int>(std::ceil(R0)) + 1, rz = lat.h3() ? static_cast<int>(std::ceil(Ra)) + 1 : 0;
-  const long i0 = std::lround(g0.x()), j0 = std::lround(g0.y()), k0 = std::lround(g0.z());
-  auto mark_source = [&](size_t idx) {
-    ws.u[idx] = 1.f;
-    ws.b[idx] = 0.f;
-    ws.flag[idx] |= kCellSource;
+
+  void sweep_all() {
+    ws_.active_words.clear();
+    for (long q = 0; q < nw_; ++q) {
+      act_[q] = steppable_[q];
+      if (act_[q]) ws_.active_words.push_back(static_cast<uint32_t>(q));
+    }
+  }
+
+  void mark_source(size_t idx) {
+    ws_.u[idx] = 1.f;
+    ws_.b[idx] = 0.f;
+    ws_.flag[idx] |= kCellSource;
     changed_at(idx);
-  };
-  mark_source(s0);
-  for (long k = k0 - rz; k <= k0 + rz; ++k)
-    for (long j = j0 - rx; j <= j0 + rx; ++j)
-      for (long i = i0 - rx; i <= i0 + rx; ++i) {
-        if (i < 0 || j < 0 || k < 0 || i >= nx || j >= ny || k >= nz) continue;
-        const size_t idx = (static_cast<size_t>(k) * ny + j) * nx + i;
-        if (!open[idx] || (ws.flag[idx] & kCellSource)) continue;
-        const double dx = (i - g0.x()) / R0, dy = (j - g0.y()) / R0, dz = lat.h3() ? (k - g0.z()) / Ra : 0.0;
-        if (dx * dx + dy * dy + dz * dz <= 1.0) mark_source(idx);
-      }
-  // cs: the weight sum of the conducting neighbours for cells that evolve; −1 marks q_I = 0
-  // (closed cells, L, and later Ω), which the kernel leaves unchanged.
-  size_t updatable = 0;
-  for (size_t idx = 0; idx < n; ++idx) {
-    if (ws.flag[idx] & kCellSource) ++info.source_cells;
-    else if (ws.flag[idx] & kCellOpen) ++updatable;
-    ws.cs[idx] = (ws.flag[idx] == kCellOpen) ? ws.cs_open[idx] : -1.f;
   }
-  std::copy(ws.u.begin(), ws.u.end(), ws.un.begin());
-  PROF(0);
-  spread_changes();
-  if (opt.full_sweep) sweep_all();
 
-  const StepFn step_fn = wave_step_fn(iso, lat.h3(), opt.kernel);
-  const float wa = iso ? 2.f / 3.f : 1.f, wd = iso ? 1.f / 6.f : 0.f;
-  const float h = static_cast<float>(cfg.h), d0 = static_cast<float>(cfg.d0), th = static_cast<float>(cfg.u_th);
-  const float flo = static_cast<float>(cfg.front_lo), fhi = static_cast<float>(cfg.front_hi);
-  const float snap = static_cast<float>(cfg.snap);
-  KernelParams kp{h, d0, wa, wd, wz, snap, flo, fhi, th, 0.f};
-  // The thread team: T threads (this one and T − 1 workers) split the tile words of each step, and
-  // each queries the front cells of its own words; every per-cell result is independent of the
-  // split, so G is bit-identical for any T. One team run (two barriers) per step.
-  const int T = std::max(1, std::min(opt.threads, static_cast<int>(ws.parts.size())));
-  std::vector<ThreadPart>& parts = ws.parts;
-  Team team(T, parts);
-  std::vector<size_t> split(static_cast<size_t>(T) + 1, 0);  // per step: thread t steps words [split[t], split[t+1])
-  const size_t ps = lat.plane_size();
-  const uint32_t ps32 = static_cast<uint32_t>(ps);
-  size_t unreached = updatable;
-  double next_reopen = 0;
-  ws.frozen_obstacles.clear();
-  float* cur = ws.u.data();
-  float* nxt = ws.un.data();
-  int step = 0;
-  for (step = 1; step <= in.max_steps; ++step) {
-    const uint32_t st = static_cast<uint32_t>(step);
-    kp.tau_prev = h * static_cast<float>(step - 1);  // read by the team after the barrier
-    bool any_change = false;
-    // Eq. (19) on every active tile, then, per tile while it is in cache: did it change, which
-    // cells crossed u_th (eq. 21) and which lie on the front. Then effective objects (eq. 22):
-    // front cells occupied by an extended object at this step's real time join Ω and freeze; they
-    // stop evolving and stop conducting (zero flux).
-    const double tau = cfg.h * step, treal = info.map.t(tau);
-    ext.set_time(treal);  // before the team runs: the threads only read the objects
-    // The words split so that every thread steps about as many tiles (not words: a word holds 1 to
-    // 64 active tiles).
-    const size_t nwords_step = ws.active_words.size();
-    if (T > 1) {
+  // The start spheroid L: radius R0 cells in x, R0·√γ levels in α (the ellipsoid of eq. 17), and
+  // the weight sums of the cells that evolve; false when no start cell is open.
+  bool seed_start() {
+    const double alpha0 = lat_.h3() ? in_.alpha0 : lat_.spec().alpha_star;
+    const Vec3 g0 = lat_.to_grid(in_.xh0, alpha0);
+    // The start cell: the nearest one if open, else the nearest open cell of the start spheroid's
+    // box. A valid pose can round to a closed cell: with the elbow near straight the wrist lies
+    // within a cell of the outer reach, and the nearest cell centre beyond it; its inner neighbour
+    // is a fraction of a cell away and the descent's last step joins it to the true pose.
+    size_t s0 = lat_.nearest(in_.xh0, alpha0);
+    if (s0 == Lattice::npos || !open_[s0]) {
+      const IkResult ik = inverse_kinematics(lat_.model(), in_.xh0, alpha0, 1e-6);
+      s0 = ik.status == IkStatus::outside_annulus ? Lattice::npos : nearest_open_cell(lat_, g0, cfg_.start_radius, ik.q[0]);
+    }
+    if (s0 == Lattice::npos) return false;
+    info_.start_cell = s0;
+    const double R0 = cfg_.start_radius, Ra = lat_.h3() ? std::max(R0 * std::sqrt(cal_.gamma_model), 0.5) : 0.0;
+    const int rx = static_cast<int>(std::ceil(R0)) + 1, rz = lat_.h3() ? static_cast<int>(std::ceil(Ra)) + 1 : 0;
+    const long i0 = std::lround(g0.x()), j0 = std::lround(g0.y()), k0 = std::lround(g0.z());
+    mark_source(s0);
+    for (long k = k0 - rz; k <= k0 + rz; ++k)
+      for (long j = j0 - rx; j <= j0 + rx; ++j)
+        for (long i = i0 - rx; i <= i0 + rx; ++i) {
+          if (i < 0 || j < 0 || k < 0 || i >= nx_ || j >= ny_ || k >= nz_) continue;
+          const size_t idx = (static_cast<size_t>(k) * ny_ + j) * nx_ + i;
+          if (!open_[idx] || (ws_.flag[idx] & kCellSource)) continue;
+          const double dx = (i - g0.x()) / R0, dy = (j - g0.y()) / R0, dz = lat_.h3() ? (k - g0.z()) / Ra : 0.0;
+          if (dx * dx + dy * dy + dz * dz <= 1.0) mark_source(idx);
+        }
+    // cs: the weight sum of the conducting neighbours for cells that evolve; −1 marks q_I = 0
+    // (closed cells, L, and later Ω), which the kernel leaves unchanged.
+    for (size_t idx = 0; idx < n_; ++idx) {
+      if (ws_.flag[idx] & kCellSource) ++info_.source_cells;
+      else if (ws_.flag[idx] & kCellOpen) ++updatable_;
+      ws_.cs[idx] = (ws_.flag[idx] == kCellOpen) ? ws_.cs_open[idx] : -1.f;
+    }
+    std::copy(ws_.u.begin(), ws_.u.end(), ws_.un.begin());
+    unreached_ = updatable_;
+    return true;
+  }
+
+  void set_kernel() {
+    step_fn_ = wave_step_fn(iso_, lat_.h3(), opt_.kernel);
+    wa_ = iso_ ? 2.f / 3.f : 1.f;
+    wd_ = iso_ ? 1.f / 6.f : 0.f;
+    h_ = static_cast<float>(cfg_.h);
+    th_ = static_cast<float>(cfg_.u_th);
+    kp_ = KernelParams{h_, static_cast<float>(cfg_.d0), wa_, wd_, wz_, static_cast<float>(cfg_.snap),
+                       static_cast<float>(cfg_.front_lo), static_cast<float>(cfg_.front_hi), th_, 0.f};
+  }
+
+  // The words split so that every thread steps about as many tiles (not words: a word holds 1 to
+  // 64 active tiles): thread t steps words [split_[t], split_[t+1]).
+  void split_words() {
+    const size_t nwords_step = ws_.active_words.size();
+    if (T_ > 1) {
       size_t total = 0;
-      for (const uint32_t q : ws.active_words) total += popcount64(act[q]);
+      for (const uint32_t q : ws_.active_words) total += popcount64(act_[q]);
       size_t acc = 0, wi = 0;
-      for (int t = 1; t < T; ++t) {
-        const size_t want = total * static_cast<size_t>(t) / static_cast<size_t>(T);
-        while (wi < nwords_step && acc < want) acc += popcount64(act[ws.active_words[wi++]]);
-        split[static_cast<size_t>(t)] = wi;
+      for (int t = 1; t < T_; ++t) {
+        const size_t want = total * static_cast<size_t>(t) / static_cast<size_t>(T_);
+        while (wi < nwords_step && acc < want) acc += popcount64(act_[ws_.active_words[wi++]]);
+        split_[static_cast<size_t>(t)] = wi;
       }
     }
-    split[static_cast<size_t>(T)] = nwords_step;
-    // One front cell of thread t against the objects at this step's real time, frozen in the new
-    // state (nxt). pstamp, parm, pclear: the thread's caches per wrist position (plane cell): the
-    // step of its arm query, its result, and a real time before which the arm and the hand of any
-    // angle are clear of every object for certain (ExtendedObjects::clear_until); skipping those
-    // cells gives exactly what querying them would (tests/test_extended.cpp checks the bound).
-    // idx = level · plane size + p.
-    auto query_cell = [&](uint32_t idx, uint32_t level, uint32_t p, uint32_t* pstamp, int16_t* parm, double* pclear,
-                          ThreadPart& tp) {
-      if (treal < pclear[p]) return;  // arm and hand clear of everything for a while yet
-      if (pstamp[p] != st) {  // the arm does not depend on α: one query per wrist position
-        pstamp[p] = st;
+    split_[static_cast<size_t>(T_)] = nwords_step;
+  }
+
+  // One front cell of thread t against the objects at this step's real time, frozen in the new
+  // state (nxt_). pstamp, parm, pclear: the thread's caches per wrist position (plane cell): the
+  // step of its arm query, its result, and a real time before which the arm and the hand of any
+  // angle are clear of every object for certain (ExtendedObjects::clear_until); skipping those
+  // cells gives exactly what querying them would (tests/test_extended.cpp checks the bound).
+  // idx = level · plane size + p.
+  void query_cell(uint32_t idx, uint32_t level, uint32_t p, uint32_t* pstamp, int16_t* parm, double* pclear, ThreadPart& tp) {
+    if (treal_ < pclear[p]) return;  // arm and hand clear of everything for a while yet
+    if (pstamp[p] != st_) {  // the arm does not depend on α: one query per wrist position
+      pstamp[p] = st_;
 #ifdef LIMBWAVE_PROFILE
-        g_prof[7] += 1;
+      g_prof[7] += 1;
 #endif
-        const Vec2& wrist = lat.wrist_at(p);
-        const int arm = ext.arm_touch(lat.elbow_at(p), wrist);
-        // −1: free arm, hand may touch; kHandClear: free arm and nothing within a hand's reach.
-        parm[p] = static_cast<int16_t>(arm != -1 ? arm : (ext.hand_may_touch(wrist) ? -1 : kHandClear));
-        if (parm[p] == kHandClear) {
-          const Vec2& e = lat.elbow_at(p);
-          const Aabb2 box{Vec2(0, 0).cwiseMin(e).cwiseMin(wrist), Vec2(0, 0).cwiseMax(e).cwiseMax(wrist)};
-          pclear[p] = ext.clear_until(box);
+      const Vec2& wrist = lat_.wrist_at(p);
+      const int arm = ext_.arm_touch(lat_.elbow_at(p), wrist);
+      // −1: free arm, hand may touch; kHandClear: free arm and nothing within a hand's reach.
+      parm[p] = static_cast<int16_t>(arm != -1 ? arm : (ext_.hand_may_touch(wrist) ? -1 : kHandClear));
+      if (parm[p] == kHandClear) {
+        const Vec2& e = lat_.elbow_at(p);
+        const Aabb2 box{Vec2(0, 0).cwiseMin(e).cwiseMin(wrist), Vec2(0, 0).cwiseMax(e).cwiseMax(wrist)};
+        pclear[p] = ext_.clear_until(box);
+      }
+    }
+    const int16_t pa = parm[p];
+    if (pa == kHandClear) return;
+    Touch tc;
+    if (pa != -1) {
+      tc = {CellClass::obstacle, pa};
+    } else {
+      tc = ext_.hand_touch(lat_.wrist_at(p), lat_.tip_at(p, level));
+      if (tc.cls == CellClass::free) return;
+    }
+    ws_.flag[idx] |= kCellFrozen;
+    ws_.ufreeze[idx] = nxt_[idx];
+    nxt_[idx] = 0.f;
+    ws_.cs[idx] = -1.f;
+    ws_.cls[idx] = static_cast<uint8_t>(tc.cls);
+    ws_.obj[idx] = static_cast<int16_t>(tc.object);
+    ws_.freeze_step[idx] = step_;
+    if (ws_.b[idx] == kInf) ++tp.frozen_unreached;  // leaves the evolving cells without a b
+    (tc.cls == CellClass::target ? tp.n_target : tp.n_obstacle)++;
+    tp.frozen.push_back(idx);
+  }
+
+  // Thread t's share of a step: the kernel on its tile words, then the front cells' queries.
+  void kernel_part(int t, ThreadPart& tp) {
+    const size_t w0 = split_[static_cast<size_t>(t)], w1 = split_[static_cast<size_t>(t) + 1];
+    uint32_t* const pstamp = ws_.plane_stamp.data() + static_cast<size_t>(t) * ps_;
+    int16_t* const parm = ws_.plane_arm.data() + static_cast<size_t>(t) * ps_;
+    double* const pclear = ws_.plane_clear.data() + static_cast<size_t>(t) * ps_;
+    uint8_t lanes[64] = {};  // front-band bits per tile of one mask word
+    for (size_t wi = w0; wi < w1; ++wi) {
+      const uint32_t q = ws_.active_words[wi];
+      const uint64_t m = act_[q];
+      act_[q] = 0;
+      const size_t base = static_cast<size_t>(q) * 64 * kTile;
+      const RowScan sc = step_fn_(cur_, nxt_, ws_.cs.data(), ws_.b.data(), base, m, sy_, sz_, kp_, lanes);
+      tp.cell_updates += static_cast<size_t>(sc.tiles) * kTile;
+      // Each word belongs to one thread: plain stores (the sets are zero before the kernel).
+      if (sc.changed) {
+        chg_[q] = sc.changed;
+        elo_[q] = sc.edge_lo;
+        ehi_[q] = sc.edge_hi;
+        tp.chg_lo = std::min(tp.chg_lo, static_cast<long>(q));
+        tp.chg_hi = std::max(tp.chg_hi, static_cast<long>(q));
+      }
+      // The front band's cells, queried while their tiles are in cache (each tile is stepped
+      // once per step, and a tile with a front cell is stepped again next step, so this is the
+      // whole front). Freezing writes only the new state and the weight sum of the cell itself,
+      // which no later tile of this step reads: every tile reads the old state and its own sums.
+      tp.reached += static_cast<size_t>(sc.reached);
+      if (sc.front) {
+        keep_[q] = sc.front;
+        tp.keep_lo = std::min(tp.keep_lo, static_cast<long>(q));
+        tp.keep_hi = std::max(tp.keep_hi, static_cast<long>(q));
+      }
+      for (uint64_t a = sc.front; a; a &= a - 1) {
+        const int tt = __builtin_ctzll(a);
+        const uint32_t t0 = static_cast<uint32_t>(base + static_cast<size_t>(tt) * kTile);  // < 2^32 cells
+        const uint32_t level = t0 / ps32_, p0 = t0 - level * ps32_;  // a tile lies in one row, so in one level
+        for (unsigned l = lanes[tt]; l; l &= l - 1) {
+          ++tp.queries;
+          const uint32_t lane = static_cast<uint32_t>(__builtin_ctz(l));
+          query_cell(t0 + lane, level, p0 + lane, pstamp, parm, pclear, tp);
         }
       }
-      const int16_t pa = parm[p];
-      if (pa == kHandClear) return;
-      Touch tc;
-      if (pa != -1) {
-        tc = {CellClass::obstacle, pa};
-      } else {
-        tc = ext.hand_touch(lat.wrist_at(p), lat.tip_at(p, level));
-        if (tc.cls == CellClass::free) return;
-      }
-      ws.flag[idx] |= kCellFrozen;
-      ws.ufreeze[idx] = nxt[idx];
-      nxt[idx] = 0.f;
-      ws.cs[idx] = -1.f;
-      ws.cls[idx] = static_cast<uint8_t>(tc.cls);
-      ws.obj[idx] = static_cast<int16_t>(tc.object);
-      ws.freeze_step[idx] = step;
-      if (ws.b[idx] == kInf) ++tp.frozen_unreached;  // leaves the evolving cells without a b
-      (tc.cls == CellClass::target ? tp.n_target : tp.n_obstacle)++;
-      tp.frozen.push_back(idx);
-    };
-    auto kernel_part = [&](int t, ThreadPart& tp) {
-      const size_t w0 = split[static_cast<size_t>(t)], w1 = split[static_cast<size_t>(t) + 1];
-      uint32_t* const pstamp = ws.plane_stamp.data() + static_cast<size_t>(t) * ps;
-      int16_t* const parm = ws.plane_arm.data() + static_cast<size_t>(t) * ps;
-      double* const pclear = ws.plane_clear.data() + static_cast<size_t>(t) * ps;
-      uint8_t lanes[64] = {};  // front-band bits per tile of one mask word
-      for (size_t wi = w0; wi < w1; ++wi) {
-        const uint32_t q = ws.active_words[wi];
-        const uint64_t m = act[q];
-        act[q] = 0;
-        const size_t base = static_cast<size_t>(q) * 64 * kTile;
-        const RowScan sc = step_fn(cur, nxt, ws.cs.data(), ws.b.data(), base, m, sy, sz, kp, lanes);
-        tp.cell_updates += static_cast<size_t>(sc.tiles) * kTile;
-        // Each word belongs to one thread: plain stores (the sets are zero before the kernel).
-        if (sc.changed) {
-          chg[q] = sc.changed;
-          elo[q] = sc.edge_lo;
-          ehi[q] = sc.edge_hi;
-          tp.chg_lo = std::min(tp.chg_lo, static_cast<long>(q));
-          tp.chg_hi = std::max(tp.chg_hi, static_cast<long>(q));
-        }
-        // The front band's cells, queried while their tiles are in cache (each tile is stepped
-        // once per step, and a tile with a front cell is stepped again next step, so this is the
-        // whole front). Freezing writes only the new state and the weight sum of the cell itself,
-        // which no later tile of this step reads: every tile reads the old state and its own sums.
-        tp.reached += static_cast<size_t>(sc.reached);
-        if (sc.front) {
-          keep[q] = sc.front;
-          tp.keep_lo = std::min(tp.keep_lo, static_cast<long>(q));
-          tp.keep_hi = std::max(tp.keep_hi, static_cast<long>(q));
-        }
-        for (uint64_t a = sc.front; a; a &= a - 1) {
-          const int tt = __builtin_ctzll(a);
-          const uint32_t t0 = static_cast<uint32_t>(base + static_cast<size_t>(tt) * kTile);  // < 2^32 cells
-          const uint32_t level = t0 / ps32, p0 = t0 - level * ps32;  // a tile lies in one row, so in one level
-          for (unsigned l = lanes[tt]; l; l &= l - 1) {
-            ++tp.queries;
-            const uint32_t lane = static_cast<uint32_t>(__builtin_ctz(l));
-            query_cell(t0 + lane, level, p0 + lane, pstamp, parm, pclear, tp);
-          }
-        }
-      }
-    };
-    team.run(kernel_part);
-    PROF(1);
-    // Merged in thread order, which is the order of the tile words: the same list for any T.
-    ws.frozen_now.clear();
-    size_t frozen_unreached = 0;
-    for (ThreadPart& tp : parts) {
+    }
+  }
+
+  // The threads' results merged in thread order, which is the order of the tile words: the same
+  // list for any T. Returns whether any cell changed (the front is alive).
+  bool merge_parts(size_t& frozen_unreached) {
+    bool any_change = false;
+    ws_.frozen_now.clear();
+    for (ThreadPart& tp : ws_.parts) {
       any_change |= tp.chg_hi >= 0;
-      chg_lo = std::min(chg_lo, tp.chg_lo);
-      chg_hi = std::max(chg_hi, tp.chg_hi);
-      keep_lo = std::min(keep_lo, tp.keep_lo);
-      keep_hi = std::max(keep_hi, tp.keep_hi);
-      info.cell_updates += tp.cell_updates;
-      unreached -= tp.reached;
+      chg_lo_ = std::min(chg_lo_, tp.chg_lo);
+      chg_hi_ = std::max(chg_hi_, tp.chg_hi);
+      keep_lo_ = std::min(keep_lo_, tp.keep_lo);
+      keep_hi_ = std::max(keep_hi_, tp.keep_hi);
+      info_.cell_updates += tp.cell_updates;
+      unreached_ -= tp.reached;
       frozen_unreached += tp.frozen_unreached;
-      info.n_target += tp.n_target;
-      info.n_obstacle += tp.n_obstacle;
-      info.queries += tp.queries;
-      ws.frozen_now.insert(ws.frozen_now.end(), tp.frozen.begin(), tp.frozen.end());
+      info_.n_target += tp.n_target;
+      info_.n_obstacle += tp.n_obstacle;
+      info_.queries += tp.queries;
+      ws_.frozen_now.insert(ws_.frozen_now.end(), tp.frozen.begin(), tp.frozen.end());
       tp.clear_step();
     }
-    std::swap(cur, nxt);
-    // The front has died out when no cell changed at all (with the snap rule a settled wave is
-    // exactly stationary); the lattice is covered when every evolving cell has its b (counted
-    // before this step's freezing, as the step is defined).
-    const bool alive = any_change, covered = unreached == 0;
-    unreached -= frozen_unreached;
-    PROF(3);
-    // Recomputes the weight sums of a cell whose conduction changed and of its neighbours (from the
-    // flags, in a fixed order, so the result does not depend on the order of the changes).
-    auto conducts = [&](size_t j) { return (ws.flag[j] & kCellOpen) && !(ws.flag[j] & kCellFrozen); };
-    auto resum_around = [&](uint32_t idx) {
-      for (int dk = lat.h3() ? -1 : 0; dk <= (lat.h3() ? 1 : 0); ++dk)
-        for (int dj = -1; dj <= 1; ++dj)
-          for (int di = -1; di <= 1; ++di) {
-            const size_t j = idx + dk * sz + dj * sy + di;
-            if (ws.flag[j] != kCellOpen) continue;  // only cells that still evolve carry a sum
-            float c = wa * (float(conducts(j + 1)) + float(conducts(j - 1)) + float(conducts(j + sy)) + float(conducts(j - sy)));
-            if (iso)
-              c += wd * (float(conducts(j + 1 + sy)) + float(conducts(j + 1 - sy)) + float(conducts(j - 1 + sy)) +
-                         float(conducts(j - 1 - sy)));
-            if (lat.h3()) c += wz * (float(conducts(j + sz)) + float(conducts(j - sz)));
-            ws.cs[j] = c;
-          }
-    };
-    if (!ws.frozen_now.empty()) {
-      // The neighbours of new Ω cells lose a conducting neighbour.
-      for (uint32_t idx : ws.frozen_now) changed_at(idx);
-      for (uint32_t idx : ws.frozen_now) resum_around(idx);
-      if (cfg.reopen_dt > 0)
-        for (uint32_t idx : ws.frozen_now)
-          if (ws.cls[idx] == static_cast<uint8_t>(CellClass::obstacle)) ws.frozen_obstacles.push_back(idx);
-    }
-    if (cfg.reopen_dt > 0 && treal >= next_reopen) {
-      // Effective obstacles whose object has left them open again (extended mode): the front
-      // waiting behind them (a neighbour at u ≥ u_th) re-enters, so their b — and that of the region
-      // beyond — is the time at which the limb can go on after the obstacle has passed.
-      next_reopen = treal + cfg.reopen_dt;
-      size_t keep_n = 0;
-      ws.reopened_now.clear();
-      for (const uint32_t idx : ws.frozen_obstacles) {
-        bool waiting = false;
-        for (const long o : {1L, -1L, sy, -sy, sz, -sz}) {
-          if (!lat.h3() && (o == sz || o == -sz)) continue;
-          const size_t j = idx + o;
-          waiting |= ws.flag[j] == kCellOpen && cur[j] >= th;
-        }
-        if (waiting && ext.classify(lat.pose(idx)).cls == CellClass::free) {
-          ws.flag[idx] &= static_cast<uint8_t>(~kCellFrozen);
-          ws.cls[idx] = static_cast<uint8_t>(CellClass::free);
-          ws.obj[idx] = -1;
-          ws.b[idx] = kInf;  // reached again from now on
-          ++unreached;
-          --info.n_obstacle;
-          ++info.reopened;
-          ws.reopened_now.push_back(idx);
-          continue;
-        }
-        ws.frozen_obstacles[keep_n++] = idx;
-      }
-      ws.frozen_obstacles.resize(keep_n);
-      for (uint32_t idx : ws.reopened_now) changed_at(idx);
-      for (uint32_t idx : ws.reopened_now) resum_around(idx);
-    }
-    PROF(4);
-    spread_changes();
-    if (opt.full_sweep) sweep_all();
-    PROF(5);
-    info.steps = step;
-    info.tau_end = tau;
-    if (opt.on_step) opt.on_step(step, tau, treal, cur, ws, ext);
-    // No target left to meet (all lost) or past the horizon: the rest cannot change the plan.
-    if (treal >= in.horizon || !ext.target_ahead()) { info.stop = StopReason::horizon; break; }
-    if (!alive) { info.stop = StopReason::front_died; break; }
-    if (covered) { info.stop = StopReason::covered; break; }
+    return any_change;
   }
-  team.finish();
-  if (step > in.max_steps) info.stop = StopReason::step_limit;
-  if (cur != ws.u.data()) std::copy(ws.un.begin(), ws.un.end(), ws.u.begin());
-  info.reached = updatable - unreached - info.n_target - info.n_obstacle + info.source_cells;
-  info.build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall0).count();
-  return info;
+
+  bool conducts(size_t j) const { return (ws_.flag[j] & kCellOpen) && !(ws_.flag[j] & kCellFrozen); }
+
+  // Recomputes the weight sums of a cell whose conduction changed and of its neighbours (from the
+  // flags, in a fixed order, so the result does not depend on the order of the changes).
+  void resum_around(uint32_t idx) {
+    for (int dk = lat_.h3() ? -1 : 0; dk <= (lat_.h3() ? 1 : 0); ++dk)
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int di = -1; di <= 1; ++di) {
+          const size_t j = idx + dk * sz_ + dj * sy_ + di;
+          if (ws_.flag[j] != kCellOpen) continue;  // only cells that still evolve carry a sum
+          float c = wa_ * (float(conducts(j + 1)) + float(conducts(j - 1)) + float(conducts(j + sy_)) + float(conducts(j - sy_)));
+          if (iso_)
+            c += wd_ * (float(conducts(j + 1 + sy_)) + float(conducts(j + 1 - sy_)) + float(conducts(j - 1 + sy_)) +
+                        float(conducts(j - 1 - sy_)));
+          if (lat_.h3()) c += wz_ * (float(conducts(j + sz_)) + float(conducts(j - sz_)));
+          ws_.cs[j] = c;
+        }
+  }
+
+  // The neighbours of new Ω cells lose a conducting neighbour.
+  void freeze_new() {
+    if (ws_.frozen_now.empty()) return;
+    for (uint32_t idx : ws_.frozen_now) changed_at(idx);
+    for (uint32_t idx : ws_.frozen_now) resum_around(idx);
+    if (cfg_.reopen_dt > 0)
+      for (uint32_t idx : ws_.frozen_now)
+        if (ws_.cls[idx] == static_cast<uint8_t>(CellClass::obstacle)) ws_.frozen_obstacles.push_back(idx);
+  }
+
+  // Effective obstacles whose object has left them open again (extended mode): the front waiting
+  // behind them (a neighbour at u ≥ u_th) re-enters, so their b — and that of the region beyond —
+  // is the time at which the limb can go on after the obstacle has passed.
+  void reopen_passed() {
+    next_reopen_ = treal_ + cfg_.reopen_dt;
+    size_t keep_n = 0;
+    ws_.reopened_now.clear();
+    for (const uint32_t idx : ws_.frozen_obstacles) {
+      bool waiting = false;
+      for (const long o : {1L, -1L, sy_, -sy_, sz_, -sz_}) {
+        if (!lat_.h3() && (o == sz_ || o == -sz_)) continue;
+        const size_t j = idx + o;
+        waiting |= ws_.flag[j] == kCellOpen && cur_[j] >= th_;
+      }
+      if (waiting && ext_.classify(lat_.pose(idx)).cls == CellClass::free) {
+        ws_.flag[idx] &= static_cast<uint8_t>(~kCellFrozen);
+        ws_.cls[idx] = static_cast<uint8_t>(CellClass::free);
+        ws_.obj[idx] = -1;
+        ws_.b[idx] = kInf;  // reached again from now on
+        ++unreached_;
+        --info_.n_obstacle;
+        ++info_.reopened;
+        ws_.reopened_now.push_back(idx);
+        continue;
+      }
+      ws_.frozen_obstacles[keep_n++] = idx;
+    }
+    ws_.frozen_obstacles.resize(keep_n);
+    for (uint32_t idx : ws_.reopened_now) changed_at(idx);
+    for (uint32_t idx : ws_.reopened_now) resum_around(idx);
+  }
+
+  const Lattice& lat_;
+  const WaveConfig& cfg_;
+  const FrontCalibration& cal_;
+  const GcmInput& in_;
+  ExtendedObjects& ext_;
+  GcmWorkspace& ws_;
+  const GcmOptions& opt_;
+  const std::vector<uint8_t>& open_;
+  const size_t n_;
+  const int nx_, ny_, nz_;
+  const long sy_, sz_;
+  const bool iso_;
+  uint64_t* const chg_;
+  uint64_t* const elo_;
+  uint64_t* const ehi_;
+  uint64_t* const tmc_;
+  uint64_t* const tmy_;
+  uint64_t* const act_;
+  uint64_t* const keep_;
+  const uint64_t* const steppable_;
+  const long nw_;
+  const long sy_bits_, sz_bits_;
+  const size_t ps_;
+  const uint32_t ps32_;
+  GcmInfo info_;
+  float wz_ = 0, wa_ = 0, wd_ = 0, h_ = 0, th_ = 0;
+  KernelParams kp_{};
+  StepFn step_fn_ = nullptr;
+  long chg_lo_ = 0, chg_hi_ = -1, keep_lo_ = 0, keep_hi_ = -1;
+  size_t updatable_ = 0, unreached_ = 0;
+  double next_reopen_ = 0;
+  int T_ = 1;
+  std::vector<size_t> split_;
+  float* cur_ = nullptr;
+  float* nxt_ = nullptr;
+  int step_ = 0;
+  uint32_t st_ = 0;
+  double treal_ = 0;
+};
+
+}  // namespace
+
+GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibration& cal, const GcmInput& in,
+                  ExtendedObjects& ext, GcmWorkspace& ws, const GcmOptions& opt) {
+  return WaveBuild(lat, cfg, cal, in, ext, ws, opt).run();
 }
 
 namespace {
