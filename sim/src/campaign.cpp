@@ -1139,442 +1139,476 @@ std::optional<std::string> normalise_config(const std::string& text, std::string
   }
 }
 
-int run_campaign(const CampaignArgs& a, std::ostream& out, std::ostream& err) {
-  const char* me = "limbwave bench: ";
+namespace {
+
+constexpr const char* kMe = "limbwave bench: ";
+
+// What a campaign runs: the command line, completed from campaign.json on --resume.
+struct CampaignDef {
+  fs::path dir;
+  std::optional<Manifest> old;  // campaign.json of an earlier run into dir
+  std::vector<std::string> suite_args, sets;
+  std::vector<ControllerSpec> ctrls;
+  std::vector<SuiteEntry> suites;
+  uint64_t seed = 0;
+  double timeout = 120;
+  std::optional<std::string> shard_text;
+  int shard_i = 1, shard_n = 1, jobs = 1;
+  std::string videos;  // "", "lost" or "all"
+};
+
+// The stages below return 0 to go on, else the exit status, with the message written to err.
+
+// The arguments, the earlier campaign.json and the controllers with their configs.
+int read_definition(const CampaignArgs& a, CampaignDef& d, std::ostream& err) {
   if (a.out.empty()) {
-    err << me << "--out DIR is required\n";
+    err << kMe << "--out DIR is required\n";
     return 2;
   }
-  const fs::path dir = a.out;
-  std::optional<Manifest> old;
+  d.dir = a.out;
   std::error_code ec;
-  if (fs::exists(dir / "campaign.json", ec)) {
+  if (fs::exists(d.dir / "campaign.json", ec)) {
     std::string why;
-    old = read_manifest(dir, why);
-    if (!old) {
-      err << me << why << "\n";
+    d.old = read_manifest(d.dir, why);
+    if (!d.old) {
+      err << kMe << why << "\n";
       return 2;
     }
   } else if (a.resume) {
-    err << me << "--resume: " << (dir / "campaign.json").string() << " does not exist (nothing to resume; run the campaign with --suite and --controllers first)\n";
+    err << kMe << "--resume: " << (d.dir / "campaign.json").string()
+        << " does not exist (nothing to resume; run the campaign with --suite and --controllers first)\n";
     return 2;
   }
-
-  // ---- the campaign's definition: the command line, completed from campaign.json on --resume
-  std::vector<std::string> suite_args = a.suites;
+  d.suite_args = a.suites;
   std::vector<std::string> labels = a.controllers;
   std::map<std::string, std::string> configs;  // label → normalised JSON
-  std::vector<std::string> sets = a.sets;
+  d.sets = a.sets;
   if (a.resume) {
-    if (suite_args.empty())
-      for (const auto& s : old->suites) suite_args.push_back(s.file);
+    if (d.suite_args.empty())
+      for (const auto& s : d.old->suites) d.suite_args.push_back(s.file);
     if (labels.empty())
-      for (const auto& c : old->controllers) {
+      for (const auto& c : d.old->controllers) {
         labels.push_back(c.label);
         configs[c.label] = c.config;
       }
-    if (sets.empty()) sets = old->sets;
+    if (d.sets.empty()) d.sets = d.old->sets;
   }
-  if (suite_args.empty() || labels.empty()) {
-    err << me << "give --suite and --controllers (or --resume with --out of an existing campaign)\n";
+  if (d.suite_args.empty() || labels.empty()) {
+    err << kMe << "give --suite and --controllers (or --resume with --out of an existing campaign)\n";
     return 2;
   }
-  const uint64_t seed = a.seed ? *a.seed : (a.resume ? old->seed : 0);
-  const double timeout = a.timeout ? *a.timeout : (a.resume ? old->timeout : 120.0);
-  if (!(timeout > 0)) {
-    err << me << "--timeout must be > 0 s\n";
+  d.seed = a.seed ? *a.seed : (a.resume ? d.old->seed : 0);
+  d.timeout = a.timeout ? *a.timeout : (a.resume ? d.old->timeout : 120.0);
+  if (!(d.timeout > 0)) {
+    err << kMe << "--timeout must be > 0 s\n";
     return 2;
   }
-  std::optional<std::string> shard_text = a.shard ? a.shard : (a.resume ? old->shard : std::nullopt);
-  int shard_i = 1, shard_n = 1;
-  if (shard_text) {
-    const auto sh = parse_shard(*shard_text);
+  d.shard_text = a.shard ? a.shard : (a.resume ? d.old->shard : std::nullopt);
+  if (d.shard_text) {
+    const auto sh = parse_shard(*d.shard_text);
     if (!sh) {
-      err << me << "--shard must be k/n with 1 <= k <= n (e.g. 3/8), got '" << *shard_text << "'\n";
+      err << kMe << "--shard must be k/n with 1 <= k <= n (e.g. 3/8), got '" << *d.shard_text << "'\n";
       return 2;
     }
-    std::tie(shard_i, shard_n) = *sh;
-    if (shard_n == 1) shard_text.reset();
+    std::tie(d.shard_i, d.shard_n) = *sh;
+    if (d.shard_n == 1) d.shard_text.reset();
   }
-  const int jobs = a.jobs ? *a.jobs : usable_cores();
-  const std::string videos = a.videos == "none" ? std::string() : a.videos;
-  if (!videos.empty() && videos != "lost" && videos != "all") {
-    err << me << "--videos must be none, lost or all (not '" << a.videos << "')\n";
+  d.jobs = a.jobs ? *a.jobs : usable_cores();
+  d.videos = a.videos == "none" ? std::string() : a.videos;
+  if (!d.videos.empty() && d.videos != "lost" && d.videos != "all") {
+    err << kMe << "--videos must be none, lost or all (not '" << a.videos << "')\n";
     return 2;
   }
-  if (jobs < 1) {
-    err << me << "--jobs must be >= 1\n";
+  if (d.jobs < 1) {
+    err << kMe << "--jobs must be >= 1\n";
     return 2;
   }
   if (a.trials && *a.trials < 0) {
-    err << me << "--trials must be >= 0\n";
+    err << kMe << "--trials must be >= 0\n";
     return 2;
   }
-
-  std::vector<ControllerSpec> ctrls;
   for (const std::string& l : labels) {
     if (const auto bad = text::bad_text_byte(l)) {
-      err << me << "bad controller '" << l << "': " << bad->why << " at byte " << bad->offset + 1
+      err << kMe << "bad controller '" << l << "': " << bad->why << " at byte " << bad->offset + 1
           << " (a label names rows, campaign.json and the summaries, which are UTF-8 text)\n";
       return 2;
     }
     if (l.empty() || l.find_first_of(", \t\"=") != std::string::npos || plugin_of(l).empty()) {
-      err << me << "bad controller '" << l << "' (a plugin name or path, optionally with @tag: gcm-h2, test-faulty@crash)\n";
+      err << kMe << "bad controller '" << l << "' (a plugin name or path, optionally with @tag: gcm-h2, test-faulty@crash)\n";
       return 2;
     }
-    if (std::any_of(ctrls.begin(), ctrls.end(), [&](const ControllerSpec& c) { return c.label == l; })) {
-      err << me << "controller '" << l << "' is listed twice (give a second config a tag: " << l << "@b)\n";
+    if (std::any_of(d.ctrls.begin(), d.ctrls.end(), [&](const ControllerSpec& c) { return c.label == l; })) {
+      err << kMe << "controller '" << l << "' is listed twice (give a second config a tag: " << l << "@b)\n";
       return 2;
     }
-    ctrls.push_back({l, plugin_of(l), configs.count(l) ? configs[l] : "{}"});
+    d.ctrls.push_back({l, plugin_of(l), configs.count(l) ? configs[l] : "{}"});
   }
   for (const auto& [label_, text] : a.configs) {
     const std::string& label = label_;  // a reference the lambda may capture (clang 14 cannot capture bindings)
-    auto it = std::find_if(ctrls.begin(), ctrls.end(), [&](const ControllerSpec& c) { return c.label == label; });
-    if (it == ctrls.end()) {
-      err << me << "a config is given for '" << label << "', which is not in --controllers\n";
+    auto it = std::find_if(d.ctrls.begin(), d.ctrls.end(), [&](const ControllerSpec& c) { return c.label == label; });
+    if (it == d.ctrls.end()) {
+      err << kMe << "a config is given for '" << label << "', which is not in --controllers\n";
       return 2;
     }
     std::string why;
     const auto norm = normalise_config(text, why);
     if (!norm) {
-      err << me << "the config of '" << label << "' " << why << "\n";
+      err << kMe << "the config of '" << label << "' " << why << "\n";
       return 2;
     }
     it->config = *norm;
   }
+  return 0;
+}
 
-  // ---- suites: load, and draw trial 0 of each (a suite that cannot draw is bad input)
-  std::vector<SuiteEntry> suites;
-  for (const std::string& arg : suite_args) {
+// The suites: loaded, and trial 0 of each drawn (a suite that cannot draw is bad input).
+int load_suites(const CampaignArgs& a, CampaignDef& d, std::ostream& err) {
+  for (const std::string& arg : d.suite_args) {
     const std::string file = resolve_suite(arg);
     if (file.empty()) {
-      err << me << "unknown suite '" << arg << "': no such file";
+      err << kMe << "unknown suite '" << arg << "': no such file";
       if (arg.find('/') == std::string::npos) {
         err << ", nor " << arg << (fs::path(arg).extension() == ".yaml" ? "" : ".yaml") << " in";
-        for (const std::string& d : suite_dirs()) err << " " << d;
+        for (const std::string& dir : suite_dirs()) err << " " << dir;
       }
       err << "\n";
       return 2;
     }
-    LoadSuiteResult r = load_suite_file(file, sets);
+    LoadSuiteResult r = load_suite_file(file, d.sets);
     if (!r.ok()) {
-      err << r.report() << me << "suite file " << file << " is invalid (see above; `limbwave validate " << file
-          << "` checks it)\n";
+      err << r.report() << kMe << "suite file " << file << " is invalid (see above; `limbwave validate " << file << "` checks it)\n";
       return 2;
     }
     SuiteEntry e;
     e.file = file;
     e.suite = std::move(*r.suite);
-    if (std::any_of(suites.begin(), suites.end(), [&](const SuiteEntry& x) { return x.suite.name == e.suite.name; })) {
-      err << me << "two suites are named '" << e.suite.name << "' (" << file << ")\n";
+    if (std::any_of(d.suites.begin(), d.suites.end(), [&](const SuiteEntry& x) { return x.suite.name == e.suite.name; })) {
+      err << kMe << "two suites are named '" << e.suite.name << "' (" << file << ")\n";
       return 2;
     }
     e.trials = a.trials ? *a.trials : e.suite.trials;
     if (!a.trials && a.resume)
-      for (const auto& s : old->suites)
+      for (const auto& s : d.old->suites)
         if (s.name == e.suite.name) e.trials = s.trials;
     try {
-      e.first = draw(e.suite, 0, seed);
+      e.first = draw(e.suite, 0, d.seed);
     } catch (const SuiteError& x) {
-      err << me << x.what() << "\n";
+      err << kMe << x.what() << "\n";
       return 2;
     }
-    suites.push_back(std::move(e));
+    d.suites.push_back(std::move(e));
   }
+  return 0;
+}
 
-  // ---- the controllers: loaded and created once each, in a child (the parent stays fork-clean)
-  {
-    auto check = spawn([&]() {
-      std::string lines;
-      for (const ControllerSpec& c : ctrls) {
-        nlohmann::json j;
-        try {
-          ControllerPlugin::load(c.plugin);
-        } catch (const std::exception& e) {
-          j["error"] = "unknown controller '" + c.plugin + "': " + e.what();
-          lines += j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
-          continue;
-        }
-        for (const SuiteEntry& s : suites) try {
-            ControllerInstance inst(ControllerPlugin::load(c.plugin), s.first.scenario, c.config);
-          } catch (const std::exception& e) {
-            j["error"] = "controller '" + c.label + "' with config " + c.config + " cannot run suite '" + s.suite.name +
-                         "': " + e.what();
-            lines += j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
-            break;
-          }
-      }
-      return lines;
-    });
-    if (!check) {
-      err << me << "cannot fork: " << std::strerror(errno) << "\n";
-      return 1;
-    }
-    const auto deadline = Clock::now() + std::chrono::duration<double>(std::max(timeout, 30.0));
-    bool done = false;
-    while (!done) {
-      pollfd p{check->fd, POLLIN, 0};
-      ::poll(&p, 1, 100);
-      done = drain(*check);
-      if (!done && Clock::now() > deadline) {
-        ::kill(check->pid, SIGKILL);
-        break;
-      }
-    }
-    ::close(check->fd);
-    int status = 0;
-    ::waitpid(check->pid, &status, 0);
-    std::istringstream in(check->buf);
-    std::string line;
-    bool bad = false;
-    while (std::getline(in, line)) {
+// The controllers: loaded and created once each on every suite's trial 0, in a child (the parent
+// stays fork-clean, and a controller that crashes or hangs when created is reported, not fatal).
+int check_controllers(const CampaignDef& d, std::ostream& err) {
+  auto check = spawn([&]() {
+    std::string lines;
+    for (const ControllerSpec& c : d.ctrls) {
+      nlohmann::json j;
       try {
-        err << me << nlohmann::json::parse(line).at("error").get<std::string>() << "\n";
-      } catch (const std::exception&) {
-        err << me << "garbled controller check: " << line << "\n";
+        ControllerPlugin::load(c.plugin);
+      } catch (const std::exception& e) {
+        j["error"] = "unknown controller '" + c.plugin + "': " + e.what();
+        lines += j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+        continue;
       }
-      bad = true;
+      for (const SuiteEntry& s : d.suites) try {
+          ControllerInstance inst(ControllerPlugin::load(c.plugin), s.first.scenario, c.config);
+        } catch (const std::exception& e) {
+          j["error"] = "controller '" + c.label + "' with config " + c.config + " cannot run suite '" + s.suite.name + "': " + e.what();
+          lines += j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+          break;
+        }
     }
-    if (!bad && !(WIFEXITED(status) && WEXITSTATUS(status) == 0)) {
-      err << me << "checking the controllers failed: the check process "
-          << (WIFSIGNALED(status) ? "was killed by " + signal_text(WTERMSIG(status)) : "exited with status " + std::to_string(WEXITSTATUS(status)))
-          << " (a controller crashes or hangs when it loads or is created)\n";
-      bad = true;
-    }
-    if (bad) return 2;
+    return lines;
+  });
+  if (!check) {
+    err << kMe << "cannot fork: " << std::strerror(errno) << "\n";
+    return 1;
   }
+  const auto deadline = Clock::now() + std::chrono::duration<double>(std::max(d.timeout, 30.0));
+  bool done = false;
+  while (!done) {
+    pollfd p{check->fd, POLLIN, 0};
+    ::poll(&p, 1, 100);
+    done = drain(*check);
+    if (!done && Clock::now() > deadline) {
+      ::kill(check->pid, SIGKILL);
+      break;
+    }
+  }
+  ::close(check->fd);
+  int status = 0;
+  ::waitpid(check->pid, &status, 0);
+  std::istringstream in(check->buf);
+  std::string line;
+  bool bad = false;
+  while (std::getline(in, line)) {
+    try {
+      err << kMe << nlohmann::json::parse(line).at("error").get<std::string>() << "\n";
+    } catch (const std::exception&) {
+      err << kMe << "garbled controller check: " << line << "\n";
+    }
+    bad = true;
+  }
+  if (!bad && !(WIFEXITED(status) && WEXITSTATUS(status) == 0)) {
+    err << kMe << "checking the controllers failed: the check process "
+        << (WIFSIGNALED(status) ? "was killed by " + signal_text(WTERMSIG(status)) : "exited with status " + std::to_string(WEXITSTATUS(status)))
+        << " (a controller crashes or hangs when it loads or is created)\n";
+    bad = true;
+  }
+  return bad ? 2 : 0;
+}
 
-  // ---- the directory: campaign.json (checked against an earlier run), trials.csv
-  fs::create_directories(dir, ec);
-  if (ec) {
-    err << me << "cannot create " << dir.string() << ": " << ec.message() << "\n";
-    return 2;
-  }
-  const FolderLock lock(dir);
-  if (!lock.held()) {
-    err << me << "cannot use " << dir.string() << ": " << lock.why() << "\n";
-    return 2;
-  }
-  if (!old && fs::exists(dir / "campaign.json", ec)) {
+// The campaign's files in its (locked) directory: campaign.json, checked against an earlier run
+// and merged with it; trials.csv read (the rows already done) and opened for appending.
+struct CampaignFiles {
+  fs::path csv;
+  int fd = -1;
+  std::vector<TrialRow> rows;
+  std::set<std::string> done;  // row_key of every row already recorded
+};
+
+int open_files(CampaignDef& d, CampaignFiles& f, std::ostream& err) {
+  std::error_code ec;
+  if (!d.old && fs::exists(d.dir / "campaign.json", ec)) {
     // Written by a campaign that finished between our first look and the lock: judge it as well.
     std::string why;
-    old = read_manifest(dir, why);
-    if (!old) {
-      err << me << why << "\n";
+    d.old = read_manifest(d.dir, why);
+    if (!d.old) {
+      err << kMe << why << "\n";
       return 2;
     }
   }
   Manifest now;
-  now.seed = seed;
-  now.sets = sets;
-  now.shard = shard_text;
-  now.timeout = timeout;
-  for (const SuiteEntry& s : suites)
+  now.seed = d.seed;
+  now.sets = d.sets;
+  now.shard = d.shard_text;
+  now.timeout = d.timeout;
+  for (const SuiteEntry& s : d.suites)
     now.suites.push_back({s.suite.name, fs::absolute(s.file).lexically_normal().string(), s.suite.fingerprint, s.trials});
-  now.controllers = ctrls;
-  if (old) {
+  now.controllers = d.ctrls;
+  if (d.old) {
     std::string why;
-    if (!compatible(*old, now, why)) {
-      err << me << dir.string() << " holds a different campaign: " << why
+    if (!compatible(*d.old, now, why)) {
+      err << kMe << d.dir.string() << " holds a different campaign: " << why
           << ". Use another --out, or the arguments of that campaign (--resume takes them from its campaign.json).\n";
       return 2;
     }
-    now = merged(*old, now);
+    now = merged(*d.old, now);
   }
-  if (!write_atomic(dir / "campaign.json", json_text(manifest_json(now), 2))) {
-    err << me << "cannot write " << (dir / "campaign.json").string() << "\n";
+  if (!write_atomic(d.dir / "campaign.json", json_text(manifest_json(now), 2))) {
+    err << kMe << "cannot write " << (d.dir / "campaign.json").string() << "\n";
     return 1;
   }
-  if (!videos.empty() && (fs::create_directories(dir / "videos", ec), !fs::is_directory(dir / "videos", ec))) {
-    err << me << "cannot create " << (dir / "videos").string() << " for --videos" << (ec ? ": " + ec.message() : "") << "\n";
+  if (!d.videos.empty() && (fs::create_directories(d.dir / "videos", ec), !fs::is_directory(d.dir / "videos", ec))) {
+    err << kMe << "cannot create " << (d.dir / "videos").string() << " for --videos" << (ec ? ": " + ec.message() : "") << "\n";
     return 1;
   }
-  const fs::path csv = dir / "trials.csv";
-  TrialsFile tf = read_trials_csv(csv.string(), true);
+  f.csv = d.dir / "trials.csv";
+  TrialsFile tf = read_trials_csv(f.csv.string(), true);
   if (!tf.errors.empty()) {
-    for (const std::string& e : tf.errors) err << me << e << "\n";
-    err << me << csv.string() << " is damaged beyond a truncated last line; move it away to start over\n";
+    for (const std::string& e : tf.errors) err << kMe << e << "\n";
+    err << kMe << f.csv.string() << " is damaged beyond a truncated last line; move it away to start over\n";
     return 2;
   }
   if (tf.dropped_bytes)
-    err << me << "dropped a truncated last line (" << tf.dropped_bytes << " bytes) of " << csv.string()
-        << ": that trial runs again\n";
-  std::vector<TrialRow> rows;
-  std::set<std::string> done;
+    err << kMe << "dropped a truncated last line (" << tf.dropped_bytes << " bytes) of " << f.csv.string() << ": that trial runs again\n";
   for (TrialRow& r : tf.rows)
-    if (done.insert(row_key(r)).second) rows.push_back(std::move(r));
-  const int fd = ::open(csv.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC, 0644);
-  if (fd < 0) {
-    err << me << "cannot open " << csv.string() << ": " << std::strerror(errno) << "\n";
+    if (f.done.insert(row_key(r)).second) f.rows.push_back(std::move(r));
+  f.fd = ::open(f.csv.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC, 0644);
+  if (f.fd < 0) {
+    err << kMe << "cannot open " << f.csv.string() << ": " << std::strerror(errno) << "\n";
     return 1;
   }
   struct stat st{};
-  if (::fstat(fd, &st) == 0 && st.st_size == 0 && !(write_all(fd, csv_header_line()) && ::fdatasync(fd) == 0)) {
-    err << me << "cannot write " << csv.string() << "\n";
-    ::close(fd);
+  if (::fstat(f.fd, &st) == 0 && st.st_size == 0 && !(write_all(f.fd, csv_header_line()) && ::fdatasync(f.fd) == 0)) {
+    err << kMe << "cannot write " << f.csv.string() << "\n";
+    ::close(f.fd);
+    f.fd = -1;
     return 1;
   }
+  return 0;
+}
 
-  // ---- the tasks: trial-major, so a campaign stopped early is balanced over suites and controllers
+// The tasks not yet recorded, trial-major, so a campaign stopped early is balanced over suites and
+// controllers; `skipped` counts the recorded ones.
+std::vector<Task> make_tasks(const CampaignDef& d, const std::set<std::string>& done, size_t& skipped) {
   std::vector<Task> tasks;
   int max_trials = 0;
-  for (const SuiteEntry& s : suites) max_trials = std::max(max_trials, s.trials);
-  size_t skipped = 0;
+  for (const SuiteEntry& s : d.suites) max_trials = std::max(max_trials, s.trials);
+  skipped = 0;
   for (int i = 0; i < max_trials; ++i) {
-    if (i % shard_n != shard_i - 1) continue;
-    for (int s = 0; s < static_cast<int>(suites.size()); ++s) {
-      if (i >= suites[s].trials) continue;
-      for (int c = 0; c < static_cast<int>(ctrls.size()); ++c) {
+    if (i % d.shard_n != d.shard_i - 1) continue;
+    for (int s = 0; s < static_cast<int>(d.suites.size()); ++s) {
+      if (i >= d.suites[s].trials) continue;
+      for (int c = 0; c < static_cast<int>(d.ctrls.size()); ++c) {
         TrialRow probe;
-        probe.suite = suites[s].suite.name;
-        probe.controller = ctrls[c].label;
+        probe.suite = d.suites[s].suite.name;
+        probe.controller = d.ctrls[c].label;
         probe.trial = i;
         if (done.count(row_key(probe))) ++skipped;
         else tasks.push_back({s, i, c});
       }
     }
   }
-  if (a.progress)
-    err << me << tasks.size() << " trial(s) to run" << (skipped ? " (" + std::to_string(skipped) + " already in " + csv.string() + ")" : "")
-        << ", " << jobs << " job(s), timeout " << timeout << " s" << (shard_text ? ", shard " + *shard_text : "") << "\n";
+  return tasks;
+}
 
-  // ---- the run
-  struct sigaction sa{}, old_int{}, old_term{}, old_hup{};
-  sa.sa_handler = on_interrupt;
-  sigemptyset(&sa.sa_mask);
-  g_interrupted = 0;
-  ::sigaction(SIGINT, &sa, &old_int);
-  ::sigaction(SIGTERM, &sa, &old_term);
-  ::sigaction(SIGHUP, &sa, &old_hup);
-
-  Progress progress(err, tasks.size(), a.progress);
-  std::vector<Child> running;
-  size_t next = 0, finished = 0;
-  int rc = 0;
-  bool stop = false;
-  std::pair<int, int> draw_key{-1, -1};
-  TrialDraw current;
-  const auto record = [&](const Child& c, TrialRow r) {
-    r.suite = suites[c.task.suite].suite.name;
-    r.controller = ctrls[c.task.ctrl].label;
-    r.trial = c.task.trial;
-    if (!write_all(fd, csv_line(r)) || ::fdatasync(fd) != 0) {
-      progress.clear();
-      err << me << "cannot append to " << csv.string() << ": " << std::strerror(errno) << "\n";
-      rc = 1;
-      stop = true;
+// The row of a trial child that ended: its JSON line, or what killed it. The seed, scenario and
+// overrides are the parent's (it drew them). `warning`: a message about the row that stands (its
+// video could not be written).
+TrialRow row_of_child(const Child& c, int status, bool timed_out, double timeout, std::string& warning) {
+  TrialRow r;
+  const double wall = std::chrono::duration<double, std::milli>(Clock::now() - c.start).count();
+  r.wall_ms = wall;
+  const auto line_end = c.buf.find('\n');
+  if (timed_out) {
+    r.outcome = "timeout";
+    std::ostringstream why;
+    why << "no result after the --timeout of " << timeout << " s of wall time: the trial process was killed (the controller or the simulation hangs)";
+    r.reason = why.str();
+  } else if (WIFSIGNALED(status)) {
+    r.outcome = "controller-error";
+    r.reason = "the trial process was killed by " + signal_text(WTERMSIG(status)) + ": a crash in the controller (or in the simulation)";
+  } else if (line_end == std::string::npos || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    r.outcome = "controller-error";
+    r.reason = "the trial process exited with status " + std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) +
+               " without a result (a controller that calls exit()?)";
+  } else {
+    try {
+      const nlohmann::json j = nlohmann::json::parse(c.buf.substr(0, line_end));
+      r.outcome = j.at("outcome").get<std::string>();
+      r.reason = j.at("reason").get<std::string>();
+      r.contact_time = jnum(j, "contact_time");
+      r.hand_angle = jnum(j, "hand_angle");
+      r.min_clearance = jnum(j, "min_clearance");
+      r.plans = j.contains("plans") && j["plans"].is_number() ? j["plans"].get<int>() : -1;
+      r.plan_ms_median = jnum(j, "plan_ms_median");
+      r.plan_ms_max = jnum(j, "plan_ms_max");
+      if (j.contains("wall_ms") && j["wall_ms"].is_number()) r.wall_ms = j["wall_ms"].get<double>();
+      r.state_hash = j.value("state_hash", "");
+      r.failure = j.value("failure", "");
+      if (j.contains("video_error")) warning = j.value("video_error", "");  // the row stands; only its video is missing
+    } catch (const std::exception& e) {
+      r = TrialRow{};
+      r.wall_ms = wall;
+      r.outcome = "controller-error";
+      r.reason = std::string("the trial process sent a garbled result: ") + e.what();
     }
-    rows.push_back(std::move(r));
-    ++finished;
-  };
-  // The row of a child that ended: its JSON line, or what killed it.
-  const auto finish = [&](Child& c, int status, bool timed_out) {
-    TrialRow r;  // the seed, scenario and overrides are added by the caller (the parent drew them)
-    const double wall = std::chrono::duration<double, std::milli>(Clock::now() - c.start).count();
-    r.wall_ms = wall;
-    const auto line_end = c.buf.find('\n');
-    if (timed_out) {
-      r.outcome = "timeout";
-      std::ostringstream why;
-      why << "no result after the --timeout of " << timeout
-          << " s of wall time: the trial process was killed (the controller or the simulation hangs)";
-      r.reason = why.str();
-    } else if (WIFSIGNALED(status)) {
-      r.outcome = "controller-error";
-      r.reason = "the trial process was killed by " + signal_text(WTERMSIG(status)) +
-                 ": a crash in the controller (or in the simulation)";
-    } else if (line_end == std::string::npos || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-      r.outcome = "controller-error";
-      r.reason = "the trial process exited with status " + std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) +
-                 " without a result (a controller that calls exit()?)";
-    } else {
-      try {
-        const nlohmann::json j = nlohmann::json::parse(c.buf.substr(0, line_end));
-        r.outcome = j.at("outcome").get<std::string>();
-        r.reason = j.at("reason").get<std::string>();
-        r.contact_time = jnum(j, "contact_time");
-        r.hand_angle = jnum(j, "hand_angle");
-        r.min_clearance = jnum(j, "min_clearance");
-        r.plans = j.contains("plans") && j["plans"].is_number() ? j["plans"].get<int>() : -1;
-        r.plan_ms_median = jnum(j, "plan_ms_median");
-        r.plan_ms_max = jnum(j, "plan_ms_max");
-        if (j.contains("wall_ms") && j["wall_ms"].is_number()) r.wall_ms = j["wall_ms"].get<double>();
-        r.state_hash = j.value("state_hash", "");
-        r.failure = j.value("failure", "");
-        if (j.contains("video_error")) {  // the row stands; only its video is missing
-          progress.clear();
-          err << me << "no video of " << suites[c.task.suite].suite.name << " trial " << c.task.trial << " with "
-              << ctrls[c.task.ctrl].label << ": " << j.value("video_error", "") << "\n";
-        }
-      } catch (const std::exception& e) {
-        r = TrialRow{};
-        r.wall_ms = wall;
-        r.outcome = "controller-error";
-        r.reason = std::string("the trial process sent a garbled result: ") + e.what();
+  }
+  return r;
+}
+
+// The run: up to `jobs` trial children at once, each row appended (and fsynced) as its child ends,
+// interrupted cleanly on SIGINT/SIGTERM/SIGHUP (the signal handlers are installed for its life).
+class TaskPool {
+ public:
+  TaskPool(const CampaignDef& d, CampaignFiles& f, const std::vector<Task>& tasks, bool progress, std::ostream& err)
+      : d_(d), f_(f), tasks_(tasks), err_(err), progress_(err, tasks.size(), progress) {
+    struct sigaction sa{};
+    sa.sa_handler = on_interrupt;
+    sigemptyset(&sa.sa_mask);
+    g_interrupted = 0;
+    ::sigaction(SIGINT, &sa, &old_int_);
+    ::sigaction(SIGTERM, &sa, &old_term_);
+    ::sigaction(SIGHUP, &sa, &old_hup_);
+  }
+  ~TaskPool() {
+    ::sigaction(SIGINT, &old_int_, nullptr);
+    ::sigaction(SIGTERM, &old_term_, nullptr);
+    ::sigaction(SIGHUP, &old_hup_, nullptr);
+  }
+  TaskPool(const TaskPool&) = delete;
+  TaskPool& operator=(const TaskPool&) = delete;
+
+  void run() {
+    while (true) {
+      start_children();
+      if (running_.empty()) break;
+      if (g_interrupted) {
+        kill_all();
+        break;
       }
+      wait_for_children();
+      reap();
+      progress_.tick(finished_);
     }
-    return r;
-  };
+    progress_.end(finished_);
+  }
+  int rc() const { return rc_; }
+  size_t finished() const { return finished_; }
+  bool complete() const { return !g_interrupted && !stop_ && finished_ == tasks_.size(); }
+
+ private:
   // Draws are per (suite, trial) and the tasks of one trial are consecutive: one cached draw; each
   // child's seed, scenario name and overrides are kept by pid for its row.
-  std::map<pid_t, std::tuple<uint64_t, std::string, std::string>> drawn;  // pid → seed, scenario, overrides
-  while (true) {
-    while (!stop && !g_interrupted && running.size() < static_cast<size_t>(jobs) && next < tasks.size()) {
-      const Task t = tasks[next];
-      if (draw_key != std::pair(t.suite, t.trial)) {
+  void start_children() {
+    while (!stop_ && !g_interrupted && running_.size() < static_cast<size_t>(d_.jobs) && next_ < tasks_.size()) {
+      const Task t = tasks_[next_];
+      if (draw_key_ != std::pair(t.suite, t.trial)) {
         try {
-          current = t.trial == 0 ? suites[t.suite].first : draw(suites[t.suite].suite, t.trial, seed);
-          draw_key = {t.suite, t.trial};
+          current_ = t.trial == 0 ? d_.suites[t.suite].first : draw(d_.suites[t.suite].suite, t.trial, d_.seed);
+          draw_key_ = {t.suite, t.trial};
         } catch (const SuiteError& e) {
-          progress.clear();
-          err << me << e.what() << "\n";
-          rc = 2;
-          stop = true;
-          break;
+          fail(e.what(), 2);
+          return;
         }
       }
-      const ControllerSpec& cs = ctrls[t.ctrl];
+      const ControllerSpec& cs = d_.ctrls[t.ctrl];
       const std::string video =
-          videos.empty() ? std::string() : (dir / video_file_name(suites[t.suite].suite.name, cs.label, t.trial)).string();
-      auto child = spawn([&]() { return run_in_child(current.scenario, cs, current.noise_seed, video, videos == "lost"); });
+          d_.videos.empty() ? std::string() : (d_.dir / video_file_name(d_.suites[t.suite].suite.name, cs.label, t.trial)).string();
+      const bool lost_only = d_.videos == "lost";
+      auto child = spawn([&]() { return run_in_child(current_.scenario, cs, current_.noise_seed, video, lost_only); });
       if (!child) {
-        progress.clear();
-        err << me << "cannot fork: " << std::strerror(errno) << "\n";
-        rc = 1;
-        stop = true;
-        break;
+        fail(std::string("cannot fork: ") + std::strerror(errno), 1);
+        return;
       }
       child->task = t;
       ::fcntl(child->fd, F_SETFL, O_NONBLOCK);
-      drawn[child->pid] = {current.noise_seed, current.scenario.name, current.overrides_text()};
-      running.push_back(std::move(*child));
-      ++next;
+      drawn_[child->pid] = {current_.noise_seed, current_.scenario.name, current_.overrides_text()};
+      running_.push_back(std::move(*child));
+      ++next_;
     }
-    if (running.empty()) break;
-    if (g_interrupted) {
-      for (Child& c : running) ::kill(c.pid, SIGKILL);
-      for (Child& c : running) {
-        ::waitpid(c.pid, nullptr, 0);
-        if (c.fd >= 0) ::close(c.fd);
-      }
-      running.clear();
-      break;
+  }
+
+  void fail(const std::string& why, int rc) {
+    progress_.clear();
+    err_ << kMe << why << "\n";
+    rc_ = rc;
+    stop_ = true;
+  }
+
+  void kill_all() {
+    for (Child& c : running_) ::kill(c.pid, SIGKILL);
+    for (Child& c : running_) {
+      ::waitpid(c.pid, nullptr, 0);
+      if (c.fd >= 0) ::close(c.fd);
     }
-    // Sleep until output, a deadline, or the next progress tick.
+    running_.clear();
+  }
+
+  // Sleeps until output, a deadline, or the next progress tick.
+  void wait_for_children() {
     const auto now = Clock::now();
     double wait_ms = 1000;
     std::vector<pollfd> fds;
-    for (const Child& c : running) {
-      const double left =
-          timeout * 1000 - std::chrono::duration<double, std::milli>(now - c.start).count();
+    for (const Child& c : running_) {
+      const double left = d_.timeout * 1000 - std::chrono::duration<double, std::milli>(now - c.start).count();
       wait_ms = std::min(wait_ms, std::max(0.0, left));
       if (c.eof) wait_ms = std::min(wait_ms, 5.0);
       else fds.push_back({c.fd, POLLIN, 0});
     }
     ::poll(fds.data(), fds.size(), static_cast<int>(std::ceil(wait_ms)));
-    for (size_t k = 0; k < running.size();) {
-      Child& c = running[k];
+  }
+
+  // Reads what the children sent; records each one that ended or ran out of time.
+  void reap() {
+    for (size_t k = 0; k < running_.size();) {
+      Child& c = running_[k];
       if (!c.eof && drain(c)) {
         c.eof = true;
         ::close(c.fd);
@@ -1583,7 +1617,7 @@ int run_campaign(const CampaignArgs& a, std::ostream& out, std::ostream& err) {
       int status = 0;
       bool ended = false, timed_out = false;
       if (c.eof && ::waitpid(c.pid, &status, WNOHANG) == c.pid) ended = true;
-      if (!ended && std::chrono::duration<double>(Clock::now() - c.start).count() > timeout) {
+      if (!ended && std::chrono::duration<double>(Clock::now() - c.start).count() > d_.timeout) {
         ::kill(c.pid, SIGKILL);
         ::waitpid(c.pid, &status, 0);
         if (c.fd >= 0) ::close(c.fd);
@@ -1593,31 +1627,90 @@ int run_campaign(const CampaignArgs& a, std::ostream& out, std::ostream& err) {
         ++k;
         continue;
       }
-      TrialRow r = finish(c, status, timed_out);
-      const auto& [nseed, scen, ovr] = drawn[c.pid];
+      std::string warning;
+      TrialRow r = row_of_child(c, status, timed_out, d_.timeout, warning);
+      if (!warning.empty()) {
+        progress_.clear();
+        err_ << kMe << "no video of " << d_.suites[c.task.suite].suite.name << " trial " << c.task.trial << " with "
+             << d_.ctrls[c.task.ctrl].label << ": " << warning << "\n";
+      }
+      const auto& [nseed, scen, ovr] = drawn_[c.pid];
       r.seed = nseed;
       r.scenario = scen;
       r.overrides = ovr;
-      drawn.erase(c.pid);
-      if (rc != 1) record(c, std::move(r));  // after a failed write, stop writing
-      running.erase(running.begin() + static_cast<std::ptrdiff_t>(k));
+      drawn_.erase(c.pid);
+      if (rc_ != 1) record(c, std::move(r));  // after a failed write, stop writing
+      running_.erase(running_.begin() + static_cast<std::ptrdiff_t>(k));
     }
-    progress.tick(finished);
   }
-  progress.end(finished);
-  ::sigaction(SIGINT, &old_int, nullptr);
-  ::sigaction(SIGTERM, &old_term, nullptr);
-  ::sigaction(SIGHUP, &old_hup, nullptr);
-  ::close(fd);
 
-  const bool complete = !g_interrupted && !stop && finished == tasks.size();
-  if (complete && !write_sorted_csv(csv, rows)) {
-    err << me << "cannot rewrite " << csv.string() << " sorted (the unsorted rows are intact)\n";
+  void record(const Child& c, TrialRow r) {
+    r.suite = d_.suites[c.task.suite].suite.name;
+    r.controller = d_.ctrls[c.task.ctrl].label;
+    r.trial = c.task.trial;
+    if (!write_all(f_.fd, csv_line(r)) || ::fdatasync(f_.fd) != 0) fail("cannot append to " + f_.csv.string() + ": " + std::strerror(errno), 1);
+    f_.rows.push_back(std::move(r));
+    ++finished_;
+  }
+
+  const CampaignDef& d_;
+  CampaignFiles& f_;
+  const std::vector<Task>& tasks_;
+  std::ostream& err_;
+  Progress progress_;
+  struct sigaction old_int_{}, old_term_{}, old_hup_{};
+  std::vector<Child> running_;
+  size_t next_ = 0, finished_ = 0;
+  int rc_ = 0;
+  bool stop_ = false;
+  std::pair<int, int> draw_key_{-1, -1};
+  TrialDraw current_;
+  std::map<pid_t, std::tuple<uint64_t, std::string, std::string>> drawn_;  // pid → seed, scenario, overrides
+};
+
+}  // namespace
+
+int run_campaign(const CampaignArgs& a, std::ostream& out, std::ostream& err) {
+  CampaignDef d;
+  if (const int rc = read_definition(a, d, err)) return rc;
+  if (const int rc = load_suites(a, d, err)) return rc;
+  if (const int rc = check_controllers(d, err)) return rc;
+  std::error_code ec;
+  fs::create_directories(d.dir, ec);
+  if (ec) {
+    err << kMe << "cannot create " << d.dir.string() << ": " << ec.message() << "\n";
+    return 2;
+  }
+  const FolderLock lock(d.dir);
+  if (!lock.held()) {
+    err << kMe << "cannot use " << d.dir.string() << ": " << lock.why() << "\n";
+    return 2;
+  }
+  CampaignFiles f;
+  if (const int rc = open_files(d, f, err)) return rc;
+  size_t skipped = 0;
+  const std::vector<Task> tasks = make_tasks(d, f.done, skipped);
+  if (a.progress)
+    err << kMe << tasks.size() << " trial(s) to run" << (skipped ? " (" + std::to_string(skipped) + " already in " + f.csv.string() + ")" : "")
+        << ", " << d.jobs << " job(s), timeout " << d.timeout << " s" << (d.shard_text ? ", shard " + *d.shard_text : "") << "\n";
+  int rc = 0;
+  bool complete = false;
+  size_t finished = 0;
+  {
+    TaskPool pool(d, f, tasks, a.progress, err);
+    pool.run();
+    rc = pool.rc();
+    complete = pool.complete();
+    finished = pool.finished();
+  }
+  ::close(f.fd);
+  if (complete && !write_sorted_csv(f.csv, f.rows)) {
+    err << kMe << "cannot rewrite " << f.csv.string() << " sorted (the unsorted rows are intact)\n";
     rc = 1;
   }
-  if (!write_summary(dir, rows, seed, out, err) && rc == 0) rc = 1;
+  if (!write_summary(d.dir, f.rows, d.seed, out, err) && rc == 0) rc = 1;
   if (g_interrupted) {
-    err << me << "interrupted: " << finished << " of " << tasks.size()
+    err << kMe << "interrupted: " << finished << " of " << tasks.size()
         << " trial(s) recorded; run the same command again (or with --resume) to continue\n";
     return 1;
   }
