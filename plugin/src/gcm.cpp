@@ -1266,6 +1266,134 @@ GcmPlanner::GcmPlanner(const LimbModel& model, const PlannerSettings& ps)
   if (lat_.h3()) std::tie(cfg_.map_v, cfg_.map_tau0) = fit_time_map(lat_, cfg_, *cal_);
 }
 
+namespace {
+
+// The stages of GcmPlanner::plan after the wave: descents from the targets the front met, a late
+// target to wait for, and the reason and refuge when there is none.
+struct PlanStages {
+  const LimbModel& model;
+  const Lattice& lat;
+  GcmWorkspace& ws;
+  const PlannerSettings& ps;
+  Plan& p;
+  const JointVec& q0;
+  const LimbPose& pose0;
+  const double alpha0;
+  ExtendedObjects& ext;   // the objects as the front checked them
+  ExtendedObjects& vext;  // the path check's objects (see make_path_check)
+  std::vector<uint8_t>& wait_done;
+  const size_t target_tries;    // GcmPlanner::kTargetTries
+  const double contact_slack;   // GcmPlanner::kContactSlack
+
+  using Clock = std::chrono::steady_clock;
+  static double ms_since(Clock::time_point a) { return std::chrono::duration<double, std::milli>(Clock::now() - a).count(); }
+
+  // Whether the path, as it will be executed, touches the target before anything it must not.
+  bool catches(const Trajectory& t) const {
+    const PathCheck c = check_path(model, t, vext, 0.0, t.contact_time + contact_slack, WaitOptions{}.dt);
+    return !(c.forbidden < c.target);
+  }
+
+  // The targets the front met, best first; a descent can fail from one (a local minimum of G next
+  // to Ω), so the next ones are tried. `rejected`: descents whose path the check refused.
+  Trajectory descend_targets(bool extended, int& rejected) {
+    Trajectory tr;
+    std::vector<double> front_t;
+    for (const size_t c : rank_targets(lat, ws, ps, q0, extended ? target_tries : 1)) {
+      tr = descend(lat, ws, p.info, c, pose0.wrist, alpha0, extended ? &front_t : nullptr);
+      if (tr.points.empty()) continue;
+      if (!extended) break;
+      // The descent can wander along the rim of Ω and take longer than the front did (eq. 17
+      // retiming then makes the contact late): its detours cut, when the cut path is safe too.
+      const auto free_at = [&](const JointVec& q, double t) {
+        vext.set_time(t);
+        return vext.classify(forward_kinematics(model, q)).cls != CellClass::obstacle;
+      };
+      if (Trajectory cut = shortcut(lat, ws, tr, front_t, free_at); cut.contact_time < tr.contact_time - 1e-9 && catches(cut)) {
+        tr = std::move(cut);
+        break;
+      }
+      if (catches(tr)) break;
+      tr = Trajectory{};
+      ++rejected;
+    }
+    return tr;
+  }
+
+  // A target that comes, earlier than any the front met, to a cell the front already passed: the
+  // limb goes there along the descent of G and waits. Replaces tr when one is found.
+  void late_target(Trajectory& tr, double t_stop) {
+    const double limit = tr.points.empty() ? t_stop : tr.contact_time;
+    Trajectory wait;
+    const auto accept = [&](const LateTarget& lt) {
+      Trajectory w = descend(lat, ws, p.info, lt.cell, pose0.wrist, alpha0);
+      if (w.points.empty() || !(w.points.back().t < lt.contact)) return false;
+      PathPoint hold = w.points.back();
+      hold.t = lt.contact;
+      w.points.push_back(hold);
+      w.contact_time = lt.contact;
+      w.target_object = lt.object;
+      if (!catches(w)) return false;
+      wait = std::move(w);
+      return true;
+    };
+    const auto w0 = Clock::now();
+    const LateTarget lt = find_late_target(lat, ws, p.info, ext, limit, WaitOptions{}, wait_done, accept);
+    p.late_ms = ms_since(w0);
+    p.late_checked = lt.verified;
+    if (lt.cell != Lattice::npos) {
+      tr = std::move(wait);
+      p.late = true;
+      p.wait_from = lt.arrival;
+    }
+  }
+
+  std::string no_target_reason(int rejected) const {
+    std::ostringstream why;
+    why << "the wave met no target before it stopped (" << stop_reason_name(p.info.stop) << " at t = " << p.info.map.t(p.info.tau_end)
+        << " s; " << p.info.n_target << " effective-target and " << p.info.n_obstacle << " effective-obstacle cells)";
+    if (p.info.n_target > 0)
+      why << (rejected > 0 ? "; the paths from its targets arrive after the target has gone (" + std::to_string(rejected) + " checked)"
+                           : std::string("; no descent of G from its targets reached the start"));
+    return why.str();
+  }
+
+  // No target: where to wait. The start cell counts (holding still), reached at 0; a refuge's path
+  // must be clear until it gets there (its stay there is checked by find_refuge).
+  void refuge(double t_stop) {
+    Trajectory to_refuge;
+    const auto accept = [&](const Refuge& rf) {
+      Trajectory w;
+      if (rf.cell == p.info.start_cell) {
+        w.model = model;
+        PathPoint p0;
+        p0.xh = pose0.wrist;
+        p0.alpha = alpha0;
+        p0.q = q0;
+        w.points.push_back(p0);
+      } else {
+        w = descend(lat, ws, p.info, rf.cell, pose0.wrist, alpha0);
+        if (w.points.empty()) return false;
+        if (check_path(model, w, vext, 0.0, w.duration(), WaitOptions{}.dt).forbidden < w.duration() + 1e-9) return false;
+      }
+      w.target_object = -1;
+      to_refuge = std::move(w);
+      return true;
+    };
+    const auto w0 = Clock::now();
+    const Refuge rf = find_refuge(lat, ws, p.info, ext, t_stop, p.info.start_cell, WaitOptions{}, accept);
+    p.refuge_ms = ms_since(w0);
+    if (rf.cell == Lattice::npos) return;
+    p.trajectory = std::move(to_refuge);
+    p.clear_until = rf.clear_until;
+    p.status = PlanStatus::refuge;
+    p.reason += rf.cell == p.info.start_cell ? "; holding still is the safest" : "; moving to a refuge";
+    if (rf.clear_until < t_stop) p.reason += " (clear until t = " + std::to_string(rf.clear_until) + " s only)";
+  }
+};
+
+}  // namespace
+
 Plan GcmPlanner::plan(const JointVec& q0, const std::vector<Object>& objects, double gravity, double horizon,
                       double ground_z, const GcmOptions& opt) {
   Plan p;
@@ -1296,8 +1424,6 @@ Plan GcmPlanner::plan(const JointVec& q0, const std::vector<Object>& objects, do
     p.reason = "the start configuration is not an open lattice cell: " + lat_.why_closed(pose0.wrist, alpha0);
     return p;
   }
-  // The targets the front met, best first; a descent can fail from one (a local minimum of G next
-  // to Ω), so the next ones are tried.
   const bool extended = ps_.mode == PlanMode::extended;
   // Extended mode descends only through cells with a path of ever earlier b to the start: next to
   // cells that froze in the band before crossing u_th, a cell can excite itself (f > 0 above 0.1)
@@ -1317,108 +1443,21 @@ Plan GcmPlanner::plan(const JointVec& q0, const std::vector<Object>& objects, do
   vo.time_slack = 0.5 * eo.time_slack;
   vo.target_margin = eo.target_margin + kReachTolerance;
   ExtendedObjects vext(model_, objects, gravity, vo);
-  const auto catches = [&](const Trajectory& t) {
-    const PathCheck c = check_path(model_, t, vext, 0.0, t.contact_time + kContactSlack, WaitOptions{}.dt);
-    return !(c.forbidden < c.target);
-  };
-  using Clock = std::chrono::steady_clock;
-  const auto ms_since = [](Clock::time_point a) { return std::chrono::duration<double, std::milli>(Clock::now() - a).count(); };
-  auto w0 = Clock::now();
-  Trajectory tr;
+  PlanStages st{model_, lat_, ws_, ps_, p, q0, pose0, alpha0, ext, vext, wait_done_, kTargetTries, kContactSlack};
+  const auto w0 = PlanStages::Clock::now();
   int rejected = 0;
-  std::vector<double> front_t;
-  for (const size_t c : rank_targets(lat_, ws_, ps_, q0, extended ? kTargetTries : 1)) {
-    tr = descend(lat_, ws_, p.info, c, pose0.wrist, alpha0, extended ? &front_t : nullptr);
-    if (tr.points.empty()) continue;
-    if (!extended) break;
-    // The descent can wander along the rim of Ω and take longer than the front did (eq. 17 retiming
-    // then makes the contact late): its detours cut, when the cut path is safe too.
-    const auto free_at = [&](const JointVec& q, double t) {
-      vext.set_time(t);
-      return vext.classify(forward_kinematics(model_, q)).cls != CellClass::obstacle;
-    };
-    if (Trajectory cut = shortcut(lat_, ws_, tr, front_t, free_at); cut.contact_time < tr.contact_time - 1e-9 && catches(cut)) {
-      tr = std::move(cut);
-      break;
-    }
-    if (catches(tr)) break;
-    tr = Trajectory{};
-    ++rejected;
-  }
-  p.descend_ms = ms_since(w0);
+  Trajectory tr = st.descend_targets(extended, rejected);
+  p.descend_ms = PlanStages::ms_since(w0);
   const double t_stop = horizon;
-  if (extended && (tr.points.empty() || ps_.policy == TargetPolicy::earliest)) {
-    // A target that comes, earlier than any the front met, to a cell the front already passed: the
-    // limb goes there along the descent of G and waits.
-    const double limit = tr.points.empty() ? t_stop : tr.contact_time;
-    Trajectory wait;
-    const auto accept = [&](const LateTarget& lt) {
-      Trajectory w = descend(lat_, ws_, p.info, lt.cell, pose0.wrist, alpha0);
-      if (w.points.empty() || !(w.points.back().t < lt.contact)) return false;
-      PathPoint hold = w.points.back();
-      hold.t = lt.contact;
-      w.points.push_back(hold);
-      w.contact_time = lt.contact;
-      w.target_object = lt.object;
-      if (!catches(w)) return false;
-      wait = std::move(w);
-      return true;
-    };
-    w0 = Clock::now();
-    const LateTarget lt = find_late_target(lat_, ws_, p.info, ext, limit, WaitOptions{}, wait_done_, accept);
-    p.late_ms = ms_since(w0);
-    p.late_checked = lt.verified;
-    if (lt.cell != Lattice::npos) {
-      tr = std::move(wait);
-      p.late = true;
-      p.wait_from = lt.arrival;
-    }
-  }
+  if (extended && (tr.points.empty() || ps_.policy == TargetPolicy::earliest)) st.late_target(tr, t_stop);
   if (!tr.points.empty()) {
     p.trajectory = std::move(tr);
     p.status = PlanStatus::ok;
     return p;
   }
-  std::ostringstream why;
-  why << "the wave met no target before it stopped (" << stop_reason_name(p.info.stop) << " at t = "
-      << p.info.map.t(p.info.tau_end) << " s; " << p.info.n_target << " effective-target and " << p.info.n_obstacle
-      << " effective-obstacle cells)";
-  if (p.info.n_target > 0)
-    why << (rejected > 0 ? "; the paths from its targets arrive after the target has gone (" + std::to_string(rejected) + " checked)"
-                         : std::string("; no descent of G from its targets reached the start"));
   p.status = PlanStatus::no_target;
-  p.reason = why.str();
-  if (!extended) return p;
-  // No target: where to wait. The start cell counts (holding still), reached at 0; a refuge's path
-  // must be clear until it gets there (its stay there is checked by find_refuge).
-  Trajectory to_refuge;
-  const auto accept = [&](const Refuge& rf) {
-    Trajectory w;
-    if (rf.cell == p.info.start_cell) {
-      w.model = model_;
-      PathPoint p0;
-      p0.xh = pose0.wrist;
-      p0.alpha = alpha0;
-      p0.q = q0;
-      w.points.push_back(p0);
-    } else {
-      w = descend(lat_, ws_, p.info, rf.cell, pose0.wrist, alpha0);
-      if (w.points.empty()) return false;
-      if (check_path(model_, w, vext, 0.0, w.duration(), WaitOptions{}.dt).forbidden < w.duration() + 1e-9) return false;
-    }
-    w.target_object = -1;
-    to_refuge = std::move(w);
-    return true;
-  };
-  w0 = Clock::now();
-  const Refuge rf = find_refuge(lat_, ws_, p.info, ext, t_stop, p.info.start_cell, WaitOptions{}, accept);
-  p.refuge_ms = ms_since(w0);
-  if (rf.cell == Lattice::npos) return p;
-  p.trajectory = std::move(to_refuge);
-  p.clear_until = rf.clear_until;
-  p.status = PlanStatus::refuge;
-  p.reason += rf.cell == p.info.start_cell ? "; holding still is the safest" : "; moving to a refuge";
-  if (rf.clear_until < t_stop) p.reason += " (clear until t = " + std::to_string(rf.clear_until) + " s only)";
+  p.reason = st.no_target_reason(rejected);
+  if (extended) st.refuge(t_stop);
   return p;
 }
 
