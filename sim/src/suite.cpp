@@ -196,6 +196,82 @@ const char* const kDistHelp =
     "a distribution is {uniform: [lo, hi]}, {normal: [mean, sigma], clip: [lo, hi]}, {choice: [a, b, ...], "
     "weights: [...]} or {const: VALUE}, with lists of numbers for list fields; any other value is a constant";
 
+// The kinds' own checks, after parse_distribution has found which one (kind_node its value).
+std::optional<Distribution> parse_uniform(Parser& p, const std::string& label, const YAML::Node& kind_node,
+                                          const YAML::Mark& kind_mark, Distribution d) {
+  d.kind = Distribution::Kind::uniform;
+  if (!pair_of(kind_node, d.lo, d.hi, d.list)) {
+    p.error(kind_node, label + ": uniform needs [lo, hi] of two numbers, or of two equally long lists of numbers (per "
+                       "component), got " + flow(kind_node), &kind_mark);
+    return std::nullopt;
+  }
+  for (size_t i = 0; i < d.lo.size(); ++i)
+    if (d.lo[i] > d.hi[i]) {
+      p.error(kind_node, label + ": uniform needs lo <= hi, but component " + std::to_string(i) + " has lo = " +
+                             shortest(d.lo[i]) + " > hi = " + shortest(d.hi[i]), &kind_mark);
+      return std::nullopt;
+    }
+  return d;
+}
+
+std::optional<Distribution> parse_normal(Parser& p, const std::string& label, const YAML::Node& kind_node,
+                                         const YAML::Mark& kind_mark, Distribution d, bool has_clip, const YAML::Node& clip) {
+  d.kind = Distribution::Kind::normal;
+  if (!pair_of(kind_node, d.mean, d.sigma, d.list)) {
+    p.error(kind_node, label + ": normal needs [mean, sigma] of two numbers, or of two equally long lists of numbers, got " +
+                           flow(kind_node), &kind_mark);
+    return std::nullopt;
+  }
+  for (size_t i = 0; i < d.sigma.size(); ++i)
+    if (d.sigma[i] < 0) {
+      p.error(kind_node, label + ": normal needs sigma >= 0 (component " + std::to_string(i) + " has " +
+                             shortest(d.sigma[i]) + ")", &kind_mark);
+      return std::nullopt;
+    }
+  if (has_clip) {
+    bool cl = false;
+    if (!pair_of(clip, d.lo, d.hi, cl) || cl != d.list || d.lo.size() != d.mean.size()) {
+      p.error(clip, label + ": clip needs [lo, hi] shaped like the mean (" + list_text(d.mean, d.list) + "), got " + flow(clip));
+      return std::nullopt;
+    }
+    for (size_t i = 0; i < d.lo.size(); ++i)
+      if (d.lo[i] > d.hi[i]) {
+        p.error(clip, label + ": clip needs lo <= hi (component " + std::to_string(i) + ")");
+        return std::nullopt;
+      }
+  }
+  return d;
+}
+
+std::optional<Distribution> parse_choice(Parser& p, const std::string& label, const YAML::Node& kind_node,
+                                         const YAML::Mark& kind_mark, Distribution d, bool has_weights, const YAML::Node& weights) {
+  d.kind = Distribution::Kind::choice;
+  if (!kind_node.IsSequence() || kind_node.size() == 0) {
+    p.error(kind_node, label + ": choice needs a non-empty list of values, got " + flow(kind_node), &kind_mark);
+    return std::nullopt;
+  }
+  for (const YAML::Node& o : kind_node) d.options.push_back(flow(o));
+  d.weights.assign(d.options.size(), 1.0);
+  if (has_weights) {
+    bool wl = false;
+    const auto w = numbers(weights, wl);
+    double sum = 0;
+    bool good = w && wl && w->size() == d.options.size();
+    if (good)
+      for (double x : *w) {
+        good = good && x >= 0;
+        sum += x;
+      }
+    if (!good || !(sum > 0)) {
+      p.error(weights, label + ": weights needs " + std::to_string(d.options.size()) +
+                           " numbers >= 0 (one per option) with a positive sum, got " + flow(weights));
+      return std::nullopt;
+    }
+    d.weights = *w;
+  }
+  return d;
+}
+
 std::optional<Distribution> parse_distribution(Parser& p, const std::string& key, const YAML::Node& v,
                                                const YAML::Mark& key_mark) {
   const std::string label = "vary '" + key + "'";
@@ -255,74 +331,9 @@ std::optional<Distribution> parse_distribution(Parser& p, const std::string& key
     d.options = {flow(kind_node)};
     return d;
   }
-  if (kind == "uniform") {
-    d.kind = Distribution::Kind::uniform;
-    if (!pair_of(kind_node, d.lo, d.hi, d.list)) {
-      p.error(kind_node, label + ": uniform needs [lo, hi] of two numbers, or of two equally long lists of numbers (per "
-                         "component), got " + flow(kind_node), &kind_mark);
-      return std::nullopt;
-    }
-    for (size_t i = 0; i < d.lo.size(); ++i)
-      if (d.lo[i] > d.hi[i]) {
-        p.error(kind_node, label + ": uniform needs lo <= hi, but component " + std::to_string(i) + " has lo = " +
-                               shortest(d.lo[i]) + " > hi = " + shortest(d.hi[i]), &kind_mark);
-        return std::nullopt;
-      }
-    return d;
-  }
-  if (kind == "normal") {
-    d.kind = Distribution::Kind::normal;
-    if (!pair_of(kind_node, d.mean, d.sigma, d.list)) {
-      p.error(kind_node, label + ": normal needs [mean, sigma] of two numbers, or of two equally long lists of numbers, got " +
-                             flow(kind_node), &kind_mark);
-      return std::nullopt;
-    }
-    for (size_t i = 0; i < d.sigma.size(); ++i)
-      if (d.sigma[i] < 0) {
-        p.error(kind_node, label + ": normal needs sigma >= 0 (component " + std::to_string(i) + " has " +
-                               shortest(d.sigma[i]) + ")", &kind_mark);
-        return std::nullopt;
-      }
-    if (has_clip) {
-      bool cl = false;
-      if (!pair_of(clip, d.lo, d.hi, cl) || cl != d.list || d.lo.size() != d.mean.size()) {
-        p.error(clip, label + ": clip needs [lo, hi] shaped like the mean (" + list_text(d.mean, d.list) + "), got " + flow(clip));
-        return std::nullopt;
-      }
-      for (size_t i = 0; i < d.lo.size(); ++i)
-        if (d.lo[i] > d.hi[i]) {
-          p.error(clip, label + ": clip needs lo <= hi (component " + std::to_string(i) + ")");
-          return std::nullopt;
-        }
-    }
-    return d;
-  }
-  // choice
-  d.kind = Distribution::Kind::choice;
-  if (!kind_node.IsSequence() || kind_node.size() == 0) {
-    p.error(kind_node, label + ": choice needs a non-empty list of values, got " + flow(kind_node), &kind_mark);
-    return std::nullopt;
-  }
-  for (const YAML::Node& o : kind_node) d.options.push_back(flow(o));
-  d.weights.assign(d.options.size(), 1.0);
-  if (has_weights) {
-    bool wl = false;
-    const auto w = numbers(weights, wl);
-    double sum = 0;
-    bool good = w && wl && w->size() == d.options.size();
-    if (good)
-      for (double x : *w) {
-        good = good && x >= 0;
-        sum += x;
-      }
-    if (!good || !(sum > 0)) {
-      p.error(weights, label + ": weights needs " + std::to_string(d.options.size()) +
-                           " numbers >= 0 (one per option) with a positive sum, got " + flow(weights));
-      return std::nullopt;
-    }
-    d.weights = *w;
-  }
-  return d;
+  if (kind == "uniform") return parse_uniform(p, label, kind_node, kind_mark, std::move(d));
+  if (kind == "normal") return parse_normal(p, label, kind_node, kind_mark, std::move(d), has_clip, clip);
+  return parse_choice(p, label, kind_node, kind_mark, std::move(d), has_weights, weights);
 }
 
 bool valid_key(const std::string& k) {
@@ -551,18 +562,20 @@ bool is_suite_file(const std::string& path) {
   }
 }
 
-LoadSuiteResult load_suite_file(const std::string& path, const std::vector<std::string>& overrides) {
-  LoadSuiteResult result;
-  Parser p{path, {}};
+namespace {
+
+// The suite file's text as YAML, or nothing with a diagnostic: unreadable, not text, a syntax
+// error, beyond the size limits.
+std::optional<YAML::Node> read_suite_yaml(const std::string& path, std::string& text_out, std::vector<Diagnostic>& out) {
   std::string why;
   const auto text = text::read_input_file(path, why);
   if (!text) {
-    result.diagnostics.push_back({path, 0, 0, why.rfind("cannot", 0) == 0 ? "cannot read the suite file" : why});
-    return result;
+    out.push_back({path, 0, 0, why.rfind("cannot", 0) == 0 ? "cannot read the suite file" : why});
+    return std::nullopt;
   }
   if (const auto bad = text::bad_text_byte(*text)) {
-    result.diagnostics.push_back({path, bad->line, bad->col, bad->why + text::file_hint(*bad)});
-    return result;
+    out.push_back({path, bad->line, bad->col, bad->why + text::file_hint(*bad)});
+    return std::nullopt;
   }
   YAML::Node root;
   try {
@@ -574,140 +587,148 @@ LoadSuiteResult load_suite_file(const std::string& path, const std::vector<std::
       col = e.mark.column;
       text::keep_on_text(*text, line, col);
     }
-    result.diagnostics.push_back({path, line + 1, col + 1, "YAML syntax error: " + e.msg});
-    return result;
+    out.push_back({path, line + 1, col + 1, "YAML syntax error: " + e.msg});
+    return std::nullopt;
   }
   if (!yaml_limits::within_limits(root)) {
-    result.diagnostics.push_back({path, 1, 1, yaml_limits::too_big_message()});
-    return result;
+    out.push_back({path, 1, 1, yaml_limits::too_big_message()});
+    return std::nullopt;
   }
-  if (!root.IsMap()) {
-    p.error(root, "a suite file must be a map with keys suite, description, base, trials, vary (or components)");
-    result.diagnostics = std::move(p.out);
-    return result;
-  }
-  Suite s;
-  s.file = path;
-  s.overrides = overrides;
-  const fs::path dir = fs::path(path).parent_path();
-  YAML::Node suite_node, base_node, vary_node, comps_node;  // each valid only if its has_ flag is set
+  text_out = *text;
+  return root;
+}
+
+// The top level's keys: name, description and trials read into s; base, vary and components kept
+// (with the marks of their keys) for the components below.
+struct TopLevel {
+  YAML::Node base, vary, comps;  // each valid only if its has_ flag is set
   bool has_suite = false, has_base = false, has_vary = false, has_comps = false;
   YAML::Mark base_mark, vary_mark, comps_mark;
+};
+
+TopLevel read_top_level(Parser& p, const YAML::Node& root, Suite& s) {
+  TopLevel t;
   for (const auto& [k, v] : p.entries(root, "at the top level")) {
     const std::string key = k.Scalar();
     const YAML::Mark km = k.Mark();
     if (key == "suite") {
-      suite_node = v;
-      has_suite = true;
+      t.has_suite = true;
       if (!v.IsScalar() || !valid_name(v.Scalar()))
-        p.error(v, "suite: the name must be non-empty letters, digits, '-', '_' or '.' (it names rows and seeds draws), got " +
-                       flow(v), &km);
+        p.error(v, "suite: the name must be non-empty letters, digits, '-', '_' or '.' (it names rows and seeds draws), got " + flow(v), &km);
       else s.name = v.Scalar();
     } else if (key == "description") {
       if (v.IsNull()) continue;
       if (!v.IsScalar()) p.error(v, "description: expected one line of text", &km);
       else s.description = v.Scalar();
     } else if (key == "base") {
-      base_node = v;
-      base_mark = km;
-      has_base = true;
+      t.base = v;
+      t.base_mark = km;
+      t.has_base = true;
     } else if (key == "trials") {
       const auto n = number(v);
       if (!n || *n < 1 || *n != std::floor(*n) || *n > 1e9)
         p.error(v, "trials: expected a whole number >= 1 (the default trial count of a campaign), got " + flow(v), &km);
       else s.trials = static_cast<int>(*n);
     } else if (key == "vary") {
-      vary_node = v;
-      vary_mark = km;
-      has_vary = true;
+      t.vary = v;
+      t.vary_mark = km;
+      t.has_vary = true;
     } else if (key == "components") {
-      comps_node = v;
-      comps_mark = km;
-      has_comps = true;
+      t.comps = v;
+      t.comps_mark = km;
+      t.has_comps = true;
     } else {
       p.error(k, "unknown key '" + key + "' at the top level (expected one of suite, description, base, trials, vary, components)");
     }
   }
-  if (!has_suite) p.error_at(1, 1, "missing required key 'suite' (the suite's name)");
-  std::vector<YAML::Node> base_nodes;  // per component, for messages about its base
-  if (has_comps) {
-    if (has_base || has_vary)
-      p.error(has_base ? base_node : vary_node,
+  if (!t.has_suite) p.error_at(1, 1, "missing required key 'suite' (the suite's name)");
+  return t;
+}
+
+// One component of a mixture suite, {name, weight, base, vary}, appended to s (with the node of
+// its base, for messages about it) unless its base cannot be used.
+void read_component(Parser& p, const YAML::Node& item, const YAML::Mark& comps_mark, const fs::path& dir, std::set<std::string>& names,
+                    Suite& s, std::vector<YAML::Node>& base_nodes) {
+  if (!item.IsMap()) {
+    p.error(item, "components: each component is a map {name, weight, base, vary}", &comps_mark);
+    return;
+  }
+  SuiteComponent c;
+  YAML::Node cb, cv;
+  YAML::Mark cbm = item.Mark(), cvm = item.Mark();
+  bool named = false, has_cb = false;
+  for (const auto& [k, v] : p.entries(item, "in a component")) {
+    const std::string key = k.Scalar();
+    if (key == "name") {
+      named = true;
+      if (!v.IsScalar() || !valid_name(v.Scalar())) p.error(v, "components: name must be letters, digits, '-', '_' or '.'", &cbm);
+      else if (!names.insert(v.Scalar()).second) p.error(v, "components: duplicate component name '" + v.Scalar() + "'");
+      else c.name = v.Scalar();
+    } else if (key == "weight") {
+      const auto w = number(v);
+      if (!w || *w < 0) p.error(v, "components: weight must be a number >= 0, got " + flow(v), &cbm);
+      else c.weight = *w;
+    } else if (key == "base") {
+      cb = v;
+      cbm = k.Mark();
+      has_cb = true;
+    } else if (key == "vary") {
+      cv = v;
+      cvm = k.Mark();
+    } else {
+      p.error(k, "unknown key '" + key + "' in a component (expected one of name, weight, base, vary)");
+    }
+  }
+  if (!named) p.error(item, "components: missing required key 'name'");
+  if (!has_cb) {
+    p.error(item, "components: missing required key 'base'");
+    return;
+  }
+  const auto b = resolve_base(p, cb, cbm, dir, c.base_text);
+  if (!b) return;
+  c.base = *b;
+  parse_vary(p, cv, cvm, c);
+  s.components.push_back(std::move(c));
+  base_nodes.push_back(cb);
+}
+
+// The components: a mixture's list, or the one {base, vary} of the top level.
+void read_components(Parser& p, const TopLevel& t, const fs::path& dir, Suite& s, std::vector<YAML::Node>& base_nodes) {
+  if (t.has_comps) {
+    if (t.has_base || t.has_vary)
+      p.error(t.has_base ? t.base : t.vary,
               "a mixture suite lists 'components' (each with its own base and vary); top-level 'base' and 'vary' are not "
               "allowed beside it",
-              has_base ? &base_mark : &vary_mark);
-    if (!comps_node.IsSequence() || comps_node.size() == 0) {
-      p.error(comps_node, "components: expected a non-empty list of {name, weight, base, vary}", &comps_mark);
-    } else {
-      std::set<std::string> names;
-      for (const YAML::Node& item : comps_node) {
-        if (!item.IsMap()) {
-          p.error(item, "components: each component is a map {name, weight, base, vary}", &comps_mark);
-          continue;
-        }
-        SuiteComponent c;
-        YAML::Node cb, cv;
-        YAML::Mark cbm = item.Mark(), cvm = item.Mark();
-        bool named = false, has_cb = false;
-        for (const auto& [k, v] : p.entries(item, "in a component")) {
-          const std::string key = k.Scalar();
-          if (key == "name") {
-            named = true;
-            if (!v.IsScalar() || !valid_name(v.Scalar())) p.error(v, "components: name must be letters, digits, '-', '_' or '.'", &cbm);
-            else if (!names.insert(v.Scalar()).second) p.error(v, "components: duplicate component name '" + v.Scalar() + "'");
-            else c.name = v.Scalar();
-          } else if (key == "weight") {
-            const auto w = number(v);
-            if (!w || *w < 0) p.error(v, "components: weight must be a number >= 0, got " + flow(v), &cbm);
-            else c.weight = *w;
-          } else if (key == "base") {
-            cb = v;
-            cbm = k.Mark();
-            has_cb = true;
-          } else if (key == "vary") {
-            cv = v;
-            cvm = k.Mark();
-          } else {
-            p.error(k, "unknown key '" + key + "' in a component (expected one of name, weight, base, vary)");
-          }
-        }
-        if (!named) p.error(item, "components: missing required key 'name'");
-        if (!has_cb) {
-          p.error(item, "components: missing required key 'base'");
-          continue;
-        }
-        const auto b = resolve_base(p, cb, cbm, dir, c.base_text);
-        if (!b) continue;
-        c.base = *b;
-        parse_vary(p, cv, cvm, c);
-        s.components.push_back(std::move(c));
-        base_nodes.push_back(cb);
-      }
-      double total = 0;
-      for (const SuiteComponent& c : s.components) total += c.weight;
-      if (!s.components.empty() && !(total > 0)) p.error(comps_node, "components: the weights must have a positive sum", &comps_mark);
+              t.has_base ? &t.base_mark : &t.vary_mark);
+    if (!t.comps.IsSequence() || t.comps.size() == 0) {
+      p.error(t.comps, "components: expected a non-empty list of {name, weight, base, vary}", &t.comps_mark);
+      return;
     }
-  } else if (!has_base) {
+    std::set<std::string> names;
+    for (const YAML::Node& item : t.comps) read_component(p, item, t.comps_mark, dir, names, s, base_nodes);
+    double total = 0;
+    for (const SuiteComponent& c : s.components) total += c.weight;
+    if (!s.components.empty() && !(total > 0)) p.error(t.comps, "components: the weights must have a positive sum", &t.comps_mark);
+  } else if (!t.has_base) {
     p.error_at(1, 1, "missing required key 'base' (the scenario file the suite varies; or 'components' for a mixture)");
   } else {
     SuiteComponent c;
-    if (const auto b = resolve_base(p, base_node, base_mark, dir, c.base_text)) {
+    if (const auto b = resolve_base(p, t.base, t.base_mark, dir, c.base_text)) {
       c.base = *b;
-      parse_vary(p, vary_node, vary_mark, c);
+      parse_vary(p, t.vary, t.vary_mark, c);
       s.components.push_back(std::move(c));
-      base_nodes.push_back(base_node);
+      base_nodes.push_back(t.base);
     }
   }
-  // The format check needs a sound suite around it (else it only repeats the problems above).
-  if (p.out.empty())
-    for (size_t i = 0; i < s.components.size(); ++i) check_format(p, s, s.components[i], base_nodes[i]);
+}
 
-  // The fingerprint is of what the files mean, not of their bytes: the suite re-emitted from its
-  // parsed YAML (comments and layout dropped) and each base as its loaded scenario's canonical
-  // JSON (includes resolved), so editing a comment does not orphan a campaign's trials.
-  std::string canon = *text;
+// The fingerprint is of what the files mean, not of their bytes: the suite re-emitted from its
+// parsed YAML (comments and layout dropped) and each base as its loaded scenario's canonical JSON
+// (includes resolved), so editing a comment does not orphan a campaign's trials.
+uint64_t suite_fingerprint(const std::string& text, const Suite& s, const std::vector<std::string>& overrides) {
+  std::string canon = text;
   try {
-    canon = YAML::Dump(YAML::Load(*text));
+    canon = YAML::Dump(YAML::Load(text));
   } catch (const std::exception&) {
   }
   uint64_t fp = fnv1a(canon);
@@ -717,8 +738,32 @@ LoadSuiteResult load_suite_file(const std::string& path, const std::vector<std::
     fp = fnv1a(base.ok() ? scenario_to_json_text(*base.scenario) : c.base_text, mix(fp, 1));
   }
   for (const std::string& o : overrides) fp = fnv1a(o, mix(fp, 2));
-  s.fingerprint = fp;
+  return fp;
+}
 
+}  // namespace
+
+LoadSuiteResult load_suite_file(const std::string& path, const std::vector<std::string>& overrides) {
+  LoadSuiteResult result;
+  Parser p{path, {}};
+  std::string text;
+  const std::optional<YAML::Node> root = read_suite_yaml(path, text, result.diagnostics);
+  if (!root) return result;
+  if (!root->IsMap()) {
+    p.error(*root, "a suite file must be a map with keys suite, description, base, trials, vary (or components)");
+    result.diagnostics = std::move(p.out);
+    return result;
+  }
+  Suite s;
+  s.file = path;
+  s.overrides = overrides;
+  const TopLevel top = read_top_level(p, *root, s);
+  std::vector<YAML::Node> base_nodes;  // per component, for messages about its base
+  read_components(p, top, fs::path(path).parent_path(), s, base_nodes);
+  // The format check needs a sound suite around it (else it only repeats the problems above).
+  if (p.out.empty())
+    for (size_t i = 0; i < s.components.size(); ++i) check_format(p, s, s.components[i], base_nodes[i]);
+  s.fingerprint = suite_fingerprint(text, s, overrides);
   // Diagnostics in reading order: the suite file by line, then the others (base, --set) as found.
   std::stable_sort(p.out.begin(), p.out.end(), [&path](const Diagnostic& a, const Diagnostic& b) {
     const bool fa = a.file == path, fb = b.file == path;
