@@ -108,41 +108,29 @@ std::string video_file_name(const std::string& suite, const std::string& control
   return "videos/" + n + ".mp4";
 }
 
-std::string report_html(const ReportInputs& in) {
-  std::vector<TrialRow> rows = in.rows;
-  sort_rows(rows);
-  const std::vector<GroupSummary> groups = summarize(rows);
-  const std::vector<SuiteSummary> suites = summarize_suites(rows);
+namespace {
+
+// The campaign's manifest as the report needs it: each label's plugin and config, the --set list.
+struct ManifestInfo {
   std::map<std::string, std::pair<std::string, std::string>> spec;  // label → (plugin, config)
   std::vector<std::string> sets;
-  if (in.manifest.is_object()) {
-    if (in.manifest.contains("controllers") && in.manifest["controllers"].is_array())
-      for (const auto& c : in.manifest["controllers"])
-        if (c.is_object() && c.contains("label") && c["label"].is_string())
-          spec[c["label"].get<std::string>()] = {c.value("plugin", c["label"].get<std::string>()), c.value("config", "{}")};
-    if (in.manifest.contains("sets") && in.manifest["sets"].is_array())
-      for (const auto& s : in.manifest["sets"])
-        if (s.is_string()) sets.push_back(s.get<std::string>());
-  }
-  std::set<std::string> ctrl_names;
-  for (const GroupSummary& g : groups) ctrl_names.insert(g.controller);
+};
 
-  std::ostringstream o;
-  o << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>limbwave campaign (seed " << in.seed
-    << ")</title>\n<style>" << kStyle << "</style></head><body>\n";
-  o << "<h1>limbwave campaign, seed " << in.seed << "</h1>\n<div class=\"meta\">" << rows.size() << " trials · "
-    << suites.size() << " suite" << (suites.size() == 1 ? "" : "s") << " · " << ctrl_names.size() << " controller"
-    << (ctrl_names.size() == 1 ? "" : "s");
-  if (in.manifest.is_object() && in.manifest.contains("version") && in.manifest["version"].is_string())
-    o << " · limbwave " << esc(in.manifest["version"].get<std::string>());
-  o << ". Computed from <code>trials.csv</code> like <code>summary.md</code>; every trial counts (errors and "
-       "timeouts are not catches). Intervals: 95% Wilson score. A trial is <i>feasible</i> when any controller "
-       "caught it.</div>\n";
-  if (!in.chart_png.empty())
-    o << "<img class=\"chart\" alt=\"catch rate by suite and controller\" src=\"data:image/png;base64,"
-      << base64(in.chart_png) << "\">\n";
+ManifestInfo manifest_info(const nlohmann::ordered_json& m) {
+  ManifestInfo mi;
+  if (!m.is_object()) return mi;
+  if (m.contains("controllers") && m["controllers"].is_array())
+    for (const auto& c : m["controllers"])
+      if (c.is_object() && c.contains("label") && c["label"].is_string())
+        mi.spec[c["label"].get<std::string>()] = {c.value("plugin", c["label"].get<std::string>()), c.value("config", "{}")};
+  if (m.contains("sets") && m["sets"].is_array())
+    for (const auto& s : m["sets"])
+      if (s.is_string()) mi.sets.push_back(s.get<std::string>());
+  return mi;
+}
 
-  // ---- per suite: the rates, the ceiling, the pairs
+// Per suite: the rates, the ceiling, the pairs.
+void write_rates(std::ostringstream& o, const std::vector<GroupSummary>& groups, const std::vector<SuiteSummary>& suites) {
   o << "<h2>Catch rates</h2>\n";
   for (const SuiteSummary& s : suites) {
     double best = -1;
@@ -189,7 +177,10 @@ std::string report_html(const ReportInputs& in) {
     }
   }
 
-  // ---- failure classes
+}
+
+// The failure classes of the missed and collided trials, suite × controller.
+void write_failures(std::ostringstream& o, const std::vector<GroupSummary>& groups) {
   std::set<std::string> classes;
   for (const GroupSummary& g : groups)
     for (const auto& [k, n] : g.failures) classes.insert(k);
@@ -210,7 +201,11 @@ std::string report_html(const ReportInputs& in) {
     o << "</table>\n";
   }
 
-  // ---- every lost trial, with the command that replays it (and its video, when recorded)
+}
+
+// Every lost trial, with the command that replays it (and its video, when recorded).
+void write_lost(std::ostringstream& o, const ReportInputs& in, const std::vector<TrialRow>& rows, const std::vector<GroupSummary>& groups,
+                const ManifestInfo& mi) {
   o << "<h2>Lost trials</h2>\n<p class=\"note\">Each row replays with the command shown (the same bytes: a trial "
        "is deterministic). Add <code>--video t.mp4</code> to watch it, <code>--trace t.csv</code> for its ticks.</p>\n";
   for (const GroupSummary& g : groups) {
@@ -221,15 +216,15 @@ std::string report_html(const ReportInputs& in) {
     o << "<details><summary>" << esc(g.suite) << " · " << esc(g.controller) << ": " << lost.size() << " lost</summary>\n"
       << "<table><tr><th>trial</th><th class=\"l\">outcome</th><th class=\"l\">class</th><th class=\"l\">reason</th>"
          "<th class=\"l\">replay</th></tr>\n";
-    const auto sp = spec.find(g.controller);
-    const std::string plugin = sp != spec.end() ? sp->second.first : g.controller.substr(0, g.controller.find('@'));
-    const std::string config = sp != spec.end() ? sp->second.second : "{}";
+    const auto sp = mi.spec.find(g.controller);
+    const std::string plugin = sp != mi.spec.end() ? sp->second.first : g.controller.substr(0, g.controller.find('@'));
+    const std::string config = sp != mi.spec.end() ? sp->second.second : "{}";
     for (const TrialRow* r : lost) {
       std::string cmd = "limbwave run --scenario " + sh(r->scenario) + " --controller " + sh(plugin);
       if (config != "{}") cmd += " --config " + sh(config);
       cmd += " --seed " + std::to_string(r->seed);
       for (const std::string& s : split_overrides(r->overrides)) cmd += " --set " + sh(s);
-      for (const std::string& s : sets) cmd += " --set " + sh(s);
+      for (const std::string& s : mi.sets) cmd += " --set " + sh(s);
       o << "<tr><td>" << r->trial << "</td><td class=\"l\">" << esc(r->outcome) << "</td><td class=\"l\">"
         << esc(r->failure) << "</td><td class=\"l\">" << esc(r->reason) << "</td><td class=\"l\"><code>" << esc(cmd)
         << "</code>";
@@ -248,6 +243,37 @@ std::string report_html(const ReportInputs& in) {
     }
     o << "</ul>\n";
   }
+}
+
+}  // namespace
+
+std::string report_html(const ReportInputs& in) {
+  std::vector<TrialRow> rows = in.rows;
+  sort_rows(rows);
+  const std::vector<GroupSummary> groups = summarize(rows);
+  const std::vector<SuiteSummary> suites = summarize_suites(rows);
+  const ManifestInfo mi = manifest_info(in.manifest);
+  std::set<std::string> ctrl_names;
+  for (const GroupSummary& g : groups) ctrl_names.insert(g.controller);
+
+  std::ostringstream o;
+  o << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>limbwave campaign (seed " << in.seed
+    << ")</title>\n<style>" << kStyle << "</style></head><body>\n";
+  o << "<h1>limbwave campaign, seed " << in.seed << "</h1>\n<div class=\"meta\">" << rows.size() << " trials · "
+    << suites.size() << " suite" << (suites.size() == 1 ? "" : "s") << " · " << ctrl_names.size() << " controller"
+    << (ctrl_names.size() == 1 ? "" : "s");
+  if (in.manifest.is_object() && in.manifest.contains("version") && in.manifest["version"].is_string())
+    o << " · limbwave " << esc(in.manifest["version"].get<std::string>());
+  o << ". Computed from <code>trials.csv</code> like <code>summary.md</code>; every trial counts (errors and "
+       "timeouts are not catches). Intervals: 95% Wilson score. A trial is <i>feasible</i> when any controller "
+       "caught it.</div>\n";
+  if (!in.chart_png.empty())
+    o << "<img class=\"chart\" alt=\"catch rate by suite and controller\" src=\"data:image/png;base64,"
+      << base64(in.chart_png) << "\">\n";
+
+  write_rates(o, groups, suites);
+  write_failures(o, groups);
+  write_lost(o, in, rows, groups, mi);
   o << "</body></html>\n";
   return o.str();
 }
