@@ -912,112 +912,69 @@ std::vector<size_t> rank_targets(const Lattice& lat, const GcmWorkspace& ws, con
   return out;
 }
 
-Trajectory descend(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& info, size_t target, const Vec2& xh0,
-                   double alpha0, std::vector<double>* front_times) {
-  Trajectory tr;
-  if (target == Lattice::npos) return tr;
+namespace {
+
+// One step of the descent along the characteristic direction of the anisotropic eikonal, −D∇b
+// with D = diag(1, 1, γ_eff), of at most 0.35 cells, halved until b decreases; false when no such
+// step exists (g, B unchanged).
+bool gradient_step(const Lattice& lat, const GcmWorkspace& ws, double ge, Vec3& g, double& B) {
+  const bool h3 = lat.h3();
+  const double delta = 0.5;
+  Vec3 grad = Vec3::Zero();
+  for (int a = 0; a < (h3 ? 3 : 2); ++a) {
+    Vec3 e = Vec3::Zero();
+    e[a] = delta;
+    const double bp = field_at(lat, ws, g + e), bm = field_at(lat, ws, g - e);
+    if (std::isfinite(bp) && std::isfinite(bm)) grad[a] = (bp - bm) / (2 * delta);
+    else if (std::isfinite(bp)) grad[a] = (bp - B) / delta;
+    else if (std::isfinite(bm)) grad[a] = (B - bm) / delta;
+  }
+  const Vec3 d(-grad.x(), -grad.y(), -ge * grad.z());
+  const double dn = std::sqrt(d.x() * d.x() + d.y() * d.y() + (h3 ? d.z() * d.z() / ge : 0.0));
+  if (!(dn > 1e-12)) return false;
+  for (double s = 0.35; s > 0.04; s *= 0.5) {
+    const Vec3 gn = g + (s / dn) * d;
+    const double Bn = field_at(lat, ws, gn);
+    const size_t nn = grid_nearest(lat, gn);
+    if (nn == Lattice::npos || !(ws.flag[nn] & kCellOpen) || (ws.flag[nn] & kCellFrozen)) continue;
+    if (std::isfinite(Bn) && Bn < B - 1e-7) {
+      g = gn;
+      B = Bn;
+      return true;
+    }
+  }
+  return false;
+}
+
+// Out of a local minimum of G: the sub-step interpolation of b and re-opened or frozen neighbours
+// leave plateaus and shallow pits (a cell a hundredth of a step earlier than all its open
+// neighbours, at the rim or at Ω). The lowest neighbour of `from` not yet visited if it is at most
+// `escape` later than B, or npos; the checked timing of the path (the plan's validation) decides
+// whether the result is usable.
+size_t escape_pit(const Lattice& lat, const GcmWorkspace& ws, size_t from, double B, double escape, std::vector<size_t>& visited) {
+  visited.push_back(from);
+  size_t next = Lattice::npos;
+  double bb = B + escape;
+  const long sy = static_cast<long>(lat.stride_y()), sz = static_cast<long>(lat.stride_z());
+  const int kr = lat.h3() ? 1 : 0;
+  for (int dk = -kr; dk <= kr; ++dk)
+    for (int dj = -1; dj <= 1; ++dj)
+      for (int di = -1; di <= 1; ++di) {
+        const long j = static_cast<long>(from) + di + dj * sy + dk * sz;
+        if ((!di && !dj && !dk) || !valid_cell(ws, static_cast<size_t>(j)) || !(ws.b[j] < bb)) continue;
+        if (std::find(visited.begin(), visited.end(), static_cast<size_t>(j)) != visited.end()) continue;
+        bb = ws.b[j];
+        next = static_cast<size_t>(j);
+      }
+  return next;
+}
+
+// The descent's points (target first, grid coordinates, with their τ) reversed into start → target
+// order with real times, the exact start closing the path at t = 0, and retimed to eq. (17).
+void timed_path(const Lattice& lat, const GcmInfo& info, const std::vector<Vec3>& pts, const std::vector<double>& taus, const Vec2& xh0,
+                double alpha0, std::vector<double>* front_times, Trajectory& tr) {
   const LimbModel& m = lat.model();
   const bool h3 = lat.h3();
-  const double ge = h3 ? info.gamma_eff : 1.0;
-  tr.model = m;
-  tr.target_cell = target;
-  tr.target_object = ws.obj[target];
-  tr.hand_angle = lat.pose(target).hand_angle;
-  std::vector<Vec3> pts;
-  std::vector<double> taus;
-  size_t cur = target;
-  if (!valid_cell(ws, target)) {
-    // An effective target: frozen, b undefined there; the contact is at its freezing step, and the
-    // first move is to its best reached neighbour.
-    const double tau_c = static_cast<double>(ws.freeze_step[target]) * info.h;
-    tr.contact_time = info.map.t(tau_c);
-    pts.push_back(grid_of(lat, target));
-    taus.push_back(tau_c);
-    cur = best_neighbour(lat, ws, target, std::numeric_limits<double>::infinity());
-    if (cur == Lattice::npos) return tr;
-  }
-  // (A reached cell — a late target or a refuge — is where the descent starts.)
-  Vec3 g = grid_of(lat, cur);
-  double B = ws.b[cur];
-  pts.push_back(g);
-  taus.push_back(B);
-  const int max_iter = 20 * (lat.nx() + lat.nz());
-  const double delta = 0.5;
-  // Escapes from local minima of G (below): at most this many per descent, each at most this much
-  // later in τ (two steps of the default h).
-  constexpr int kMaxEscapes = 32;
-  const double kEscape = 2.0 * info.h;
-  int escapes = 0;
-  std::vector<size_t> visited;
-  for (int it = 0; it < max_iter; ++it) {
-    const size_t near = grid_nearest(lat, g);
-    if (near != Lattice::npos && (ws.flag[near] & kCellSource)) break;
-    // Characteristic direction of the anisotropic eikonal: −D∇b with D = diag(1, 1, γ_eff).
-    Vec3 grad = Vec3::Zero();
-    for (int a = 0; a < (h3 ? 3 : 2); ++a) {
-      Vec3 e = Vec3::Zero();
-      e[a] = delta;
-      const double bp = field_at(lat, ws, g + e), bm = field_at(lat, ws, g - e);
-      if (std::isfinite(bp) && std::isfinite(bm)) grad[a] = (bp - bm) / (2 * delta);
-      else if (std::isfinite(bp)) grad[a] = (bp - B) / delta;
-      else if (std::isfinite(bm)) grad[a] = (B - bm) / delta;
-    }
-    Vec3 d(-grad.x(), -grad.y(), -ge * grad.z());
-    const double dn = std::sqrt(d.x() * d.x() + d.y() * d.y() + (h3 ? d.z() * d.z() / ge : 0.0));
-    bool moved = false;
-    if (dn > 1e-12) {
-      for (double s = 0.35; s > 0.04 && !moved; s *= 0.5) {
-        const Vec3 gn = g + (s / dn) * d;
-        const double Bn = field_at(lat, ws, gn);
-        const size_t nn = grid_nearest(lat, gn);
-        if (nn == Lattice::npos || !(ws.flag[nn] & kCellOpen) || (ws.flag[nn] & kCellFrozen)) continue;
-        if (std::isfinite(Bn) && Bn < B - 1e-7) {
-          g = gn;
-          B = Bn;
-          moved = true;
-        }
-      }
-    }
-    if (!moved) {
-      // Discrete steepest descent from the nearest cell when the interpolated field stalls
-      // (corners of effective objects, the rim).
-      const size_t from = near != Lattice::npos ? near : cur;
-      const size_t nb = best_neighbour(lat, ws, from, std::min(B, valid_cell(ws, from) ? double(ws.b[from]) : B));
-      size_t next = nb;
-      if (next == Lattice::npos && escapes < kMaxEscapes) {
-        // A local minimum of G: the sub-step interpolation of b and re-opened or frozen neighbours
-        // leave plateaus and shallow pits (a cell a hundredth of a step earlier than all its open
-        // neighbours, at the rim or at Ω). Climb out to the lowest neighbour not yet visited if it
-        // is at most kEscape later, and go on descending; the checked timing of the path (the
-        // plan's validation) decides whether the result is usable.
-        ++escapes;
-        visited.push_back(from);
-        double bb = B + kEscape;
-        const long sy = static_cast<long>(lat.stride_y()), sz = static_cast<long>(lat.stride_z());
-        const int kr = lat.h3() ? 1 : 0;
-        for (int dk = -kr; dk <= kr; ++dk)
-          for (int dj = -1; dj <= 1; ++dj)
-            for (int di = -1; di <= 1; ++di) {
-              const long j = static_cast<long>(from) + di + dj * sy + dk * sz;
-              if ((!di && !dj && !dk) || !valid_cell(ws, static_cast<size_t>(j)) || !(ws.b[j] < bb)) continue;
-              if (std::find(visited.begin(), visited.end(), static_cast<size_t>(j)) != visited.end()) continue;
-              bb = ws.b[j];
-              next = static_cast<size_t>(j);
-            }
-      }
-      if (next == Lattice::npos) {
-        return Trajectory{};
-      }
-      const size_t nb2 = next;
-      g = grid_of(lat, nb2);
-      B = ws.b[nb2];
-      cur = nb2;
-    }
-    pts.push_back(g);
-    taus.push_back(B);
-    if (it == max_iter - 1) return Trajectory{};
-  }
-  // Reverse into start → target order with real times; the exact start closes the path at t = 0.
   tr.points.reserve(pts.size() + 1);
   PathPoint p0;
   p0.t = 0;
@@ -1049,6 +1006,66 @@ Trajectory descend(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& in
     p.t = std::max(p.t, a.t + ds / m.c);
   }
   tr.contact_time = tr.points.back().t;
+}
+
+}  // namespace
+
+Trajectory descend(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& info, size_t target, const Vec2& xh0,
+                   double alpha0, std::vector<double>* front_times) {
+  Trajectory tr;
+  if (target == Lattice::npos) return tr;
+  const double ge = lat.h3() ? info.gamma_eff : 1.0;
+  tr.model = lat.model();
+  tr.target_cell = target;
+  tr.target_object = ws.obj[target];
+  tr.hand_angle = lat.pose(target).hand_angle;
+  std::vector<Vec3> pts;
+  std::vector<double> taus;
+  size_t cur = target;
+  if (!valid_cell(ws, target)) {
+    // An effective target: frozen, b undefined there; the contact is at its freezing step, and the
+    // first move is to its best reached neighbour.
+    const double tau_c = static_cast<double>(ws.freeze_step[target]) * info.h;
+    tr.contact_time = info.map.t(tau_c);
+    pts.push_back(grid_of(lat, target));
+    taus.push_back(tau_c);
+    cur = best_neighbour(lat, ws, target, std::numeric_limits<double>::infinity());
+    if (cur == Lattice::npos) return tr;
+  }
+  // (A reached cell — a late target or a refuge — is where the descent starts.)
+  Vec3 g = grid_of(lat, cur);
+  double B = ws.b[cur];
+  pts.push_back(g);
+  taus.push_back(B);
+  const int max_iter = 20 * (lat.nx() + lat.nz());
+  // Escapes from local minima of G (escape_pit): at most this many per descent, each at most this
+  // much later in τ (two steps of the default h).
+  constexpr int kMaxEscapes = 32;
+  const double kEscape = 2.0 * info.h;
+  int escapes = 0;
+  std::vector<size_t> visited;
+  for (int it = 0; it < max_iter; ++it) {
+    const size_t near = grid_nearest(lat, g);
+    if (near != Lattice::npos && (ws.flag[near] & kCellSource)) break;
+    if (!gradient_step(lat, ws, ge, g, B)) {
+      // Discrete steepest descent from the nearest cell when the interpolated field stalls
+      // (corners of effective objects, the rim).
+      const size_t from = near != Lattice::npos ? near : cur;
+      size_t next = best_neighbour(lat, ws, from, std::min(B, valid_cell(ws, from) ? double(ws.b[from]) : B));
+      if (next == Lattice::npos && escapes < kMaxEscapes) {
+        ++escapes;
+        next = escape_pit(lat, ws, from, B, kEscape, visited);
+      }
+      if (next == Lattice::npos) return Trajectory{};
+      g = grid_of(lat, next);
+      B = ws.b[next];
+      cur = next;
+    }
+    pts.push_back(g);
+    taus.push_back(B);
+    if (it == max_iter - 1) return Trajectory{};
+  }
+  timed_path(lat, info, pts, taus, xh0, alpha0, front_times, tr);
   return tr;
 }
 
