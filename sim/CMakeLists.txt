@@ -9,6 +9,9 @@ add_library(limbwave_sim STATIC
   src/rollout.cpp
   src/suite.cpp
   src/campaign.cpp
+  src/campaign_chart.cpp
+  src/campaign_summary.cpp
+  src/trials_csv.cpp
   src/report.cpp
 )
 add_library(limbwave::sim ALIAS limbwave_sim)

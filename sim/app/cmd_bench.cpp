@@ -1,6 +1,7 @@
 // `limbwave bench`: a catch-rate campaign (suites × controllers × trials, each trial in a child
-// process), and `limbwave bench merge` of shard directories. The work is in sim/src/campaign.cpp;
-// this file only turns the command line into CampaignArgs.
+// process), and `limbwave bench merge` of shard directories. The work is in sim/src/campaign.cpp
+// (rows: trials_csv.cpp, statistics: campaign_summary.cpp, chart: campaign_chart.cpp); this file
+// only turns the command line into CampaignArgs.
 #include <iostream>
 #include <memory>
 
