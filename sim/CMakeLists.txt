@@ -1,6 +1,7 @@
 # sim/: everything that moves. Adds Bullet, OpenCV, yaml-cpp and the limbwave command.
 add_library(limbwave_sim STATIC
   src/scenario_io.cpp
+  src/scenario_checks.cpp
   src/world.cpp
   src/npy.cpp
   src/render.cpp
