@@ -651,3 +651,49 @@ TEST(Gcm, TheWristsShareOfTheMotionFallsAsGamma0Grows) {
   }
   EXPECT_LT(last_turn, 0.5 * first_turn) << "over two decades of gamma0 the wrist turns " << first_turn << " -> " << last_turn << " rad";
 }
+
+TEST(GcmPlanner, RefusesSettingsItCannotPlanWithSayingWhatWasExpected) {
+  // The core's own preconditions, for a planner built in code (the SDK, Python) as much as from a
+  // scenario file: each refusal names the key, what was expected and what it got.
+  const LimbModel m;
+  EXPECT_EQ(check_planner_settings(m, PlannerSettings{}), "") << "the defaults plan";
+  const auto refused = [&m](PlannerSettings ps) {
+    try {
+      GcmPlanner g(m, ps);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  PlannerSettings ps;
+  ps.K = 1;
+  EXPECT_NE(refused(ps).find("planner.K: expected >= 2 wrist levels in H3, got 1"), std::string::npos) << refused(ps);
+  ps = {};
+  ps.r = 1;
+  EXPECT_NE(refused(ps).find("planner.r: expected 0 (the default) or >= 2 cells, got 1"), std::string::npos) << refused(ps);
+  ps = {};
+  ps.u_th = 1.0;
+  EXPECT_NE(refused(ps).find("planner.u_th: expected a threshold in (0, 1), got 1"), std::string::npos) << refused(ps);
+  // Coarseness: a cell is (upper_arm + forearm) / r and may be at most 8 limb radii; the message
+  // gives the least r that is fine enough, computed here from the limb independently.
+  ps = {};
+  const int r_min = static_cast<int>(std::ceil((m.upper_arm + m.forearm) / (8 * m.radius) - 1e-9));
+  ps.r = r_min - 1;
+  EXPECT_NE(refused(ps).find("(r >= " + std::to_string(r_min) + ")"), std::string::npos) << refused(ps);
+  ps.r = r_min;
+  EXPECT_EQ(check_planner_settings(m, ps).find("planner.r"), std::string::npos)
+      << "r_min itself is fine enough (so coarse a lattice needs a smaller h, which is said apart): " << check_planner_settings(m, ps);
+  // h above the monotone bound of eq. 19's explicit step (wave.hpp): refused just above it,
+  // accepted at it, for the bound as max_monotone_h gives it with the lattice's γ.
+  ps = {};
+  const Lattice lat(m, LatticeSpec{Space::H3, default_r(Space::H3), ps.K, 0.0});
+  const double h_max = max_monotone_h(ps.stencil, ps.d0, lat.gamma(), true);
+  ps.h = h_max * 1.001;
+  EXPECT_NE(refused(ps).find("planner.h: expected at most the monotone bound"), std::string::npos) << refused(ps);
+  ps.h = h_max;
+  EXPECT_EQ(check_planner_settings(m, ps), "");
+  // A limb that is not one: said first, as the limb's own check says it.
+  LimbModel bad = m;
+  bad.forearm = -1;
+  EXPECT_NE(check_planner_settings(bad, PlannerSettings{}).find("limb: forearm length must be > 0"), std::string::npos);
+}

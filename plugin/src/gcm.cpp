@@ -4,6 +4,7 @@
 #include "limbwave/waiting.hpp"
 #include "limbwave/geometry2d.hpp"
 #include "limbwave/motion.hpp"
+#include "limbwave/wave.hpp"
 
 #include <algorithm>
 #include <functional>
@@ -1277,8 +1278,60 @@ std::pair<double, double> fit_time_map(const Lattice& lat, const WaveConfig& cfg
   return cache.emplace(key.str(), fit).first->second;
 }
 
+std::string check_planner_settings(const LimbModel& model, const PlannerSettings& ps) {
+  std::ostringstream o;
+  const auto bad = [&o](const char* key, const std::string& expected, double got) {
+    o << (o.tellp() > 0 ? "; " : "") << "planner." << key << ": expected " << expected << ", got " << got;
+  };
+  if (const std::string why = model.check(); !why.empty()) {
+    o << "limb: " << why;
+    return o.str();  // nothing below is meaningful without a limb
+  }
+  const bool h3 = ps.space == Space::H3;
+  if (!(ps.r == 0 || ps.r >= 2)) bad("r", "0 (the default) or >= 2 cells", ps.r);
+  if (h3 && ps.K < 2) bad("K", ">= 2 wrist levels in H3", ps.K);
+  if (h3 && !(model.wrist.width() > 0)) bad("space", "H2 for a limb whose wrist range has no width (its width)", model.wrist.width());
+  if (!h3 && !model.wrist.contains(ps.alpha_star, 1e-12))
+    bad("alpha_star", "a rigid-wrist angle within the wrist limits [" + std::to_string(model.wrist.lo) + ", " +
+                          std::to_string(model.wrist.hi) + "] rad",
+        ps.alpha_star);
+  if (!(ps.d0 > 0)) bad("d0", "> 0", ps.d0);
+  if (!(ps.u_th > 0 && ps.u_th < 1)) bad("u_th", "a threshold in (0, 1)", ps.u_th);
+  if (!(ps.start_radius > 0)) bad("start_radius", "> 0 cells", ps.start_radius);
+  if (!(ps.threads >= 1 && ps.threads <= kMaxPlannerThreads)) bad("threads", "1 to " + std::to_string(kMaxPlannerThreads), ps.threads);
+  if (!(ps.obstacle_margin >= 0)) bad("obstacle_margin", ">= 0 m", ps.obstacle_margin);
+  if (!(ps.target_margin >= 0)) bad("target_margin", ">= 0 m", ps.target_margin);
+  if (!(ps.time_slack >= 0)) bad("time_slack", ">= 0 s", ps.time_slack);
+  if (ps.r == 0 || ps.r >= 2) {
+    const int r = ps.r ? ps.r : default_r(ps.space);
+    const double cell = (model.upper_arm + model.forearm) / r;
+    if (!(cell <= 8 * model.radius * (1 + 1e-12)))
+      bad("r", "a lattice fine enough for the limb, a cell of at most 8 limb radii (r >= " +
+                   std::to_string(static_cast<int>(std::ceil((model.upper_arm + model.forearm) / (8 * model.radius) - 1e-9))) + ")",
+          ps.r);
+    if (!(ps.h > 0)) {
+      bad("h", "> 0", ps.h);
+    } else if (ps.d0 > 0 && (!h3 || (ps.K >= 2 && model.wrist.width() > 0))) {
+      const double dalpha = h3 ? model.wrist.width() / ps.K : 0.0;
+      const double gamma = h3 ? cell * cell / (model.gamma0 * dalpha * dalpha) : 0.0;  // Lattice::gamma()
+      const double h_max = max_monotone_h(ps.stencil, ps.d0, gamma, h3);
+      if (!(ps.h <= h_max * (1 + 1e-12)))
+        bad("h", "at most the monotone bound " + std::to_string(h_max) + " (above it u leaves [0, 1] and the fronts arrive at the wrong times)",
+            ps.h);
+    }
+  }
+  return o.str();
+}
+
+namespace {
+const PlannerSettings& usable(const LimbModel& model, const PlannerSettings& ps) {
+  if (const std::string why = check_planner_settings(model, ps); !why.empty()) throw std::invalid_argument("GcmPlanner: " + why);
+  return ps;
+}
+}  // namespace
+
 GcmPlanner::GcmPlanner(const LimbModel& model, const PlannerSettings& ps)
-    : model_(model), ps_(ps), lat_(model, lattice_spec(ps)), cfg_(wave_config(ps, lat_)),
+    : model_(model), ps_(usable(model, ps)), lat_(model, lattice_spec(ps)), cfg_(wave_config(ps, lat_)),
       cal_(&calibrate_front(cfg_, lat_.h3(), lat_.gamma())), ws_(lat_, ps.threads) {
   if (lat_.h3()) std::tie(cfg_.map_v, cfg_.map_tau0) = fit_time_map(lat_, cfg_, *cal_);
 }

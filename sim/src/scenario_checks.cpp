@@ -11,6 +11,7 @@
 #include <tuple>
 #include <unordered_map>
 
+#include "limbwave/gcm.hpp"
 #include "limbwave/geometry2d.hpp"
 #include "limbwave/motion.hpp"
 #include "limbwave/wave.hpp"
@@ -376,7 +377,7 @@ void check_objects(const Scenario& s, bool limb_ok, Checker& c) {
     c.expect(targets > 0, {"objects", ""}, "no object has role target (a scenario needs at least one target)");
 }
 
-constexpr int kMaxThreads = 64;
+constexpr int kMaxThreads = kMaxPlannerThreads;
 constexpr double kMaxLatticeBytes = 4.0 * (1u << 30);  // the planner's memory, for any scenario on any host
 
 // The lattice's size and the wave's step: what the planner will allocate (the lattice, its

@@ -208,8 +208,21 @@ Trajectory closest_approach(const Lattice& lat, const GcmWorkspace& ws, const Gc
 
 /// The whole planner of one limb and one lattice: lattice, calibration and workspace are built
 /// once; plan() reuses them.
+/// Most wave threads a planner takes: its team splits one lattice, and more threads than this
+/// only wait on each other.
+inline constexpr int kMaxPlannerThreads = 64;
+
+/// What is wrong with planning for `model` with `ps`, "" if nothing: each problem as
+/// "planner.KEY: expected …, got …" (or "limb: …"), joined by "; ". The core's own preconditions —
+/// a usable limb, lattice sizes, a lattice fine enough for the capsules (a cell at most 8 limb
+/// radii), the wave's parameters with h under the monotone bound (wave.hpp, max_monotone_h), the
+/// margins — so a planner built in code is refused as clearly as a scenario file (whose loader
+/// reports the same problems located in the file).
+std::string check_planner_settings(const LimbModel& model, const PlannerSettings& ps);
+
 class GcmPlanner {
  public:
+  /// Throws std::invalid_argument with check_planner_settings' text for settings it cannot plan with.
   GcmPlanner(const LimbModel& model, const PlannerSettings& ps);
   /// Plans from configuration q0 against objects anchored at this instant (see advance()).
   Plan plan(const JointVec& q0, const std::vector<Object>& objects, double gravity, double horizon,
