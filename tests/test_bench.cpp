@@ -587,7 +587,7 @@ TEST(Bench, ControllersCommandListsEveryPluginAndTheUnusableWithWhy) {
   ASSERT_EQ(std::system((kBin + " controllers --paths > " + log.string() + " 2>&1").c_str()), 0) << slurp(log);
   const std::string out = slurp(log);
   // Each built controller by name with its DoF (what the host reads from the plugin's ABI table).
-  for (const char* want : {"gcm-h3  (3 DoF)", "gcm-h2  (2 DoF)", "oracle  (3 DoF, knows the future)", "pf-khatib  (3 DoF)",
+  for (const char* want : {"gcm-h3  (3 DoF)", "gcm-h2  (2 DoF)", "oracle  (3 DoF, knows the future, plays its plans in the physics)", "pf-khatib  (3 DoF)",
                            "/plugins/limbwave-gcm-h3.so", "search folders, in order:"})
     EXPECT_NE(out.find(want), std::string::npos) << want << "\n" << out;
   // The test plugin built for ABI 42 is listed, not hidden, and says why it cannot be used.

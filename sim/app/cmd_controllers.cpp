@@ -22,7 +22,8 @@ int list_controllers(bool paths) {
       const auto p = sim::ControllerPlugin::load(n);
       const lw_controller_api& api = p->api();
       std::cout << n << "  (" << api.dof << " DoF" << ((p->flags() & LW_FLAG_PHYSICS_FUTURE) ? ", knows the future" : "")
-                << ")  " << (api.description ? api.description : "") << "\n";
+                << ((p->flags() & LW_FLAG_PHYSICS_ROLLOUT) ? ", plays its plans in the physics" : "") << ")  "
+                << (api.description ? api.description : "") << "\n";
       if (paths) std::cout << "    " << p->path() << "\n";
     } catch (const sim::PluginError& e) {
       ++broken;

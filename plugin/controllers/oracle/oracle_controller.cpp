@@ -404,5 +404,5 @@ class OracleController : public sdk::Controller {
 }  // namespace limbwave
 
 LIMBWAVE_EXPORT_CONTROLLER_WITH_FLAGS(limbwave::OracleController, "oracle",
-                                      "Oracle: earliest collision-free contact by safe-interval search over the H3 lattice x time, knowing the future",
+                                      "Oracle: earliest collision-free contact by safe-interval search over the H3 lattice x time, knowing the future, each catch confirmed in a physics rollout",
                                       3, LW_FLAG_PHYSICS_FUTURE | LW_FLAG_PHYSICS_ROLLOUT)
