@@ -1423,7 +1423,8 @@ struct PlanStages {
     why << "the wave met no target before it stopped (" << stop_reason_name(p.info.stop) << " at t = " << p.info.map.t(p.info.tau_end)
         << " s; " << p.info.n_target << " effective-target and " << p.info.n_obstacle << " effective-obstacle cells)";
     if (p.info.n_target > 0)
-      why << (rejected > 0 ? "; the paths from its targets arrive after the target has gone (" + std::to_string(rejected) + " checked)"
+      why << (rejected > 0 ? "; every path from its targets, played at its real times, touches an obstacle or a ball on the arm before the "
+                             "target (" + std::to_string(rejected) + " checked)"
                            : std::string("; no descent of G from its targets reached the start"));
     return why.str();
   }
