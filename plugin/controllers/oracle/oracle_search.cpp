@@ -411,7 +411,7 @@ class Search {
       const int j = d + 1 + static_cast<int>(s);
       ++poses_checked_;
       const Touch t = dyn_[j]->classify(S[s]);
-      if (t.cls == CellClass::obstacle || lagged_obstacle(S[s], j)) {
+      if (t.cls == CellClass::obstacle || lagged_obstacle(S[s], j, &poses_checked_)) {
         blocked = static_cast<int>(s);
         return -1;
       }
@@ -424,12 +424,12 @@ class Search {
   }
 
   // With a lag: pose lp, planned for tick j, touches an obstacle lag_/2 or lag_ ticks later
-  // (within the search's end), when the motors may only be reaching it.
-  bool lagged_obstacle(const LimbPose& lp, int j) {
-    if (lag_ == 0) return false;
+  // (within the search's end), when the motors may only be reaching it. `checked` counts the poses
+  // classified.
+  bool lagged_obstacle(const LimbPose& lp, int j, size_t* checked = nullptr) const {
     for (const int k : {std::min(N_, j + (lag_ + 1) / 2), std::min(N_, j + lag_)}) {
-      if (k <= j) continue;
-      ++poses_checked_;
+      if (k <= j) continue;  // no lag, or the search's end
+      if (checked) ++*checked;
       if (dyn_[k]->classify(lp).cls == CellClass::obstacle) return true;
     }
     return false;
@@ -711,15 +711,9 @@ class Search {
       if (!continuous(tr.points.back().q[0], p.q[0])) break;
       if (p_.max_joint_speed > 0 && (p.q - tr.points.back().q).cwiseAbs().maxCoeff() > p_.max_joint_speed * p_.dt) break;
       const LimbPose lp = forward_kinematics(model_, p.q);
-      if (classify_pose(lp, n0 + k).cls == CellClass::obstacle || lagged_obstacle_const(lp, n0 + k)) break;
+      if (classify_pose(lp, n0 + k).cls == CellClass::obstacle || lagged_obstacle(lp, n0 + k)) break;
       tr.points.push_back(p);
     }
-  }
-
-  bool lagged_obstacle_const(const LimbPose& lp, int j) const {
-    for (const int k : {std::min(N_, j + (lag_ + 1) / 2), std::min(N_, j + lag_)})
-      if (k > j && dyn_[k]->classify(lp).cls == CellClass::obstacle) return true;
-    return false;
   }
 
   struct Column {
