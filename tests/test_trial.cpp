@@ -726,3 +726,36 @@ TEST(Trial, TheGcmTriesASecondMapFasterThanCWhenTheFirstMeetsNoTarget) {
   for (const auto& [t, note] : r.plan_notes) fast |= note.find("faster than the wrist speed c, at 3 m/s") != std::string::npos;
   EXPECT_TRUE(fast) << r.plan_notes.front().second;
 }
+
+TEST(Trial, ThePlanNoteSaysWhereARefusedPathIsHitAndThatItWasWaitingThere) {
+  // Dodge trial 86 of seed 1, the map at its start: the wave meets ~200 target cells, but every
+  // path from them is refused. The descent is timed by the front (b of eq. 21); the front stalled
+  // behind the falling stone, so each path dwells between two of its points, in a cell the front
+  // tested only when it passed it, and the stone lands on the arm there. The note says so.
+  const Scenario s = load("dodge.yaml", {"objects.ball.motion.position=[0.633588913, 0.809559236]",
+                                         "objects.stone.motion.position=[0.251346402, 0.113261171]", "objects.stone.shape.radius=0.035",
+                                         "objects.dart.motion.position=[1.26297825, 0.402891577]",
+                                         "objects.dart.motion.velocity=[-2.29009247, -0.00460105461]", "limb.initial.shoulder=-56.8439219"});
+  GcmPlanner planner(s.limb, s.planner);
+  const Plan p = planner.plan(s.initial, s.objects, s.world.gravity, s.world.duration, s.world.ground_z);
+  ASSERT_FALSE(p.ok()) << "no path from the targets is safe";
+  const std::string& why = p.reason;
+  double hit = 0, from = 0, to = 0;
+  const size_t at = why.find("the first touches 'stone' with the arm at t = ");
+  ASSERT_NE(at, std::string::npos) << why;
+  ASSERT_EQ(std::sscanf(why.c_str() + at, "the first touches 'stone' with the arm at t = %lf s, while it waits from t = %lf to %lf s", &hit,
+                        &from, &to),
+            3)
+      << why;
+  EXPECT_LE(from, hit);
+  EXPECT_LT(hit, to);
+  EXPECT_GT(to - from, 0.005) << "a wait is a step of the path at least 5 ms slower than c";
+  // Independently of the planner: the stone falls freely from rest (no contact before), so at the
+  // reported instant its centre is y0 − g t²/2 — inside the reach of the arm (upper arm + forearm
+  // and the stone's radius plus the arm's), and not yet on the ground.
+  const Object& stone = s.objects[1];
+  ASSERT_EQ(stone.name, "stone");
+  const Vec2 c(stone.motion.position.x(), stone.motion.position.y() - 0.5 * s.world.gravity * hit * hit);
+  EXPECT_LT(c.norm(), s.limb.upper_arm + s.limb.forearm + stone.shape.radius + 0.05);
+  EXPECT_GT(c.y() - stone.shape.radius, s.world.ground_z);
+}

@@ -1354,6 +1354,8 @@ struct PlanStages {
   std::vector<uint8_t>& wait_done;
   const size_t target_tries;    // GcmPlanner::kTargetTries
   const double contact_slack;   // GcmPlanner::kContactSlack
+  std::string first_rejection;  // describe_rejection() of the first refused path
+  static constexpr double kDwell = 0.005;  // s: a step of the path this much slower than c is a wait
 
   using Clock = std::chrono::steady_clock;
   static double ms_since(Clock::time_point a) { return std::chrono::duration<double, std::milli>(Clock::now() - a).count(); }
@@ -1362,6 +1364,31 @@ struct PlanStages {
   bool catches(const Trajectory& t) const {
     const PathCheck c = check_path(model, t, vext, 0.0, t.contact_time + contact_slack, WaitOptions{}.dt);
     return !(c.forbidden < c.target);
+  }
+
+  // What the first refused path touches, when, and whether the path was waiting there: the descent
+  // is timed by the front (b of eq. 21), so where the front stalled behind an effective obstacle
+  // the path dwells between two of its points, in cells the front tested only at the instant it
+  // passed them.
+  std::string describe_rejection(const Trajectory& t, const PathCheck& pc) const {
+    JointVec q, qd;
+    t.sample(pc.forbidden, q, qd);
+    vext.set_time(pc.forbidden);
+    const LimbPose lp = forward_kinematics(model, q);
+    const bool arm = vext.arm_touch(lp.elbow, lp.wrist) != -1;
+    const std::vector<Object>& objs = vext.objects();
+    const std::string what = pc.object >= 0 && pc.object < static_cast<int>(objs.size()) ? "'" + objs[pc.object].name + "'" : "the ground";
+    std::ostringstream o;
+    o.precision(3);
+    o << std::fixed << "the first touches " << what << (arm ? " with the arm" : " with the hand") << " at t = " << pc.forbidden << " s";
+    size_t k = 0;
+    while (k + 2 < t.points.size() && t.points[k + 1].t <= pc.forbidden) ++k;
+    const PathPoint &a = t.points[k], &b = t.points[k + 1];
+    const double da = b.alpha - a.alpha;
+    const double run = std::sqrt((b.xh - a.xh).squaredNorm() + model.gamma0 * da * da) / model.c;
+    if (b.t - a.t > std::max(kDwell, 2 * run))
+      o << ", while it waits from t = " << a.t << " to " << b.t << " s where the front stalled";
+    return o.str();
   }
 
   // The targets the front met, best first; a descent can fail from one (a local minimum of G next
@@ -1383,7 +1410,9 @@ struct PlanStages {
         tr = std::move(cut);
         break;
       }
-      if (catches(tr)) break;
+      const PathCheck pc = check_path(model, tr, vext, 0.0, tr.contact_time + contact_slack, WaitOptions{}.dt);
+      if (!(pc.forbidden < pc.target)) break;
+      if (rejected == 0) first_rejection = describe_rejection(tr, pc);
       tr = Trajectory{};
       ++rejected;
     }
@@ -1426,6 +1455,11 @@ struct PlanStages {
       why << (rejected > 0 ? "; every path from its targets, played at its real times, touches an obstacle or a ball on the arm before the "
                              "target (" + std::to_string(rejected) + " checked)"
                            : std::string("; no descent of G from its targets reached the start"));
+    if (rejected > 0 && !first_rejection.empty()) {
+      std::string r = why.str();
+      r.insert(r.size() - 1, "; " + first_rejection);  // inside the closing parenthesis
+      return r;
+    }
     return why.str();
   }
 
@@ -1514,7 +1548,7 @@ Plan GcmPlanner::plan(const JointVec& q0, const std::vector<Object>& objects, do
   vo.time_slack = 0.5 * eo.time_slack;
   vo.target_margin = eo.target_margin + kReachTolerance;
   ExtendedObjects vext(model_, objects, gravity, vo);
-  PlanStages st{model_, lat_, ws_, ps_, p, q0, pose0, alpha0, ext, vext, wait_done_, kTargetTries, kContactSlack};
+  PlanStages st{model_, lat_, ws_, ps_, p, q0, pose0, alpha0, ext, vext, wait_done_, kTargetTries, kContactSlack, {}};
   const auto w0 = PlanStages::Clock::now();
   int rejected = 0;
   Trajectory tr = st.descend_targets(extended, rejected);
