@@ -150,6 +150,28 @@ Reference reference_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCa
       // Extended mode, as WaveConfig::reopen_dt defines it: an effective-obstacle cell whose object
       // has left it, with an evolving face neighbour at or above u_th, evolves again, unreached.
       next_reopen = t + cfg.reopen_dt;
+      // First, a reached cell waiting next to an effective obstacle (a face neighbour frozen as one)
+      // that an object touches now closes: it joins Ω as an obstacle and may open again below.
+      std::vector<size_t> closing;
+      for (size_t j = 0; j < n; ++j) {
+        if (!open[j] || R.frozen[j] || src[j] || u[j] < th) continue;
+        bool next_to_omega = false;
+        for (long o : {1L, -1L, sy, -sy, sz, -sz}) {
+          if (!h3 && (o == sz || o == -sz)) continue;
+          const size_t i = j + o;
+          next_to_omega |= R.frozen[i] && R.cls[i] == static_cast<uint8_t>(CellClass::obstacle);
+        }
+        if (next_to_omega && ext.classify(lat.pose(j)).cls == CellClass::obstacle) closing.push_back(j);
+      }
+      for (size_t j : closing) {
+        R.frozen[j] = 1;
+        R.cls[j] = static_cast<uint8_t>(CellClass::obstacle);
+        R.freeze_step[j] = step;
+        u[j] = 0.f;
+        q[j] = 0.f;
+        frozen_obstacles.push_back(j);
+      }
+      resum(closing);
       std::vector<size_t> reopened, keep;
       for (size_t i : frozen_obstacles) {
         bool waiting = false;
@@ -186,8 +208,9 @@ struct Case {
   double horizon;
 };
 
-// Returns the effective-obstacle cells that opened again (extended mode, the default).
-size_t expect_same_as_reference(const Case& c) {
+// Returns the effective-obstacle cells that opened again (extended mode, the default); adds the
+// reached cells that closed again to *reclosed.
+size_t expect_same_as_reference(const Case& c, size_t* reclosed = nullptr) {
   const LimbModel m;
   PlannerSettings ps;
   ps.space = c.space;
@@ -233,6 +256,7 @@ size_t expect_same_as_reference(const Case& c) {
   EXPECT_EQ(bad_b, 0u) << c.name << ": cells whose b differs from the reference in any bit";
   EXPECT_EQ(bad_cls, 0u) << c.name << ": cells whose effective-object state differs";
   EXPECT_GT(info.n_target + info.n_obstacle + info.reopened, 0u) << c.name << " (a case that freezes nothing proves little)";
+  if (reclosed) *reclosed += info.reclosed;
   return info.reopened;
 }
 
@@ -241,12 +265,12 @@ size_t expect_same_as_reference(const Case& c) {
 TEST(Gcm, BandedSolverIsBitIdenticalToTheStraightforwardReference) {
   const Fig2 f2;
   const Fig4 f4;
-  size_t reopened = 0;
+  size_t reopened = 0, reclosed = 0;
   for (const Case& c : {Case{"fig2 H2", Space::H2, 100, 1, f2.objects, f2.q0, f2.horizon},
                         Case{"fig4 H2", Space::H2, 60, 1, f4.objects, f4.q0, f4.horizon},
                         Case{"fig2 H3", Space::H3, 32, 16, f2.objects, f2.q0, f2.horizon},
                         Case{"fig4 H3", Space::H3, 32, 16, f4.objects, f4.q0, f4.horizon}})
-    reopened += expect_same_as_reference(c);
+    reopened += expect_same_as_reference(c, &reclosed);
   // Random scenes: a thrown ball and a moving bar.
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> U(-1, 1);
@@ -258,9 +282,11 @@ TEST(Gcm, BandedSolverIsBitIdenticalToTheStraightforwardReference) {
     bar.motion.velocity = Vec2(0.4 * U(rng), 0.0);
     bar.motion.angular_velocity = U(rng);
     reopened += expect_same_as_reference(Case{"random " + std::to_string(n), n % 2 ? Space::H3 : Space::H2, n % 2 ? 24 : 50,
-                                  10, {ball, bar}, JointVec(deg2rad(-40), deg2rad(110), 0.2 * U(rng)), 0.5});
+                                  10, {ball, bar}, JointVec(deg2rad(-40), deg2rad(110), 0.2 * U(rng)), 0.5}, &reclosed);
   }
   EXPECT_GT(reopened, 0u) << "no case re-opened an effective obstacle: the extended-mode rule went untested";
+  EXPECT_GT(reclosed, 0u) << "no case closed a waiting cell an object entered: that extended-mode rule went untested";
+  std::printf("[ banded   ] %zu effective-obstacle cells re-opened, %zu waiting cells closed again\n", reopened, reclosed);
 }
 
 TEST(Gcm, SameInputsGiveBitIdenticalG) {

@@ -728,14 +728,15 @@ TEST(Trial, TheGcmTriesASecondMapFasterThanCWhenTheFirstMeetsNoTarget) {
 }
 
 TEST(Trial, ThePlanNoteSaysWhereARefusedPathIsHitAndThatItWasWaitingThere) {
-  // Dodge trial 86 of seed 1, the map at its start: the wave meets ~200 target cells, but every
-  // path from them is refused. The descent is timed by the front (b of eq. 21); the front stalled
-  // behind the falling stone, so each path dwells between two of its points, in a cell the front
-  // tested only when it passed it, and the stone lands on the arm there. The note says so.
-  const Scenario s = load("dodge.yaml", {"objects.ball.motion.position=[0.633588913, 0.809559236]",
-                                         "objects.stone.motion.position=[0.251346402, 0.113261171]", "objects.stone.shape.radius=0.035",
-                                         "objects.dart.motion.position=[1.26297825, 0.402891577]",
-                                         "objects.dart.motion.velocity=[-2.29009247, -0.00460105461]", "limb.initial.shoulder=-56.8439219"});
+  // Dodge trial 162 of seed 1, the map at its start: the wave meets hundreds of target cells, but
+  // every path from them is refused. The descent is timed by the front (b of eq. 21); the front
+  // stalled behind the falling stone, so each path dwells between two of its points, in a cell the
+  // front tested only when it passed it (and which no effective obstacle borders, so the wave did
+  // not close it: plugin/README.md), and the stone falls onto the arm there. The note says so.
+  const Scenario s = load("dodge.yaml", {"objects.ball.motion.position=[0.467151175, 0.967616453]",
+                                         "objects.stone.motion.position=[0.184235343, 0.0495515602]", "objects.stone.shape.radius=0.035",
+                                         "objects.dart.motion.position=[1.35022211, 0.065790815]",
+                                         "objects.dart.motion.velocity=[-2.33021376, 0.0295545351]", "limb.initial.shoulder=-47.9980681"});
   GcmPlanner planner(s.limb, s.planner);
   const Plan p = planner.plan(s.initial, s.objects, s.world.gravity, s.world.duration, s.world.ground_z);
   ASSERT_FALSE(p.ok()) << "no path from the targets is safe";
@@ -758,4 +759,23 @@ TEST(Trial, ThePlanNoteSaysWhereARefusedPathIsHitAndThatItWasWaitingThere) {
   const Vec2 c(stone.motion.position.x(), stone.motion.position.y() - 0.5 * s.world.gravity * hit * hit);
   EXPECT_LT(c.norm(), s.limb.upper_arm + s.limb.forearm + stone.shape.radius + 0.05);
   EXPECT_GT(c.y() - stone.shape.radius, s.world.ground_z);
+}
+
+TEST(Trial, TheGcmWaitsOnlyWhereNoObjectComesAndCatchesTheBallPastTheOther) {
+  // Two-balls trial 49 of seed 1: the second ball drifts across the limb's way while the target
+  // falls beyond it. The front waits behind the second ball's effective image and goes on when its
+  // cells re-open; the cells it waits in are the ones the ball moves into next. When the wave let
+  // those cells stay sources, every path from the target waited in them and was refused, and the
+  // limb, with no plan, was hit on the forearm (the campaign's "collided"). Now a waiting cell that
+  // an object enters closes, the front goes on only from cells that stay clear, and the plan that
+  // waits in those catches the ball in Bullet.
+  const Scenario s = load("two_balls.yaml", {"objects.ball.motion.position=[0.60959872, 0.78877145]",
+                                             "objects.other.motion.position=[0.30700919, 0.320624226]",
+                                             "objects.other.motion.velocity=[-0.140742457, -0.0682548675]", "objects.other.shape.radius=0.03",
+                                             "limb.initial.shoulder=-49.7149569"});
+  TrialOptions o;
+  o.seed = 8320113654660494538ull;
+  const TrialResult r = run_trial(s, "gcm-h3", o);
+  EXPECT_EQ(r.outcome, Outcome::caught) << r.reason;
+  EXPECT_EQ(r.contact_object, 0) << "the target, not the other ball";
 }

@@ -146,6 +146,9 @@ GcmWorkspace::GcmWorkspace(const Lattice& lat, int threads) {
   cs.assign(n, 0.f);
   cs_open.assign(n, -1.f);
   ufreeze.assign(n, 0.f);
+  close_tau.assign(n, 0.f);
+  passage_at.assign(n, 0);
+  close_stamp.assign(n, 0);
   flag.assign(n, 0);
   cls.assign(n, 0);
   obj.assign(n, -1);
@@ -185,7 +188,8 @@ GcmWorkspace::GcmWorkspace(const Lattice& lat, int threads) {
 }
 
 size_t GcmWorkspace::bytes() const {
-  return (u.capacity() + un.capacity() + b.capacity() + cs.capacity() + cs_open.capacity() + ufreeze.capacity()) * 4 +
+  return (u.capacity() + un.capacity() + b.capacity() + cs.capacity() + cs_open.capacity() + ufreeze.capacity() + close_tau.capacity()) * 4 +
+         passages.capacity() * sizeof(Passage) + reclosed.capacity() * 4 + passage_at.capacity() * 4 + close_stamp.capacity() * 4 +
          flag.capacity() + cls.capacity() + obj.capacity() * 2 + freeze_step.capacity() * 4 +
          plane_stamp.capacity() * 4 + plane_arm.capacity() * 2 + plane_clear.capacity() * 8 +
          (tile_chg.capacity() + tile_elo.capacity() + tile_ehi.capacity() + tile_keep.capacity() + tile_tmp1.capacity() + tile_tmp2.capacity() +
@@ -333,6 +337,9 @@ class WaveBuild {
     Team team(T_, ws_.parts);
     split_.assign(static_cast<size_t>(T_) + 1, 0);
     ws_.frozen_obstacles.clear();
+    ws_.reclosed.clear();
+    std::fill(ws_.close_stamp.begin(), ws_.close_stamp.end(), 0u);
+    ws_.passages.clear();
     cur_ = ws_.u.data();
     nxt_ = ws_.un.data();
     auto part = [this](int t, ThreadPart& tp) { kernel_part(t, tp); };
@@ -375,6 +382,8 @@ class WaveBuild {
       if (covered) { info_.stop = StopReason::covered; break; }
     }
     team.finish();
+    std::sort(ws_.passages.begin(), ws_.passages.end(),
+              [](const Passage& x, const Passage& y) { return x.cell < y.cell || (x.cell == y.cell && x.b < y.b); });
     if (step > in_.max_steps) info_.stop = StopReason::step_limit;
     if (cur_ != ws_.u.data()) std::copy(ws_.un.begin(), ws_.un.end(), ws_.u.begin());
     info_.reached = updatable_ - unreached_ - info_.n_target - info_.n_obstacle + info_.source_cells;
@@ -687,34 +696,101 @@ class WaveBuild {
 
   // Effective obstacles whose object has left them open again (extended mode): the front waiting
   // behind them (a neighbour at u ≥ u_th) re-enters, so their b — and that of the region beyond —
-  // is the time at which the limb can go on after the obstacle has passed.
+  // is the time at which the limb can go on after the obstacle has passed. The waiting cells an
+  // object enters close first (close_entered_waiters), so the front goes on only from where a limb
+  // could have waited unhit; they open again in the same way, and are reached anew.
   void reopen_passed() {
     next_reopen_ = treal_ + cfg_.reopen_dt;
-    size_t keep_n = 0;
+    close_entered_waiters();
     ws_.reopened_now.clear();
-    for (const uint32_t idx : ws_.frozen_obstacles) {
+    const auto passed = [&](uint32_t idx) {
       bool waiting = false;
-      for (const long o : {1L, -1L, sy_, -sy_, sz_, -sz_}) {
-        if (!lat_.h3() && (o == sz_ || o == -sz_)) continue;
-        const size_t j = idx + o;
-        waiting |= ws_.flag[j] == kCellOpen && cur_[j] >= th_;
-      }
-      if (waiting && ext_.classify(lat_.pose(idx)).cls == CellClass::free) {
-        ws_.flag[idx] &= static_cast<uint8_t>(~kCellFrozen);
-        ws_.cls[idx] = static_cast<uint8_t>(CellClass::free);
-        ws_.obj[idx] = -1;
-        ws_.b[idx] = kInf;  // reached again from now on
-        ++unreached_;
-        --info_.n_obstacle;
+      for_faces(idx, [&](size_t j) { waiting |= ws_.flag[j] == kCellOpen && cur_[j] >= th_; });
+      return waiting && ext_.classify(lat_.pose(idx)).cls == CellClass::free;
+    };
+    size_t keep_n = 0;
+    for (const uint32_t idx : ws_.frozen_obstacles) {
+      if (passed(idx)) {
+        open_again(idx);
         ++info_.reopened;
-        ws_.reopened_now.push_back(idx);
         continue;
       }
       ws_.frozen_obstacles[keep_n++] = idx;
     }
     ws_.frozen_obstacles.resize(keep_n);
+    keep_n = 0;
+    for (const uint32_t idx : ws_.reclosed) {
+      if (passed(idx)) {
+        ws_.passages.push_back({idx, ws_.b[idx], ws_.close_tau[idx], 0});  // the stay that the object ended
+        open_again(idx);
+        continue;
+      }
+      ws_.reclosed[keep_n++] = idx;
+    }
+    ws_.reclosed.resize(keep_n);
     for (uint32_t idx : ws_.reopened_now) changed_at(idx);
     for (uint32_t idx : ws_.reopened_now) resum_around(idx);
+  }
+
+  void open_again(uint32_t idx) {
+    ws_.flag[idx] &= static_cast<uint8_t>(~(kCellFrozen | kCellReclosed));
+    ws_.cls[idx] = static_cast<uint8_t>(CellClass::free);
+    ws_.obj[idx] = -1;
+    ws_.b[idx] = kInf;  // reached again from now on
+    ++unreached_;
+    --info_.n_obstacle;
+    ws_.reopened_now.push_back(idx);
+  }
+
+  // The face neighbours of a cell (4 in H2, 6 in H3); an open cell has them all in the box (the
+  // lattice's rim is closed).
+  template <class F>
+  void for_faces(size_t idx, F&& f) const {
+    for (const long o : {1L, -1L, sy_, -sy_, sz_, -sz_}) {
+      if (!lat_.h3() && (o == sz_ || o == -sz_)) continue;
+      f(static_cast<size_t>(static_cast<long>(idx) + o));
+    }
+  }
+
+  // The front waits in the reached cells next to Ω (effective obstacles and cells closed so): those
+  // an object touches now as the front's query would (any object on the arm, an obstacle or the
+  // ground on the hand) close — they freeze as effective obstacles and stop conducting, the
+  // extended image of a moving object carving its way through the reached region. The eq. (19)
+  // front had tested them only at the instant it passed them.
+  void close_entered_waiters() {
+    std::vector<uint32_t>& cand = ws_.reopened_now;  // scratch
+    cand.clear();
+    // Each candidate once per step (close_stamp), in the order of the lists: the result does not
+    // depend on it (a cell closes on its own pose alone).
+    const uint32_t stamp = static_cast<uint32_t>(step_);
+    for (const std::vector<uint32_t>* list : {&ws_.frozen_obstacles, &ws_.reclosed})
+      for (const uint32_t idx : *list)
+        for_faces(idx, [&](size_t j) {
+          if (ws_.flag[j] == kCellOpen && cur_[j] >= th_ && ws_.close_stamp[j] != stamp) {
+            ws_.close_stamp[j] = stamp;
+            cand.push_back(static_cast<uint32_t>(j));
+          }
+        });
+    size_t n_closed = 0;
+    for (const uint32_t j : cand) {
+      const Touch tc = ext_.classify(lat_.pose(j));
+      if (tc.cls != CellClass::obstacle) continue;
+      ws_.flag[j] |= kCellFrozen | kCellReclosed;
+      ws_.close_tau[j] = static_cast<float>(cfg_.h * step_);
+      ws_.ufreeze[j] = cur_[j];
+      cur_[j] = 0.f;
+      ws_.cs[j] = -1.f;
+      ws_.cls[j] = static_cast<uint8_t>(CellClass::obstacle);
+      ws_.obj[j] = static_cast<int16_t>(tc.object);
+      ws_.freeze_step[j] = step_;
+      ++info_.n_obstacle;
+      ++info_.reclosed;
+      cand[n_closed++] = j;
+    }
+    cand.resize(n_closed);
+    for (uint32_t j : cand) changed_at(j);
+    for (uint32_t j : cand) resum_around(j);
+    ws_.reclosed.insert(ws_.reclosed.end(), cand.begin(), cand.end());
   }
 
   const Lattice& lat_;
@@ -766,14 +842,40 @@ GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibrat
 
 namespace {
 
-bool valid_cell(const GcmWorkspace& ws, size_t idx) {
-  return (ws.flag[idx] & kCellOpen) && !(ws.flag[idx] & kCellFrozen) && ws.b[idx] != kInf &&
-         (ws.descendable.empty() || ws.descendable[idx]);
+// The ended passages of a cell (sorted by b), empty for most.
+std::pair<const Passage*, const Passage*> passages_of(const GcmWorkspace& ws, size_t idx) {
+  if (ws.descendable.empty() || !(ws.descendable[idx] & kHasPassages)) return {nullptr, nullptr};
+  const Passage* const lo = ws.passages.data() + ws.passage_at[idx];
+  const Passage* const end = ws.passages.data() + ws.passages.size();
+  const Passage* hi = lo;
+  while (hi != end && hi->cell == idx) ++hi;
+  return {lo, hi};
+}
+
+// The τ from which the limb can be in cell idx and stay there until τ = `leave`, +inf if it
+// cannot: the cell's b (reached, descendable) unless an object entered it before `leave`
+// (kCellReclosed), or an earlier passage of it that lasted until then (extended mode, where
+// waiting cells close when an object enters them: WaveBuild::close_entered_waiters).
+double b_at(const GcmWorkspace& ws, size_t idx, double leave = std::numeric_limits<double>::infinity()) {
+  const uint8_t f = ws.flag[idx];
+  if (!(f & kCellOpen)) return kInf;
+  double v = kInf;
+  const bool now_ok = !(f & kCellFrozen) || ((f & kCellReclosed) && ws.close_tau[idx] >= leave);
+  if (now_ok && ws.b[idx] != kInf && (ws.descendable.empty() || (ws.descendable[idx] & kPassageNow))) v = ws.b[idx];
+  const auto [p0, p1] = passages_of(ws, idx);
+  for (const Passage* p = p0; p != p1 && p->b < v; ++p)
+    if (p->descendable && p->end >= leave) v = p->b;
+  return v;
+}
+
+// A reached cell the descent may pass (held until `leave`, +inf: for good).
+bool valid_cell(const GcmWorkspace& ws, size_t idx, double leave = std::numeric_limits<double>::infinity()) {
+  return b_at(ws, idx, leave) != kInf;
 }
 
 // Multi-linear interpolation of b over the valid corners of the cell box around g (weights
-// renormalised over the valid ones); +inf if none is valid.
-double field_at(const Lattice& lat, const GcmWorkspace& ws, const Vec3& g) {
+// renormalised over the valid ones), each held until `leave` (b_at); +inf if none is valid.
+double field_at(const Lattice& lat, const GcmWorkspace& ws, const Vec3& g, double leave) {
   const int dims = lat.h3() ? 3 : 2;
   const int lim[3] = {lat.nx() - 2, lat.ny() - 2, std::max(lat.nz() - 2, 0)};
   int base[3];
@@ -790,9 +892,10 @@ double field_at(const Lattice& lat, const GcmWorkspace& ws, const Vec3& g) {
     const double w = (di ? fr[0] : 1 - fr[0]) * (dj ? fr[1] : 1 - fr[1]) * (dims == 3 ? (dk ? fr[2] : 1 - fr[2]) : 1.0);
     if (w <= 0) continue;
     const size_t idx = (static_cast<size_t>(base[2] + dk) * lat.ny() + base[1] + dj) * lat.nx() + base[0] + di;
-    if (!valid_cell(ws, idx)) continue;
+    const double bi = b_at(ws, idx, leave);
+    if (bi == kInf) continue;
     sw += w;
-    sb += w * ws.b[idx];
+    sb += w * bi;
   }
   return sw > 1e-9 ? sb / sw : std::numeric_limits<double>::infinity();
 }
@@ -809,8 +912,9 @@ Vec3 grid_of(const Lattice& lat, size_t idx) {
               static_cast<double>(idx / ps));
 }
 
-// The valid neighbour (26- or 8-neighbourhood) with the smallest b below `below`, or npos.
-size_t best_neighbour(const Lattice& lat, const GcmWorkspace& ws, size_t idx, double below) {
+// The valid neighbour (26- or 8-neighbourhood) with the smallest b below `below` (held until
+// `leave`, b_at), or npos; its b in *b_out.
+size_t best_neighbour(const Lattice& lat, const GcmWorkspace& ws, size_t idx, double below, double leave, double* b_out = nullptr) {
   const long sx = 1, sy = static_cast<long>(lat.stride_y()), sz = static_cast<long>(lat.stride_z());
   const int kr = lat.h3() ? 1 : 0;
   size_t best = Lattice::npos;
@@ -822,10 +926,12 @@ size_t best_neighbour(const Lattice& lat, const GcmWorkspace& ws, size_t idx, do
         const long o = di * sx + dj * sy + dk * sz;
         const long j = static_cast<long>(idx) + o;
         if (j < 0 || static_cast<size_t>(j) >= lat.size()) continue;
-        if (!valid_cell(ws, j) || ws.b[j] >= bb) continue;
-        bb = ws.b[j];
+        const double bj = b_at(ws, static_cast<size_t>(j), leave);
+        if (!(bj < bb)) continue;
+        bb = bj;
         best = static_cast<size_t>(j);
       }
+  if (b_out) *b_out = bb;
   return best;
 }
 
@@ -840,37 +946,58 @@ JointVec ik_clamped(const LimbModel& m, const Vec2& xh, double alpha) {
 }  // namespace
 
 void mark_descendable(const Lattice& lat, GcmWorkspace& ws, const GcmInfo& info) {
-  // Cells in order of b (a counting sort by step, then by b within a step): a cell is descendable
-  // when it is a source or has a descendable neighbour reached before it.
+  // Passages in order of b (a counting sort by step, then by b within a step): every reached cell's
+  // current one, and the ended ones of cells an object entered after the front had passed them
+  // (ws.passages). A passage is descendable when its cell is a source, or a neighbour has a
+  // descendable passage that began before it and was still open then (the limb can wait there and
+  // move on). Without re-closed cells this is: a descendable neighbour reached before it.
   const size_t n = lat.size();
   ws.descendable.assign(n, 0);
+  for (size_t k = ws.passages.size(); k-- > 0;) {  // sorted by cell: the first of each cell's passages
+    ws.descendable[ws.passages[k].cell] |= kHasPassages;
+    ws.passage_at[ws.passages[k].cell] = static_cast<uint32_t>(k);
+  }
   const double h = info.h > 0 ? info.h : 1.0;
   const size_t nb = static_cast<size_t>(std::max(0, info.steps)) + 2;
-  std::vector<uint32_t>& order = ws.order;
+  struct Entry {
+    float b;
+    uint32_t cell;
+    int32_t passage;  // index into ws.passages, −1: the cell's current passage
+  };
+  const auto now_end = [&](size_t i) { return (ws.flag[i] & kCellFrozen) ? double(ws.close_tau[i]) : std::numeric_limits<double>::infinity(); };
+  std::vector<Entry> all;
+  all.reserve(n / 2 + ws.passages.size());
+  for (size_t i = 0; i < n; ++i) {
+    const uint8_t f = ws.flag[i];
+    if ((f & kCellOpen) && (!(f & kCellFrozen) || (f & kCellReclosed)) && ws.b[i] != kInf) all.push_back({ws.b[i], static_cast<uint32_t>(i), -1});
+  }
+  for (size_t k = 0; k < ws.passages.size(); ++k) all.push_back({ws.passages[k].b, ws.passages[k].cell, static_cast<int32_t>(k)});
+  const auto bucket = [&](const Entry& e) { return std::min(nb - 1, static_cast<size_t>(std::max(0.0, e.b / h))); };
   std::vector<uint32_t> count(nb + 1, 0);
-  auto bucket = [&](size_t i) { return std::min(nb - 1, static_cast<size_t>(std::max(0.0, ws.b[i] / h))); };
-  auto reached = [&](size_t i) { return (ws.flag[i] & kCellOpen) && !(ws.flag[i] & kCellFrozen) && ws.b[i] != kInf; };
-  for (size_t i = 0; i < n; ++i)
-    if (reached(i)) ++count[bucket(i) + 1];
+  for (const Entry& e : all) ++count[bucket(e) + 1];
   for (size_t k = 1; k <= nb; ++k) count[k] += count[k - 1];
-  order.resize(count[nb]);
+  std::vector<Entry> order(all.size());
   std::vector<uint32_t> fill(count.begin(), count.end() - 1);
-  for (size_t i = 0; i < n; ++i)
-    if (reached(i)) order[fill[bucket(i)]++] = static_cast<uint32_t>(i);
+  for (const Entry& e : all) order[fill[bucket(e)]++] = e;
   for (size_t k = 0; k < nb; ++k)
-    std::sort(order.begin() + count[k], order.begin() + count[k + 1],
-              [&](uint32_t a, uint32_t b) { return ws.b[a] < ws.b[b] || (ws.b[a] == ws.b[b] && a < b); });
+    std::sort(order.begin() + count[k], order.begin() + count[k + 1], [](const Entry& x, const Entry& y) {
+      return x.b < y.b || (x.b == y.b && (x.cell < y.cell || (x.cell == y.cell && x.passage < y.passage)));
+    });
   const long sy = static_cast<long>(lat.stride_y()), sz = static_cast<long>(lat.stride_z());
   const int kr = lat.h3() ? 1 : 0;
-  for (const uint32_t i : order) {
-    bool ok = (ws.flag[i] & kCellSource) != 0;
+  for (const Entry& e : order) {
+    bool ok = (ws.flag[e.cell] & kCellSource) != 0;
     for (int dk = -kr; dk <= kr && !ok; ++dk)
       for (int dj = -1; dj <= 1 && !ok; ++dj)
         for (int di = -1; di <= 1 && !ok; ++di) {
-          const size_t j = static_cast<size_t>(static_cast<long>(i) + di + dj * sy + dk * sz);
-          ok = ws.descendable[j] && ws.b[j] < ws.b[i];
+          const size_t j = static_cast<size_t>(static_cast<long>(e.cell) + di + dj * sy + dk * sz);
+          ok = (ws.descendable[j] & kPassageNow) && ws.b[j] < e.b && now_end(j) >= e.b;
+          const auto [p0, p1] = passages_of(ws, j);
+          for (const Passage* p = p0; p != p1 && !ok && p->b < e.b; ++p) ok = p->descendable && p->end >= e.b;
         }
-    ws.descendable[i] = ok;
+    if (!ok) continue;
+    if (e.passage < 0) ws.descendable[e.cell] |= kPassageNow;
+    else ws.passages[static_cast<size_t>(e.passage)].descendable = 1;
   }
 }
 
@@ -888,9 +1015,10 @@ std::vector<size_t> rank_targets(const Lattice& lat, const GcmWorkspace& ws, con
   std::vector<Key> keys;
   for (size_t idx = 0; idx < lat.size(); ++idx) {
     if (!(ws.flag[idx] & kCellFrozen) || ws.cls[idx] != static_cast<uint8_t>(CellClass::target)) continue;
-    const size_t nb = best_neighbour(lat, ws, idx, std::numeric_limits<double>::infinity());
+    double b = 0;  // the limb waits in the neighbour until the contact
+    const size_t nb = best_neighbour(lat, ws, idx, std::numeric_limits<double>::infinity(), ws.freeze_step[idx] * ps.h, &b);
     if (nb == Lattice::npos) continue;  // nothing to descend from
-    double a = ws.freeze_step[idx], b = ws.b[nb];
+    double a = ws.freeze_step[idx];
     if (ps.policy == TargetPolicy::kick_angle) {
       b = a;
       a = std::abs(wrap_angle(lat.pose(idx).hand_angle - ps.kick_angle));
@@ -925,7 +1053,7 @@ bool gradient_step(const Lattice& lat, const GcmWorkspace& ws, double ge, Vec3& 
   for (int a = 0; a < (h3 ? 3 : 2); ++a) {
     Vec3 e = Vec3::Zero();
     e[a] = delta;
-    const double bp = field_at(lat, ws, g + e), bm = field_at(lat, ws, g - e);
+    const double bp = field_at(lat, ws, g + e, B), bm = field_at(lat, ws, g - e, B);
     if (std::isfinite(bp) && std::isfinite(bm)) grad[a] = (bp - bm) / (2 * delta);
     else if (std::isfinite(bp)) grad[a] = (bp - B) / delta;
     else if (std::isfinite(bm)) grad[a] = (B - bm) / delta;
@@ -935,9 +1063,9 @@ bool gradient_step(const Lattice& lat, const GcmWorkspace& ws, double ge, Vec3& 
   if (!(dn > 1e-12)) return false;
   for (double s = 0.35; s > 0.04; s *= 0.5) {
     const Vec3 gn = g + (s / dn) * d;
-    const double Bn = field_at(lat, ws, gn);
+    const double Bn = field_at(lat, ws, gn, B);
     const size_t nn = grid_nearest(lat, gn);
-    if (nn == Lattice::npos || !(ws.flag[nn] & kCellOpen) || (ws.flag[nn] & kCellFrozen)) continue;
+    if (nn == Lattice::npos || !valid_cell(ws, nn, B)) continue;
     if (std::isfinite(Bn) && Bn < B - 1e-7) {
       g = gn;
       B = Bn;
@@ -962,9 +1090,11 @@ size_t escape_pit(const Lattice& lat, const GcmWorkspace& ws, size_t from, doubl
     for (int dj = -1; dj <= 1; ++dj)
       for (int di = -1; di <= 1; ++di) {
         const long j = static_cast<long>(from) + di + dj * sy + dk * sz;
-        if ((!di && !dj && !dk) || !valid_cell(ws, static_cast<size_t>(j)) || !(ws.b[j] < bb)) continue;
+        if (!di && !dj && !dk) continue;
+        const double bj = b_at(ws, static_cast<size_t>(j), B);
+        if (!(bj < bb)) continue;
         if (std::find(visited.begin(), visited.end(), static_cast<size_t>(j)) != visited.end()) continue;
-        bb = ws.b[j];
+        bb = bj;
         next = static_cast<size_t>(j);
       }
   return next;
@@ -1023,6 +1153,7 @@ Trajectory descend(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& in
   std::vector<Vec3> pts;
   std::vector<double> taus;
   size_t cur = target;
+  double B = 0;
   if (!valid_cell(ws, target)) {
     // An effective target: frozen, b undefined there; the contact is at its freezing step, and the
     // first move is to its best reached neighbour.
@@ -1030,12 +1161,12 @@ Trajectory descend(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& in
     tr.contact_time = info.map.t(tau_c);
     pts.push_back(grid_of(lat, target));
     taus.push_back(tau_c);
-    cur = best_neighbour(lat, ws, target, std::numeric_limits<double>::infinity());
+    cur = best_neighbour(lat, ws, target, std::numeric_limits<double>::infinity(), tau_c, &B);
     if (cur == Lattice::npos) return tr;
+  } else {
+    B = ws.b[cur];  // a reached cell — a late target or a refuge — is where the descent starts
   }
-  // (A reached cell — a late target or a refuge — is where the descent starts.)
   Vec3 g = grid_of(lat, cur);
-  double B = ws.b[cur];
   pts.push_back(g);
   taus.push_back(B);
   const int max_iter = 20 * (lat.nx() + lat.nz());
@@ -1052,14 +1183,16 @@ Trajectory descend(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& in
       // Discrete steepest descent from the nearest cell when the interpolated field stalls
       // (corners of effective objects, the rim).
       const size_t from = near != Lattice::npos ? near : cur;
-      size_t next = best_neighbour(lat, ws, from, std::min(B, valid_cell(ws, from) ? double(ws.b[from]) : B));
+      double Bn = B;
+      size_t next = best_neighbour(lat, ws, from, std::min(B, b_at(ws, from, B)), B, &Bn);
       if (next == Lattice::npos && escapes < kMaxEscapes) {
         ++escapes;
         next = escape_pit(lat, ws, from, B, kEscape, visited);
+        if (next != Lattice::npos) Bn = b_at(ws, next, B);
       }
       if (next == Lattice::npos) return Trajectory{};
       g = grid_of(lat, next);
-      B = ws.b[next];
+      B = Bn;
       cur = next;
     }
     pts.push_back(g);

@@ -10,7 +10,7 @@ namespace {
 // A cell the limb can be in from t(b) on: reached, not in Ω, and (when marked) descendable.
 bool reached(const GcmWorkspace& ws, size_t idx) {
   return (ws.flag[idx] & kCellOpen) && !(ws.flag[idx] & kCellFrozen) && std::isfinite(ws.b[idx]) &&
-         (ws.descendable.empty() || ws.descendable[idx]);
+         (ws.descendable.empty() || (ws.descendable[idx] & kPassageNow));
 }
 
 // Levels whose hand may touch a sphere of contact radius rho centred at c from wrist w with

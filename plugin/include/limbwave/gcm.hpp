@@ -22,8 +22,20 @@ enum class PlanStatus { ok, no_target, start_invalid, refuge };
 const char* stop_reason_name(StopReason s);
 const char* plan_status_name(PlanStatus s);
 
-/// Cell flags (GcmWorkspace::flag).
-enum : uint8_t { kCellOpen = 1, kCellFrozen = 2, kCellSource = 4 };
+/// Cell flags (GcmWorkspace::flag). kCellReclosed marks a frozen cell that the front had reached
+/// before an object entered it (extended mode: WaveBuild::close_entered_waiters in gcm.cpp).
+enum : uint8_t { kCellOpen = 1, kCellFrozen = 2, kCellSource = 4, kCellReclosed = 8 };
+/// Bits of GcmWorkspace::descendable: the cell's current passage (from b) leads to the start; the
+/// cell has ended passages (GcmWorkspace::passages).
+enum : uint8_t { kPassageNow = 1, kHasPassages = 2 };
+
+/// A stay of the front in a cell that ended when an object entered the cell (extended mode): from
+/// τ = b until τ = end, when the cell closed; it opened again later and was reached anew.
+struct Passage {
+  uint32_t cell;
+  float b, end;
+  uint8_t descendable;  ///< leads to the start (mark_descendable)
+};
 
 /// What one thread of the solver collects during a step (merged by the calling thread). Aligned to
 /// a cache line: the threads update their parts tile word by tile word, and parts sharing a line
@@ -52,6 +64,7 @@ struct GcmWorkspace {
   std::vector<float> cs_open;          ///< cs of the open lattice before any plan (cached)
   float cs_key = -1;                   ///< which (stencil, γ) cs_open belongs to
   std::vector<float> ufreeze;          ///< u of each frozen cell when it joined Ω (pictures)
+  std::vector<float> close_tau;        ///< kCellReclosed cells: τ at which the object entered them
   std::vector<uint8_t> flag;           ///< kCellOpen | kCellFrozen | kCellSource
   std::vector<uint8_t> cls;            ///< CellClass of frozen cells (free elsewhere)
   std::vector<int16_t> obj;            ///< object that froze the cell (kGroundObject, or −1)
@@ -75,10 +88,14 @@ struct GcmWorkspace {
   std::vector<uint32_t> frozen_now;           ///< cells frozen in the current step
   std::vector<uint32_t> frozen_obstacles;     ///< effective obstacles that may open again (extended mode)
   std::vector<uint32_t> reopened_now;         ///< of those, opened again in the current step
-  /// Extended mode, after the build: 1 where a chain of neighbours with ever smaller b leads to the
-  /// start (mark_descendable); empty: every reached cell counts.
+  std::vector<uint32_t> reclosed;             ///< kCellReclosed cells, which open again as the others do
+  std::vector<Passage> passages;              ///< ended passages, sorted by cell then b after the build
+  std::vector<uint32_t> passage_at;           ///< index of a cell's first one (kHasPassages cells)
+  std::vector<uint32_t> close_stamp;          ///< step at which a cell was last a closing candidate
+  /// Extended mode, after the build: kPassageNow where a chain of passages with ever smaller b, each
+  /// still open when the next began, leads to the start (mark_descendable), and kHasPassages;
+  /// empty: every reached cell counts.
   std::vector<uint8_t> descendable;
-  std::vector<uint32_t> order;                ///< scratch of mark_descendable
   size_t bytes() const;
   size_t parts_bytes() const;
 };
@@ -123,6 +140,7 @@ struct GcmInfo {
   size_t start_cell = Lattice::npos;
   size_t source_cells = 0, reached = 0, n_target = 0, n_obstacle = 0, queries = 0;
   size_t reopened = 0;         ///< effective-obstacle cells opened again after their object left (extended mode)
+  size_t reclosed = 0;         ///< reached cells closed again when an object entered them while the front waited there (extended mode)
   size_t cell_updates = 0;     ///< cell updates of eq. (19) actually computed
   double build_ms = 0;
 };
