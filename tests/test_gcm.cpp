@@ -723,3 +723,30 @@ TEST(GcmPlanner, RefusesSettingsItCannotPlanWithSayingWhatWasExpected) {
   bad.forearm = -1;
   EXPECT_NE(check_planner_settings(bad, PlannerSettings{}).find("limb: forearm length must be > 0"), std::string::npos);
 }
+
+TEST(GcmPlanner, APathFromPastTheShouldersCutStaysOnTheStartsTurn) {
+  // The motors can push the shoulder a little past its ±180° limit (a joint limit is not a wall in
+  // Bullet). The path begins at the IK of the start wrist, whose shoulder lies in (−π, π]: without
+  // re-anchoring it began 2π away from the joint, and the limb was commanded a whole turn the long
+  // way round (dodge trial 84 of seed 1 swung 0.97 m off its path). Every point must stay on the
+  // start's turn, so the first one is the start itself.
+  PlannerSettings ps;
+  GcmPlanner planner(LimbModel{}, ps);
+  for (const double past : {0.0, 0.02, -0.02}) {
+    const double s0 = past >= 0 ? -kPi - past : kPi - past;  // just past −π, at −π, just past +π
+    const JointVec q0(s0, deg2rad(100), 0.0);
+    // A ball falling in front of the limb, which points left: the plan moves (a path, not holding).
+    const std::vector<Object> objects{falling_ball(Vec2(-0.45, 0.35))};
+    const Plan p = planner.plan(q0, objects, 9.81, 0.6, -1.0);
+    ASSERT_TRUE(p.ok()) << past << ": " << p.reason;
+    ASSERT_GT(p.trajectory.points.size(), 2u);
+    EXPECT_NEAR(p.trajectory.points.front().q[0], s0, 1e-6) << "start shoulder " << s0;
+    // Consecutive points differ by what one straight handspace segment turns the shoulder (a cut
+    // path's segments span tenths of a radian); a crossing of the cut would be a step of ≈ 2π.
+    for (size_t i = 1; i < p.trajectory.points.size(); ++i)
+      EXPECT_LT(std::abs(p.trajectory.points[i].q[0] - p.trajectory.points[i - 1].q[0]), 1.0) << "a jump at point " << i;
+    JointVec q, qd;
+    p.trajectory.sample(0.0, q, qd);
+    EXPECT_NEAR(q[0], s0, 1e-6);
+  }
+}

@@ -1630,6 +1630,17 @@ struct PlanStages {
   }
 };
 
+// The path's shoulder angles on the same turn as the start's: the path begins at the IK of the
+// start wrist, with the shoulder in (−π, π], and a limb that the motors pushed a little past the
+// ±π cut (a joint limit is not a wall in Bullet) would otherwise be commanded to the other side of
+// the cut — a swing of a whole turn the long way round. Every point moves by the same 2πk.
+void same_turn_as(const JointVec& q0, Trajectory& tr) {
+  if (tr.points.empty()) return;
+  const double k = std::round((q0[0] - tr.points.front().q[0]) / (2 * kPi));
+  if (k == 0) return;
+  for (PathPoint& pt : tr.points) pt.q[0] += 2 * kPi * k;
+}
+
 }  // namespace
 
 Plan GcmPlanner::plan(const JointVec& q0, const std::vector<Object>& objects, double gravity, double horizon,
@@ -1691,11 +1702,13 @@ Plan GcmPlanner::plan(const JointVec& q0, const std::vector<Object>& objects, do
   if (!tr.points.empty()) {
     p.trajectory = std::move(tr);
     p.status = PlanStatus::ok;
+    same_turn_as(q0, p.trajectory);
     return p;
   }
   p.status = PlanStatus::no_target;
   p.reason = st.no_target_reason(rejected);
   if (extended) st.refuge(t_stop);
+  same_turn_as(q0, p.trajectory);
   return p;
 }
 
