@@ -156,9 +156,10 @@ void write_rates(std::ostringstream& o, const std::vector<GroupSummary>& groups,
         << s.feasible << " feasible trials; ";
       if (s.oracle_gap.empty()) o << "<span class=\"ok\">gap 0</span> (no trial another controller caught and it missed).";
       else {
-        o << "<span class=\"gap\">gap " << s.oracle_gap.size() << "</span>: trials ";
+        const bool one = s.oracle_gap.size() == 1;
+        o << "<span class=\"gap\">gap " << s.oracle_gap.size() << "</span>: " << (one ? "trial " : "trials ");
         for (size_t i = 0; i < s.oracle_gap.size(); ++i) o << (i ? ", " : "") << s.oracle_gap[i];
-        o << " were caught by another controller and missed by the oracle.";
+        o << (one ? " was" : " were") << " caught by another controller and missed by the oracle.";
       }
       o << "</p>\n";
     }
