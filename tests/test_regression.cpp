@@ -72,7 +72,9 @@ TEST(CatchRates, SubsetStaysAboveTheFullCampaignLessItsSpread) {
         << r.caught << "/200, so at least " << threshold * 100 << "% was expected";
   }
   // The oracle is a ceiling: no trial of the subset that some controller caught is missed by it
-  // (the full campaign's gap is 0 on every suite, summary.md "The ceiling").
+  // (the full campaign's gap is 0 on every suite but dodge, where it is trial 49 — outside this
+  // subset — which gcm-h2 caught in closed loop and every catch of the oracle's search collides
+  // with the stone in its physics rollout; summary.md "The ceiling").
   for (const auto& su : j["suites"]) {
     const std::string name = su["suite"].get<std::string>();
     EXPECT_EQ(su["oracle_gap"].get<int>(), 0)
