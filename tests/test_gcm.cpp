@@ -573,6 +573,18 @@ TEST(Gcm, StepLoopDoesNotAllocateAndWorkspaceFits64MB) {
   ASSERT_GT(calls, 100);
   EXPECT_EQ(during, 0) << "allocations inside the wave's step loop";
   EXPECT_TRUE(p.ok());
+  // A bar that sweeps through the reached region: waiting cells close and re-open (extended mode),
+  // and that bookkeeping too lives in the preallocated workspace.
+  Object bar = box_obstacle(Vec2(-0.1, 0.35), Vec2(0.02, 0.3));
+  bar.motion.type = MotionType::kinematic;
+  bar.motion.velocity = Vec2(1.2, 0.0);
+  calls = 0;
+  during = -1;
+  const Plan q = g.plan(f.q0, {falling_ball(), bar}, 9.81, 0.5, -std::numeric_limits<double>::infinity(), opt);
+  g_count = false;
+  ASSERT_GT(calls, 100);
+  EXPECT_GT(q.info.reclosed, 0u) << "the sweeping bar closed no waiting cell: the case tests nothing new";
+  EXPECT_EQ(during, 0) << "allocations inside the wave's step loop with cells closing and re-opening";
 }
 
 TEST(Gcm, OneAndTwoThreadsGiveBitIdenticalMaps) {

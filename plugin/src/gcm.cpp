@@ -185,6 +185,8 @@ GcmWorkspace::GcmWorkspace(const Lattice& lat, int threads) {
   frozen_now.reserve(lat.count_open());
   frozen_obstacles.reserve(lat.count_open());
   reopened_now.reserve(lat.count_open());
+  reclosed.reserve(lat.count_open());
+  passages.reserve(lat.count_open());  // a plan whose cells close and re-open more often than this allocates
 }
 
 size_t GcmWorkspace::bytes() const {
