@@ -854,6 +854,12 @@ std::pair<const Passage*, const Passage*> passages_of(const GcmWorkspace& ws, si
   return {lo, hi};
 }
 
+// Until when (τ) the current passage of a reached cell lasts: until an object entered it if it is
+// closed now (kCellReclosed), else for good.
+double now_end(const GcmWorkspace& ws, size_t idx) {
+  return (ws.flag[idx] & kCellFrozen) ? double(ws.close_tau[idx]) : std::numeric_limits<double>::infinity();
+}
+
 // The τ from which the limb can be in cell idx and stay there until τ = `leave`, +inf if it
 // cannot: the cell's b (reached, descendable) unless an object entered it before `leave`
 // (kCellReclosed), or an earlier passage of it that lasted until then (extended mode, where
@@ -862,7 +868,7 @@ double b_at(const GcmWorkspace& ws, size_t idx, double leave = std::numeric_limi
   const uint8_t f = ws.flag[idx];
   if (!(f & kCellOpen)) return kInf;
   double v = kInf;
-  const bool now_ok = !(f & kCellFrozen) || ((f & kCellReclosed) && ws.close_tau[idx] >= leave);
+  const bool now_ok = (!(f & kCellFrozen) || (f & kCellReclosed)) && now_end(ws, idx) >= leave;
   if (now_ok && ws.b[idx] != kInf && (ws.descendable.empty() || (ws.descendable[idx] & kPassageNow))) v = ws.b[idx];
   const auto [p0, p1] = passages_of(ws, idx);
   for (const Passage* p = p0; p != p1 && p->b < v; ++p)
@@ -966,7 +972,6 @@ void mark_descendable(const Lattice& lat, GcmWorkspace& ws, const GcmInfo& info)
     uint32_t cell;
     int32_t passage;  // index into ws.passages, −1: the cell's current passage
   };
-  const auto now_end = [&](size_t i) { return (ws.flag[i] & kCellFrozen) ? double(ws.close_tau[i]) : std::numeric_limits<double>::infinity(); };
   std::vector<Entry> all;
   all.reserve(n / 2 + ws.passages.size());
   for (size_t i = 0; i < n; ++i) {
@@ -993,7 +998,7 @@ void mark_descendable(const Lattice& lat, GcmWorkspace& ws, const GcmInfo& info)
       for (int dj = -1; dj <= 1 && !ok; ++dj)
         for (int di = -1; di <= 1 && !ok; ++di) {
           const size_t j = static_cast<size_t>(static_cast<long>(e.cell) + di + dj * sy + dk * sz);
-          ok = (ws.descendable[j] & kPassageNow) && ws.b[j] < e.b && now_end(j) >= e.b;
+          ok = (ws.descendable[j] & kPassageNow) && ws.b[j] < e.b && now_end(ws, j) >= e.b;
           const auto [p0, p1] = passages_of(ws, j);
           for (const Passage* p = p0; p != p1 && !ok && p->b < e.b; ++p) ok = p->descendable && p->end >= e.b;
         }
