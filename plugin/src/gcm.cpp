@@ -10,6 +10,7 @@
 #include <functional>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <sstream>
 #include <map>
@@ -186,7 +187,29 @@ GcmWorkspace::GcmWorkspace(const Lattice& lat, int threads) {
   frozen_obstacles.reserve(lat.count_open());
   reopened_now.reserve(lat.count_open());
   reclosed.reserve(lat.count_open());
+  omega_waits.reserve(lat.count_open());  // frozen_obstacles and reclosed together hold each open cell at most once
   passages.reserve(lat.count_open());  // a plan whose cells close and re-open more often than this allocates
+  descendable.reserve(n);
+  order.reserve(lat.count_open());
+  order_tmp.reserve(lat.count_open());
+  // Every page written once now: the first plan then pays no page faults (some 900 on H3, several
+  // milliseconds on a virtual machine), as none of the later ones does.
+  const auto prefault = [](auto& v) {
+    const size_t c = v.capacity();
+    v.resize(c);
+    v.clear();
+  };
+  for (ThreadPart& tp : parts) prefault(tp.frozen);
+  prefault(active_words);
+  prefault(frozen_now);
+  prefault(frozen_obstacles);
+  prefault(reopened_now);
+  prefault(reclosed);
+  prefault(omega_waits);
+  prefault(passages);
+  prefault(descendable);
+  prefault(order);
+  prefault(order_tmp);
 }
 
 size_t GcmWorkspace::bytes() const {
@@ -196,7 +219,8 @@ size_t GcmWorkspace::bytes() const {
          plane_stamp.capacity() * 4 + plane_arm.capacity() * 2 + plane_clear.capacity() * 8 +
          (tile_chg.capacity() + tile_elo.capacity() + tile_ehi.capacity() + tile_keep.capacity() + tile_tmp1.capacity() + tile_tmp2.capacity() +
           tile_active.capacity() + tile_steppable.capacity()) * 8 + active_words.capacity() * 4 +
-         (frozen_now.capacity() + frozen_obstacles.capacity() + reopened_now.capacity()) * 4 + parts_bytes();
+         (frozen_now.capacity() + frozen_obstacles.capacity() + reopened_now.capacity()) * 4 + descendable.capacity() + omega_waits.capacity() +
+         (order.capacity() + order_tmp.capacity()) * 8 + parts_bytes();
 }
 
 size_t GcmWorkspace::parts_bytes() const {
@@ -260,9 +284,9 @@ inline uint64_t shr_word(const uint64_t* X, long q, long s) {
 
 #ifdef LIMBWAVE_PROFILE
 // Phase timers (benchmarks/README.md, "Profile history"): ms summed over builds for 0 set-up,
-// 1 kernel and front queries (one team run), 2 (empty), 3 merging the threads'
-// lists, 4 freezing, 5 dilation; [7] counts arm queries. Single-threaded use only (the counters are
-// plain doubles).
+// 1 kernel and front queries (one team run), 2 (empty), 3 merging the threads' lists, 4 freezing,
+// 5 dilation, 6 closing and re-opening (extended mode); [7] counts arm queries. Single-threaded
+// use only (the counters are plain doubles).
 double g_prof[8];
 #define PROF(k) g_prof[k] += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - _pt).count(), _pt = std::chrono::steady_clock::now()
 #else
@@ -370,8 +394,9 @@ class WaveBuild {
       unreached_ -= frozen_unreached;
       PROF(3);
       freeze_new();
-      if (cfg_.reopen_dt > 0 && treal_ >= next_reopen_) reopen_passed();
       PROF(4);
+      if (cfg_.reopen_dt > 0 && treal_ >= next_reopen_) reopen_passed();
+      PROF(6);
       spread_changes();
       if (opt_.full_sweep) sweep_all();
       PROF(5);
@@ -562,7 +587,24 @@ class WaveBuild {
   // cells gives exactly what querying them would (tests/test_extended.cpp checks the bound).
   // idx = level · plane size + p.
   void query_cell(uint32_t idx, uint32_t level, uint32_t p, uint32_t* pstamp, int16_t* parm, double* pclear, ThreadPart& tp) {
-    if (treal_ < pclear[p]) return;  // arm and hand clear of everything for a while yet
+    const Touch tc = touch_now(level, p, pstamp, parm, pclear);
+    if (tc.cls == CellClass::free) return;
+    ws_.flag[idx] |= kCellFrozen;
+    ws_.ufreeze[idx] = nxt_[idx];
+    nxt_[idx] = 0.f;
+    ws_.cs[idx] = -1.f;
+    ws_.cls[idx] = static_cast<uint8_t>(tc.cls);
+    ws_.obj[idx] = static_cast<int16_t>(tc.object);
+    ws_.freeze_step[idx] = step_;
+    if (ws_.b[idx] == kInf) ++tp.frozen_unreached;  // leaves the evolving cells without a b
+    (tc.cls == CellClass::target ? tp.n_target : tp.n_obstacle)++;
+    tp.frozen.push_back(idx);
+  }
+
+  // What touches the cell (level kp, plane position p) at this step's real time: the same as
+  // ext_.classify(lat_.pose(idx)), through the caches of one thread (see query_cell).
+  Touch touch_now(uint32_t level, uint32_t p, uint32_t* pstamp, int16_t* parm, double* pclear) {
+    if (treal_ < pclear[p]) return {};  // arm and hand clear of everything for a while yet
     if (pstamp[p] != st_) {  // the arm does not depend on α: one query per wrist position
       pstamp[p] = st_;
 #ifdef LIMBWAVE_PROFILE
@@ -579,24 +621,15 @@ class WaveBuild {
       }
     }
     const int16_t pa = parm[p];
-    if (pa == kHandClear) return;
-    Touch tc;
-    if (pa != -1) {
-      tc = {CellClass::obstacle, pa};
-    } else {
-      tc = ext_.hand_touch(lat_.wrist_at(p), lat_.tip_at(p, level));
-      if (tc.cls == CellClass::free) return;
-    }
-    ws_.flag[idx] |= kCellFrozen;
-    ws_.ufreeze[idx] = nxt_[idx];
-    nxt_[idx] = 0.f;
-    ws_.cs[idx] = -1.f;
-    ws_.cls[idx] = static_cast<uint8_t>(tc.cls);
-    ws_.obj[idx] = static_cast<int16_t>(tc.object);
-    ws_.freeze_step[idx] = step_;
-    if (ws_.b[idx] == kInf) ++tp.frozen_unreached;  // leaves the evolving cells without a b
-    (tc.cls == CellClass::target ? tp.n_target : tp.n_obstacle)++;
-    tp.frozen.push_back(idx);
+    if (pa == kHandClear) return {};
+    if (pa != -1) return {CellClass::obstacle, pa};
+    return ext_.hand_touch(lat_.wrist_at(p), lat_.tip_at(p, level));
+  }
+  // The same between the team's runs (closing and re-opening), through thread 0's caches: the team
+  // is idle then, and a cache entry holds for whichever thread reads it next (same step, same time).
+  Touch touch_now(size_t idx) {
+    const uint32_t level = static_cast<uint32_t>(idx / ps_), p = static_cast<uint32_t>(idx - level * ps_);
+    return touch_now(level, p, ws_.plane_stamp.data(), ws_.plane_arm.data(), ws_.plane_clear.data());
   }
 
   // Thread t's share of a step: the kernel on its tile words, then the front cells' queries.
@@ -705,10 +738,15 @@ class WaveBuild {
     next_reopen_ = treal_ + cfg_.reopen_dt;
     close_entered_waiters();
     ws_.reopened_now.clear();
+    // A cell of Ω with no waiting neighbour before the closing has none after it (closing only takes
+    // waiting cells away, re-opening makes none: a re-opened cell is at u = 0): omega_waits says
+    // which to look at again.
+    const uint8_t* w = ws_.omega_waits.data();
     const auto passed = [&](uint32_t idx) {
+      if (!*w++ || touch_now(idx).cls != CellClass::free) return false;
       bool waiting = false;
       for_faces(idx, [&](size_t j) { waiting |= ws_.flag[j] == kCellOpen && cur_[j] >= th_; });
-      return waiting && ext_.classify(lat_.pose(idx)).cls == CellClass::free;
+      return waiting;
     };
     size_t keep_n = 0;
     for (const uint32_t idx : ws_.frozen_obstacles) {
@@ -721,8 +759,11 @@ class WaveBuild {
     }
     ws_.frozen_obstacles.resize(keep_n);
     keep_n = 0;
-    for (const uint32_t idx : ws_.reclosed) {
-      if (passed(idx)) {
+    // The cells closed just now come last and have no entry: an object touches them (they stay).
+    const size_t listed = ws_.omega_waits.size() - (static_cast<size_t>(w - ws_.omega_waits.data()));
+    for (size_t k = 0; k < ws_.reclosed.size(); ++k) {
+      const uint32_t idx = ws_.reclosed[k];
+      if (k < listed && passed(idx)) {
         ws_.passages.push_back({idx, ws_.b[idx], ws_.close_tau[idx], 0});  // the stay that the object ended
         open_again(idx);
         continue;
@@ -764,18 +805,26 @@ class WaveBuild {
     cand.clear();
     // Each candidate once per step (close_stamp), in the order of the lists: the result does not
     // depend on it (a cell closes on its own pose alone).
+    // With it, how many waiting neighbours each cell of Ω has (omega_waits, in the lists' order).
     const uint32_t stamp = static_cast<uint32_t>(step_);
+    ws_.omega_waits.clear();
     for (const std::vector<uint32_t>* list : {&ws_.frozen_obstacles, &ws_.reclosed})
-      for (const uint32_t idx : *list)
+      for (const uint32_t idx : *list) {
+        uint8_t waits = 0;
         for_faces(idx, [&](size_t j) {
-          if (ws_.flag[j] == kCellOpen && cur_[j] >= th_ && ws_.close_stamp[j] != stamp) {
-            ws_.close_stamp[j] = stamp;
-            cand.push_back(static_cast<uint32_t>(j));
+          if (ws_.flag[j] == kCellOpen && cur_[j] >= th_) {
+            ++waits;
+            if (ws_.close_stamp[j] != stamp) {
+              ws_.close_stamp[j] = stamp;
+              cand.push_back(static_cast<uint32_t>(j));
+            }
           }
         });
+        ws_.omega_waits.push_back(waits);
+      }
     size_t n_closed = 0;
     for (const uint32_t j : cand) {
-      const Touch tc = ext_.classify(lat_.pose(j));
+      const Touch tc = touch_now(j);
       if (tc.cls != CellClass::obstacle) continue;
       ws_.flag[j] |= kCellFrozen | kCellReclosed;
       ws_.close_tau[j] = static_cast<float>(cfg_.h * step_);
@@ -953,58 +1002,69 @@ JointVec ik_clamped(const LimbModel& m, const Vec2& xh, double alpha) {
 
 }  // namespace
 
-void mark_descendable(const Lattice& lat, GcmWorkspace& ws, const GcmInfo& info) {
-  // Passages in order of b (a counting sort by step, then by b within a step): every reached cell's
-  // current one, and the ended ones of cells an object entered after the front had passed them
-  // (ws.passages). A passage is descendable when its cell is a source, or a neighbour has a
-  // descendable passage that began before it and was still open then (the limb can wait there and
-  // move on). Without re-closed cells this is: a descendable neighbour reached before it.
+namespace {
+// Sorts v by its upper 32 bits, stably (LSD radix, 11-bit digits; a digit all keys share is
+// skipped). tmp is scratch.
+void radix_sort_high32(std::vector<uint64_t>& v, std::vector<uint64_t>& tmp) {
+  tmp.resize(v.size());
+  for (int shift = 32; shift < 64; shift += 11) {
+    uint32_t count[2049] = {};
+    for (const uint64_t x : v) ++count[((x >> shift) & 2047u) + 1];
+    if (std::find(count + 1, count + 2049, static_cast<uint32_t>(v.size())) != count + 2049) continue;
+    for (int d = 1; d <= 2048; ++d) count[d] += count[d - 1];
+    for (const uint64_t x : v) tmp[count[(x >> shift) & 2047u]++] = x;
+    v.swap(tmp);
+  }
+}
+}  // namespace
+
+void mark_descendable(const Lattice& lat, GcmWorkspace& ws) {
+  // Passages in order of b: every reached cell's current one, and the ended ones of cells an object
+  // entered after the front had passed them (ws.passages). A passage is descendable when its cell is
+  // a source, or a neighbour has a descendable passage that began before it and was still open then
+  // (the limb can wait there and move on). Without re-closed cells this is: a descendable neighbour
+  // reached before it. Every test compares b strictly (a neighbour's b < this b), so passages of
+  // equal b never decide each other and their order among themselves does not change the result.
   const size_t n = lat.size();
   ws.descendable.assign(n, 0);
   for (size_t k = ws.passages.size(); k-- > 0;) {  // sorted by cell: the first of each cell's passages
     ws.descendable[ws.passages[k].cell] |= kHasPassages;
     ws.passage_at[ws.passages[k].cell] = static_cast<uint32_t>(k);
   }
-  const double h = info.h > 0 ? info.h : 1.0;
-  const size_t nb = static_cast<size_t>(std::max(0, info.steps)) + 2;
-  struct Entry {
-    float b;
-    uint32_t cell;
-    int32_t passage;  // index into ws.passages, −1: the cell's current passage
+  // Sort keys: b's bits made to order as unsigned integers (above), the passage's id (below): the
+  // cell for its current passage, n + k for ws.passages[k].
+  const auto key = [](float b) {
+    uint32_t u;
+    std::memcpy(&u, &b, sizeof u);
+    return static_cast<uint64_t>((u & 0x80000000u) ? ~u : (u | 0x80000000u)) << 32;
   };
-  std::vector<Entry> all;
-  all.reserve(n / 2 + ws.passages.size());
+  std::vector<uint64_t>& order = ws.order;
+  order.clear();
   for (size_t i = 0; i < n; ++i) {
     const uint8_t f = ws.flag[i];
-    if ((f & kCellOpen) && (!(f & kCellFrozen) || (f & kCellReclosed)) && ws.b[i] != kInf) all.push_back({ws.b[i], static_cast<uint32_t>(i), -1});
+    if ((f & kCellOpen) && (!(f & kCellFrozen) || (f & kCellReclosed)) && ws.b[i] != kInf) order.push_back(key(ws.b[i]) | i);
   }
-  for (size_t k = 0; k < ws.passages.size(); ++k) all.push_back({ws.passages[k].b, ws.passages[k].cell, static_cast<int32_t>(k)});
-  const auto bucket = [&](const Entry& e) { return std::min(nb - 1, static_cast<size_t>(std::max(0.0, e.b / h))); };
-  std::vector<uint32_t> count(nb + 1, 0);
-  for (const Entry& e : all) ++count[bucket(e) + 1];
-  for (size_t k = 1; k <= nb; ++k) count[k] += count[k - 1];
-  std::vector<Entry> order(all.size());
-  std::vector<uint32_t> fill(count.begin(), count.end() - 1);
-  for (const Entry& e : all) order[fill[bucket(e)]++] = e;
-  for (size_t k = 0; k < nb; ++k)
-    std::sort(order.begin() + count[k], order.begin() + count[k + 1], [](const Entry& x, const Entry& y) {
-      return x.b < y.b || (x.b == y.b && (x.cell < y.cell || (x.cell == y.cell && x.passage < y.passage)));
-    });
+  for (size_t k = 0; k < ws.passages.size(); ++k) order.push_back(key(ws.passages[k].b) | (n + k));
+  radix_sort_high32(order, ws.order_tmp);
   const long sy = static_cast<long>(lat.stride_y()), sz = static_cast<long>(lat.stride_z());
   const int kr = lat.h3() ? 1 : 0;
-  for (const Entry& e : order) {
-    bool ok = (ws.flag[e.cell] & kCellSource) != 0;
+  for (const uint64_t o : order) {
+    const size_t id = static_cast<uint32_t>(o);
+    const bool current = id < n;
+    const uint32_t cell = current ? static_cast<uint32_t>(id) : ws.passages[id - n].cell;
+    const float b = current ? ws.b[cell] : ws.passages[id - n].b;
+    bool ok = (ws.flag[cell] & kCellSource) != 0;
     for (int dk = -kr; dk <= kr && !ok; ++dk)
       for (int dj = -1; dj <= 1 && !ok; ++dj)
         for (int di = -1; di <= 1 && !ok; ++di) {
-          const size_t j = static_cast<size_t>(static_cast<long>(e.cell) + di + dj * sy + dk * sz);
-          ok = (ws.descendable[j] & kPassageNow) && ws.b[j] < e.b && now_end(ws, j) >= e.b;
+          const size_t j = static_cast<size_t>(static_cast<long>(cell) + di + dj * sy + dk * sz);
+          ok = (ws.descendable[j] & kPassageNow) && ws.b[j] < b && now_end(ws, j) >= b;
           const auto [p0, p1] = passages_of(ws, j);
-          for (const Passage* p = p0; p != p1 && !ok && p->b < e.b; ++p) ok = p->descendable && p->end >= e.b;
+          for (const Passage* p = p0; p != p1 && !ok && p->b < b; ++p) ok = p->descendable && p->end >= b;
         }
     if (!ok) continue;
-    if (e.passage < 0) ws.descendable[e.cell] |= kPassageNow;
-    else ws.passages[static_cast<size_t>(e.passage)].descendable = 1;
+    if (current) ws.descendable[cell] |= kPassageNow;
+    else ws.passages[id - n].descendable = 1;
   }
 }
 
@@ -1684,7 +1744,7 @@ Plan GcmPlanner::plan(const JointVec& q0, const std::vector<Object>& objects, do
   // Extended mode descends only through cells with a path of ever earlier b to the start: next to
   // cells that froze in the band before crossing u_th, a cell can excite itself (f > 0 above 0.1)
   // and cross earlier than every open neighbour — a pit the descent cannot leave.
-  if (extended) mark_descendable(lat_, ws_, p.info);
+  if (extended) mark_descendable(lat_, ws_);
   // Extended mode checks every candidate path as it will be executed, at its retimed times (eq. 17
   // retiming can only delay a path), and rejects one that touches an obstacle or a non-target ball
   // before it touches the target: a front that leaked through a thin band of Ω (cells freeze in

@@ -89,6 +89,7 @@ struct GcmWorkspace {
   std::vector<uint32_t> frozen_obstacles;     ///< effective obstacles that may open again (extended mode)
   std::vector<uint32_t> reopened_now;         ///< of those, opened again in the current step
   std::vector<uint32_t> reclosed;             ///< kCellReclosed cells, which open again as the others do
+  std::vector<uint8_t> omega_waits;           ///< per cell of frozen_obstacles then reclosed: waiting neighbours (scratch)
   std::vector<Passage> passages;              ///< ended passages, sorted by cell then b after the build
   std::vector<uint32_t> passage_at;           ///< index of a cell's first one (kHasPassages cells)
   std::vector<uint32_t> close_stamp;          ///< step at which a cell was last a closing candidate
@@ -96,6 +97,7 @@ struct GcmWorkspace {
   /// still open when the next began, leads to the start (mark_descendable), and kHasPassages;
   /// empty: every reached cell counts.
   std::vector<uint8_t> descendable;
+  std::vector<uint64_t> order, order_tmp;     ///< mark_descendable's passages in order of b (scratch)
   size_t bytes() const;
   size_t parts_bytes() const;
 };
@@ -189,7 +191,7 @@ float conduction_sum(const Lattice& lat, const std::vector<uint8_t>& conducts, s
 
 /// Fills ws.descendable: the reached cells from which a chain of neighbours with ever smaller b
 /// leads to a source cell (the start); descend() then walks only on those.
-void mark_descendable(const Lattice& lat, GcmWorkspace& ws, const GcmInfo& info);
+void mark_descendable(const Lattice& lat, GcmWorkspace& ws);
 
 /// The effective-target cell the policy prefers, or Lattice::npos when Ω has no target.
 size_t choose_target(const Lattice& lat, const GcmWorkspace& ws, const PlannerSettings& ps, const JointVec& q0);
