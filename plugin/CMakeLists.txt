@@ -11,6 +11,7 @@ add_library(limbwave_core STATIC
   src/waiting.cpp
   src/wave_kernel.cpp
   src/kalman.cpp
+  src/prediction.cpp
   src/object_contacts.cpp
 )
 add_library(limbwave::core ALIAS limbwave_core)

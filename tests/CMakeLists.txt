@@ -40,6 +40,7 @@ limbwave_test(test_oracle SOURCES test_oracle.cpp ${PROJECT_SOURCE_DIR}/plugin/c
               LIBS limbwave::sim)
 add_dependencies(test_oracle limbwave)  # runs trials with the oracle plugin
 limbwave_test(test_kalman SOURCES test_kalman.cpp LIBS limbwave::core)
+limbwave_test(test_prediction SOURCES test_prediction.cpp LIBS limbwave::core)
 limbwave_test(test_suite SOURCES test_suite.cpp LIBS limbwave::sim)
 add_dependencies(test_suite limbwave)  # runs `limbwave validate` on suite files
 target_include_directories(test_suite PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)  # portable_rng.hpp

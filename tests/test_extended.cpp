@@ -1,4 +1,4 @@
-// Extended objects (extended.hpp) and the motion prediction behind them (motion.hpp):
+// Extended objects (extended.hpp) and the motion prediction behind them (prediction.hpp):
 //   - the fast 2-D closed forms (geometry2d.hpp) agree with FCL on random limbs × shapes,
 //   - the class rules (target / obstacle / ground / margins),
 //   - images of shapes contain the images of their boundary points; sphere images are nested,
@@ -27,7 +27,7 @@
 #include "limbwave/extended.hpp"
 #include "limbwave/geometry2d.hpp"
 #include "limbwave/lattice.hpp"
-#include "limbwave/motion.hpp"
+#include "limbwave/prediction.hpp"
 
 using namespace limbwave;
 

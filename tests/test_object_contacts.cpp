@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "limbwave/motion.hpp"
+#include "limbwave/prediction.hpp"
 #include "limbwave/object_contacts.hpp"
 #include "limbwave/sim/rollout.hpp"
 #include "limbwave/sim/scenario_io.hpp"

@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "limbwave/motion.hpp"
+#include "limbwave/prediction.hpp"
 #include "limbwave/sim/rollout.hpp"
 #include "limbwave/sim/scenario_io.hpp"
 #include "limbwave/sim/trial.hpp"

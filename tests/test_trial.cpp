@@ -16,7 +16,7 @@
 
 #include "limbwave/sim/scenario_io.hpp"
 #include "limbwave/gcm.hpp"
-#include "limbwave/motion.hpp"
+#include "limbwave/prediction.hpp"
 #include "limbwave/sim/trial.hpp"
 #include "limbwave/sim/world.hpp"
 

@@ -3,7 +3,7 @@
 #include "wave_kernel.hpp"
 #include "limbwave/waiting.hpp"
 #include "limbwave/geometry2d.hpp"
-#include "limbwave/motion.hpp"
+#include "limbwave/prediction.hpp"
 #include "limbwave/wave.hpp"
 
 #include <algorithm>

@@ -5,7 +5,7 @@
 #include <limits>
 
 #include "limbwave/geometry2d.hpp"
-#include "limbwave/motion.hpp"
+#include "limbwave/prediction.hpp"
 
 namespace limbwave {
 namespace {

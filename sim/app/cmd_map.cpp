@@ -13,7 +13,7 @@
 
 #include "commands.hpp"
 #include "limbwave/gcm.hpp"
-#include "limbwave/motion.hpp"
+#include "limbwave/prediction.hpp"
 #include "limbwave/sim/npy.hpp"
 #include "limbwave/sim/render.hpp"
 #include "limbwave/sim/campaign.hpp"

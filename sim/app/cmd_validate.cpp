@@ -6,7 +6,7 @@
 #include <sstream>
 
 #include "commands.hpp"
-#include "limbwave/motion.hpp"
+#include "limbwave/prediction.hpp"
 #include "limbwave/sim/scenario_io.hpp"
 #include "limbwave/sim/suite.hpp"
 

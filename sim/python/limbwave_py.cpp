@@ -18,7 +18,7 @@
 #include <sstream>
 
 #include "limbwave/gcm.hpp"
-#include "limbwave/motion.hpp"
+#include "limbwave/prediction.hpp"
 #include "limbwave/scenario_json.hpp"
 #include "limbwave/sim/campaign.hpp"
 #include "limbwave/sim/scenario_io.hpp"

@@ -13,7 +13,7 @@
 
 #include "limbwave/gcm.hpp"
 #include "limbwave/geometry2d.hpp"
-#include "limbwave/motion.hpp"
+#include "limbwave/prediction.hpp"
 #include "limbwave/wave.hpp"
 
 namespace limbwave::sim::scenario_src {

@@ -25,7 +25,7 @@
 #include <unordered_map>
 
 #include "limbwave/geometry2d.hpp"
-#include "limbwave/motion.hpp"
+#include "limbwave/prediction.hpp"
 #include "limbwave/wave.hpp"
 
 namespace limbwave::sim {

@@ -53,7 +53,7 @@
 #include "limbwave/gcm.hpp"
 #include "limbwave/lattice.hpp"
 #include "limbwave/limb.hpp"
-#include "limbwave/motion.hpp"
+#include "limbwave/prediction.hpp"
 
 namespace limbwave {
 

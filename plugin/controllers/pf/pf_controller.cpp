@@ -57,7 +57,7 @@ const char* const kConfigKeys[] = {LW_PF_COMMON_KEYS, "k_v", "a_max", "static_re
 
 class PfController : public sdk::Controller {
  public:
-  PfController(const Scenario& s, const char* config) : scene_(s), p_(pf::default_params(kKind)) {
+  PfController(const Scenario& s, const char* config) : scene_(s), p_(pf::default_params(kKind)), tracker_(s) {
     const nlohmann::json cfg = sdk::parse_config(config, kConfigKeys);
     auto num = [&cfg](const char* key, double& v) { v = sdk::config_number(cfg, key, v); };
     num("k_p", p_.k_p);
@@ -113,7 +113,8 @@ class PfController : public sdk::Controller {
     const auto w0 = std::chrono::steady_clock::now();
     const double g = scene_.world.gravity;
     const JointVec q(obs.q[0], obs.q[1], obs.q[2]), qd(obs.qd[0], obs.qd[1], obs.qd[2]);
-    std::vector<Object> objs = sdk::objects_from_observation(scene_, obs, have_prev_ ? &prev_ : nullptr, prev_t_);
+    tracker_.observe(obs);
+    const std::vector<Object> objs = tracker_.objects(obs.t);
 
     pf::FieldInput in;
     in.q = q;
@@ -185,8 +186,6 @@ class PfController : public sdk::Controller {
     if (in.has_goal) path_.insert(path_.end(), {in.goal.x(), in.goal.y()});
     cmd.n_path = static_cast<int32_t>(path_.size() / 2);
     cmd.path = path_.data();
-    prev_ = std::move(objs);
-    prev_t_ = obs.t;
     have_prev_ = true;
     cmd.plan_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - w0).count();
   }
@@ -204,8 +203,7 @@ class PfController : public sdk::Controller {
   double track_tol_ = 0.05;  ///< rad: restart the reference from the observed q beyond this
   double contacts_ = 1;      ///< pf-intercept: predict the objects' contacts with each other (0/1)
   bool have_prev_ = false;
-  std::vector<Object> prev_;
-  double prev_t_ = 0;
+  sdk::ObservationTracker tracker_;
   JointVec q_next_ = JointVec::Zero();
   std::vector<double> path_;
 };

@@ -33,7 +33,7 @@
 
 #include "limbwave/geometry2d.hpp"
 #include "limbwave/limb.hpp"
-#include "limbwave/motion.hpp"
+#include "limbwave/prediction.hpp"
 
 namespace limbwave::pf {
 

@@ -7,14 +7,12 @@
 #include <cmath>
 #include <cstring>
 #include <exception>
-#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "limbwave/controller_abi.h"
-#include "limbwave/kalman.hpp"
-#include "limbwave/motion.hpp"
+#include "limbwave/prediction.hpp"
 #include "limbwave/scenario.hpp"
 #include "limbwave/scenario_json.hpp"
 
@@ -63,100 +61,24 @@ inline nlohmann::json parse_config(const char* text, const char* const* allowed)
   return cfg;
 }
 
-/// The scene's objects re-anchored at the observation's instant: dynamic bodies fly ballistically
-/// from their observed position and velocity, kinematic ones keep their observed velocity (a
-/// controller does not know their script), static ones stay. An object missing from the
-/// observation keeps `previous[i]` advanced to obs.t (from the scene's initial state if none).
-inline std::vector<Object> objects_from_observation(const Scenario& scene, const lw_observation& obs,
-                                                    const std::vector<Object>* previous, double previous_t) {
-  std::vector<Object> out;
-  out.reserve(scene.objects.size());
-  for (size_t i = 0; i < scene.objects.size(); ++i) {
-    const Object& base = scene.objects[i];
-    const lw_object_obs* o = nullptr;
-    for (int32_t k = 0; k < obs.n_objects; ++k)
-      if (obs.objects[k].id == static_cast<int32_t>(i)) o = &obs.objects[k];
-    if (!o || !o->visible) {
-      if (previous && i < previous->size()) out.push_back(advance((*previous)[i], obs.t - previous_t, scene.world.gravity));
-      else out.push_back(advance(base, obs.t, scene.world.gravity));
-      continue;
-    }
-    Object x = base;
-    x.motion.waypoints.clear();
-    x.motion.position = Vec2(o->position[0], o->position[1]);
-    x.motion.angle = o->angle;
-    x.motion.velocity = base.motion.type == MotionType::fixed ? Vec2::Zero() : Vec2(o->velocity[0], o->velocity[1]);
-    x.motion.angular_velocity = base.motion.type == MotionType::kinematic ? o->angular_velocity : 0.0;
-    out.push_back(x);
-  }
-  return out;
-}
-
-/// Keeps an estimate of every object from a stream of observations: a Kalman filter per moving
-/// object (ballistic for dynamic bodies, constant velocity for kinematic ones) with the scene's
-/// stated noise, observations taken `latency` ago moved to the present, dropped observations
-/// bridged by prediction. Exact observations (no noise) pass through unchanged.
+/// The core's ObjectTracker (prediction.hpp) fed from the ABI's observations: what every
+/// controller knows of the objects, with the same filter, latency and dropped-observation rules.
 class ObservationTracker {
  public:
-  explicit ObservationTracker(const Scenario& scene) : scene_(scene) {
-    for (const Object& o : scene.objects) {
-      KalmanParams kp;
-      kp.gravity = o.motion.type == MotionType::dynamic ? scene.world.gravity : 0.0;
-      kp.position_sigma = scene.noise.position_sigma;
-      kp.velocity_sigma = scene.noise.velocity_sigma;
-      filters_.emplace_back(kp);
-    }
-  }
+  explicit ObservationTracker(const Scenario& scene) : core_(scene) {}
   /// Folds in one observation.
   void observe(const lw_observation& obs) {
-    const bool exact = scene_.noise.position_sigma == 0 && scene_.noise.velocity_sigma == 0;
-    const double t_meas = obs.t - scene_.noise.latency;
     for (int32_t k = 0; k < obs.n_objects; ++k) {
       const lw_object_obs& o = obs.objects[k];
-      if (o.id < 0 || o.id >= static_cast<int32_t>(filters_.size()) || !o.visible) continue;
-      const Vec2 p(o.position[0], o.position[1]), v(o.velocity[0], o.velocity[1]);
-      if (exact) {
-        raw_[o.id] = {t_meas, p, v, o.angle, o.angular_velocity};
-      } else {
-        filters_[o.id].update(t_meas, p, v);
-        raw_[o.id] = {t_meas, filters_[o.id].position(), filters_[o.id].velocity(), o.angle, o.angular_velocity};
-      }
+      core_.observe(obs.t, {o.id, o.visible != 0, Vec2(o.position[0], o.position[1]), Vec2(o.velocity[0], o.velocity[1]), o.angle,
+                            o.angular_velocity});
     }
   }
-  /// Every object re-anchored at time t: a state seen earlier is flown forward with the object's
-  /// motion model; an object never seen keeps the scene's own initial motion.
-  std::vector<Object> objects(double t) const {
-    std::vector<Object> out;
-    out.reserve(scene_.objects.size());
-    for (size_t i = 0; i < scene_.objects.size(); ++i) {
-      const Object& base = scene_.objects[i];
-      auto it = raw_.find(static_cast<int32_t>(i));
-      if (it == raw_.end()) {
-        out.push_back(advance(base, t, scene_.world.gravity));
-        continue;
-      }
-      const Seen& s = it->second;
-      Object x = base;
-      x.motion.waypoints.clear();
-      x.motion.position = s.p;
-      x.motion.angle = s.angle;
-      x.motion.velocity = base.motion.type == MotionType::fixed ? Vec2::Zero() : s.v;
-      x.motion.angular_velocity = base.motion.type == MotionType::kinematic ? s.omega : 0.0;
-      if (base.motion.type == MotionType::kinematic) x.motion.type = MotionType::kinematic;
-      out.push_back(advance(x, t - s.t, scene_.world.gravity));
-    }
-    return out;
-  }
+  /// Every object re-anchored at time t.
+  std::vector<Object> objects(double t) const { return core_.objects(t); }
 
  private:
-  struct Seen {
-    double t;
-    Vec2 p, v;
-    double angle, omega;
-  };
-  Scenario scene_;
-  std::vector<ObjectFilter> filters_;
-  std::map<int32_t, Seen> raw_;
+  ObjectTracker core_;
 };
 
 template <class C>

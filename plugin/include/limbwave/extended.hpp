@@ -11,7 +11,7 @@
 
 #include "limbwave/geometry2d.hpp"
 #include "limbwave/lattice.hpp"
-#include "limbwave/motion.hpp"
+#include "limbwave/prediction.hpp"
 
 namespace limbwave {
 

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "limbwave/limb.hpp"
-#include "limbwave/motion.hpp"
+#include "limbwave/prediction.hpp"
 
 namespace limbwave {
 

@@ -53,7 +53,7 @@
 
 #include "limbwave/extended.hpp"  // kGroundObject
 #include "limbwave/limb.hpp"
-#include "limbwave/motion.hpp"
+#include "limbwave/prediction.hpp"
 #include "limbwave/scenario.hpp"
 
 namespace limbwave::sim {
