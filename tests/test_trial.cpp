@@ -283,12 +283,14 @@ TEST(Trial, NoisyObservationsAreSeededAndDeterministic) {
   // A golden hash of a noisy trial: the noise comes from the project's own generator
   // (portable_rng.hpp: splitmix64, Box–Muller), not std::normal_distribution, whose numbers differ
   // between standard libraries, so this constant holds with libstdc++ and libc++ alike. pf-intercept
-  // steers by the noisy positions and velocities every tick, so any change in the noise moves the
-  // limb and the hash. If a deliberate change alters it, update the constant and say why.
+  // steers every tick by the tracker's estimate of the noisy positions and velocities, so any change
+  // in the noise moves the limb and the hash. If a deliberate change alters it, update the constant
+  // and say why. (2026-12-22: 0x16b96fee39e976cc → 0x55f01f0591124fc3, when the potential fields
+  // began to see the objects through the same Kalman tracker as the GCM instead of raw.)
   TrialOptions c;
   c.seed = 7;
   const TrialResult n = run_trial(s, "pf-intercept", c);
-  EXPECT_EQ(n.final_hash, 0x16b96fee39e976ccull) << std::hex << "golden noisy final_state_hash is 0x" << n.final_hash;
+  EXPECT_EQ(n.final_hash, 0x55f01f0591124fc3ull) << std::hex << "golden noisy final_state_hash is 0x" << n.final_hash;
 }
 
 TEST(Trial, AJointDrivenPastItsLimitIsHeldAtTheLimit) {
