@@ -56,7 +56,7 @@ void BM_WaveKernelFullSweep(benchmark::State& st) {
   const Lattice lat(m, lattice_spec(ps));
   WaveConfig cfg = wave_config(ps, lat);
   const FrontCalibration& cal = calibrate_front(cfg, true, lat.gamma());
-  GcmWorkspace ws(lat);
+  GcmData ws(lat);
   ExtendedObjects none(m, {fixtures::falling_ball({9, 9}, -1e9)}, 0.0, {});
   GcmInput in;
   in.xh0 = Vec2(0.3, 0.2);

@@ -2,7 +2,7 @@
 // obstacles around it (spheres of 2 cm, half static, half moving at 0.2 m/s), for gcm-h3, gcm-h2,
 // the oracle and a potential field.
 //   object_count OUT.csv OUT.png
-// The GCM rows plan in process (GcmPlanner::plan, best of 3: wave steps, front queries and the
+// The GCM rows plan in process (GcmPlanner::plan, which is plan_gcm on its model and data; best of 3: wave steps, front queries and the
 // stages after the wave); the oracle and pf-intercept rows are the first plan of a closed-loop
 // Bullet trial (the wall time the plugin reports for it). Obstacles are placed on a golden-angle
 // spiral over the limb's annulus, away from the limb's start pose and from the ball's fall line,

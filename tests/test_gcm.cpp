@@ -223,7 +223,7 @@ size_t expect_same_as_reference(const Case& c, size_t* reclosed = nullptr) {
   ExtendedOptions eo;
   eo.obstacle_margin = 0.005;
   ExtendedObjects e1(m, c.objects, 9.81, eo), e2(m, c.objects, 9.81, eo);
-  GcmWorkspace ws(lat);
+  GcmData ws(lat);
   GcmInput in;
   in.xh0 = p0.wrist;
   in.alpha0 = c.q0[2];
@@ -235,7 +235,7 @@ size_t expect_same_as_reference(const Case& c, size_t* reclosed = nullptr) {
     if (!wave_kernel_available(k) || k == wave_kernel_chosen(WaveKernel::best)) continue;
     GcmOptions o;
     o.kernel = k;
-    GcmWorkspace ws2(lat);
+    GcmData ws2(lat);
     ExtendedObjects e3(m, c.objects, 9.81, eo);
     const GcmInfo info2 = build_gcm(lat, cfg, cal, in, e3, ws2, o);
     EXPECT_EQ(info2.steps, info.steps) << c.name << ", " << wave_kernel_name(k);
@@ -315,7 +315,7 @@ TEST(Gcm, TheWaveSlipsAroundAStaticObstacle) {
   const std::vector<Object> objs{box_obstacle(Vec2(0.35, -0.05), Vec2(0.02, 0.30), "wall"), falling_ball({5, 5}, -1e9)};
   const Plan p = pl.plan(JointVec(deg2rad(-70), deg2rad(120), 0), objs, 9.81, 1.0);
   const Lattice& lat = pl.lattice();
-  const GcmWorkspace& ws = pl.workspace();
+  const GcmData& ws = pl.workspace();
   ASSERT_GT(p.info.n_obstacle, 50u);
   std::vector<double> dist(lat.size(), INFINITY);
   using QE = std::pair<double, size_t>;
@@ -560,7 +560,7 @@ TEST(Gcm, StepLoopDoesNotAllocateAndWorkspaceFits64MB) {
   long during = -1;
   int calls = 0;
   GcmOptions opt;
-  opt.on_step = [&](int, double, double, const float*, const GcmWorkspace&, const ExtendedObjects&) {
+  opt.on_step = [&](int, double, double, const float*, const GcmData&, const ExtendedObjects&) {
     if (calls++ == 0) {
       g_allocs = 0;
       g_count = true;  // count from the end of step 1 to the end of the last step

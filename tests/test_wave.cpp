@@ -15,7 +15,7 @@ struct FreeRun {
   Lattice lat;
   WaveConfig cfg;
   const FrontCalibration* cal;
-  GcmWorkspace ws;
+  GcmData ws;
   GcmInfo info;
   FreeRun(const LimbModel& m, const PlannerSettings& ps, Vec2 xh0, double alpha0, double horizon = 10.0)
       : lat(m, lattice_spec(ps)), cfg(wave_config(ps, lat)), cal(&calibrate_front(cfg, lat.h3(), lat.gamma())),
@@ -173,7 +173,7 @@ TEST(Wave, SnapRuleChangesArrivalTimesByLittle) {
   GcmInput in;
   in.xh0 = Vec2(0.0, 0.2);
   in.horizon = 10;
-  GcmWorkspace wa(lat), wb(lat);
+  GcmData wa(lat), wb(lat);
   ExtendedObjects e1(m, {far}, 0.0, {}), e2(m, {far}, 0.0, {});
   const GcmInfo ia = build_gcm(lat, a, calibrate_front(a, false, 0), in, e1, wa);
   const GcmInfo ib = build_gcm(lat, b, calibrate_front(b, false, 0), in, e2, wb);

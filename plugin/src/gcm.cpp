@@ -25,6 +25,63 @@
 
 namespace limbwave {
 
+// What one thread of the solver collects during a step (merged by the calling thread). Aligned to
+// a cache line: the threads update their parts tile word by tile word, and parts sharing a line
+// made two threads slower than one.
+struct alignas(64) ThreadPart {
+  std::vector<uint32_t> frozen;  // cells frozen this step, in tile-word order
+  // Ranges of tile-mask words with a changed tile / a front tile (empty: lo = max, hi = −1).
+  long chg_lo = std::numeric_limits<long>::max(), chg_hi = -1;
+  long keep_lo = std::numeric_limits<long>::max(), keep_hi = -1;
+  // `reached`: cells that crossed u_th; `frozen_unreached`: cells frozen before they did;
+  // `queries`: front cells queried.
+  size_t cell_updates = 0, reached = 0, frozen_unreached = 0, n_target = 0, n_obstacle = 0, queries = 0;
+  void clear_step();
+};
+
+// The solver's state inside GcmData: per-cell arrays only the build uses, per-thread parts and
+// caches, the tile bitsets and the scratch lists.
+struct GcmData::Solver {
+  std::vector<float> un;               // the other ping-pong buffer of u
+  std::vector<float> cs;               // Σ_taps w_J over the conducting neighbours J (Neumann) where the
+                                       // cell evolves; −1 where q_I = 0 of eq. (19) (closed, L, Ω)
+  std::vector<float> cs_open;          // cs of the open lattice before any plan (cached)
+  float cs_key = -1;                   // which (stencil, γ) cs_open belongs to
+  std::vector<uint32_t> plane_stamp;   // per thread × plane cell (ny × nx): step of the cached arm query
+  std::vector<int16_t> plane_arm;      // cached arm touch: object, −1 (hand may touch) or −3 (nothing near)
+  std::vector<double> plane_clear;     // per thread × plane cell: real time until which nothing can be near
+  std::vector<ThreadPart> parts;       // per thread
+  // Tiles: 8 cells along x (one AVX2 register); rows are padded to a multiple of 8 cells, so
+  // tile T holds cells [8T, 8T + 8) and flat bitsets hold one bit per tile (64 per word).
+  int ntx = 0;                  // tiles per row
+  size_t tile_words = 0;        // words of a tile bitset
+  long tile_guard = 0;          // zero words before and after the guarded bitsets (shifts stay in bounds)
+  std::vector<uint64_t> tile_chg, tile_elo, tile_ehi;   // guarded: changed tiles, changed first / last cell
+  std::vector<uint64_t> tile_keep;                      // guarded: tiles with a front cell (stepped again)
+  std::vector<uint64_t> tile_tmp1, tile_tmp2;           // guarded scratch of the dilation, kept zero
+  std::vector<uint64_t> tile_active;                    // tiles to step in this step
+  std::vector<uint64_t> tile_steppable;                 // tiles with an open cell, off the padding rows
+  std::vector<uint32_t> active_words;                   // words of tile_active that are not zero
+  std::vector<uint32_t> frozen_now;           // cells frozen in the current step
+  std::vector<uint32_t> frozen_obstacles;     // effective obstacles that may open again (extended mode)
+  std::vector<uint32_t> reopened_now;         // of those, opened again in the current step
+  std::vector<uint32_t> reclosed;             // kCellReclosed cells, which open again as the others do
+  std::vector<uint8_t> omega_waits;           // per cell of frozen_obstacles then reclosed: waiting neighbours
+  std::vector<uint32_t> close_stamp;          // step at which a cell was last a closing candidate
+  std::vector<uint64_t> order, order_tmp;     // mark_descendable's passages in order of b
+  std::vector<uint8_t> wait_done;             // scratch of find_late_target
+};
+
+// The one door to GcmData's solver state (a friend of GcmData).
+struct GcmDataAccess {
+  static GcmData::Solver& solver(GcmData& d) { return *d.solver_; }
+  static const GcmData::Solver& solver(const GcmData& d) { return *d.solver_; }
+};
+
+GcmData::~GcmData() = default;
+GcmData::GcmData(GcmData&&) noexcept = default;
+GcmData& GcmData::operator=(GcmData&&) noexcept = default;
+
 void ThreadPart::clear_step() {
   frozen.clear();
   chg_lo = keep_lo = std::numeric_limits<long>::max();
@@ -139,59 +196,60 @@ const char* plan_status_name(PlanStatus s) {
   return "?";
 }
 
-GcmWorkspace::GcmWorkspace(const Lattice& lat, int threads) {
+GcmData::GcmData(const Lattice& lat, int threads) : solver_(std::make_unique<Solver>()) {
+  Solver& sv = *solver_;
   const size_t n = lat.size();
   u.assign(n, 0.f);
-  un.assign(n, 0.f);
+  sv.un.assign(n, 0.f);
   b.assign(n, kInf);
-  cs.assign(n, 0.f);
-  cs_open.assign(n, -1.f);
+  sv.cs.assign(n, 0.f);
+  sv.cs_open.assign(n, -1.f);
   ufreeze.assign(n, 0.f);
   close_tau.assign(n, 0.f);
   passage_at.assign(n, 0);
-  close_stamp.assign(n, 0);
+  sv.close_stamp.assign(n, 0);
   flag.assign(n, 0);
   cls.assign(n, 0);
   obj.assign(n, -1);
   freeze_step.assign(n, -1);
   threads = std::max(1, threads);
-  plane_stamp.assign(lat.plane_size() * threads, 0);
-  plane_arm.assign(lat.plane_size() * threads, -1);
-  plane_clear.assign(lat.plane_size() * threads, -kInf);
-  parts.resize(threads);
-  for (ThreadPart& tp : parts) tp.frozen.reserve(lat.count_open() / threads + 64);
-  ntx = lat.nx() / kTile;  // rows are padded to a multiple of kTile
+  sv.plane_stamp.assign(lat.plane_size() * threads, 0);
+  sv.plane_arm.assign(lat.plane_size() * threads, -1);
+  sv.plane_clear.assign(lat.plane_size() * threads, -kInf);
+  sv.parts.resize(threads);
+  for (ThreadPart& tp : sv.parts) tp.frozen.reserve(lat.count_open() / threads + 64);
+  sv.ntx = lat.nx() / kTile;  // rows are padded to a multiple of kTile
   if (lat.nx() % kTile != 0) throw std::logic_error("lattice rows are not padded to whole tiles");
   if (n >= (size_t{1} << 32)) throw std::invalid_argument("lattice too large for the wave solver (2^32 cells)");
   const size_t ntiles = n / kTile;
-  tile_words = (ntiles + 63) / 64;
-  const long dy = ntx / 64 + 1, dz = static_cast<long>(ntx) * lat.ny() / 64 + 1;
-  tile_guard = 2 * dy + dz + 4;
-  const size_t guarded = tile_words + 2 * static_cast<size_t>(tile_guard);
-  for (auto* v : {&tile_chg, &tile_elo, &tile_ehi, &tile_keep, &tile_tmp1, &tile_tmp2}) v->assign(guarded, 0);
-  tile_active.assign(tile_words, 0);
-  tile_steppable.assign(tile_words, 0);
+  sv.tile_words = (ntiles + 63) / 64;
+  const long dy = sv.ntx / 64 + 1, dz = static_cast<long>(sv.ntx) * lat.ny() / 64 + 1;
+  sv.tile_guard = 2 * dy + dz + 4;
+  const size_t guarded = sv.tile_words + 2 * static_cast<size_t>(sv.tile_guard);
+  for (auto* v : {&sv.tile_chg, &sv.tile_elo, &sv.tile_ehi, &sv.tile_keep, &sv.tile_tmp1, &sv.tile_tmp2}) v->assign(guarded, 0);
+  sv.tile_active.assign(sv.tile_words, 0);
+  sv.tile_steppable.assign(sv.tile_words, 0);
   const auto& open = lat.open();
   const int ny = lat.ny(), nz = lat.nz();
   const int kp_lo = lat.h3() ? 1 : 0, kp_hi = lat.h3() ? nz - 2 : 0;
   for (size_t T = 0; T < ntiles; ++T) {
-    const size_t row = T / ntx;
+    const size_t row = T / sv.ntx;
     const int j = static_cast<int>(row % ny), k = static_cast<int>(row / ny);
     if (j < 1 || j > ny - 2 || k < kp_lo || k > kp_hi) continue;  // the stencil must stay inside the box
     bool any = false;
     for (int l = 0; l < kTile; ++l) any |= open[T * kTile + l] != 0;
-    if (any) tile_steppable[T / 64] |= 1ull << (T % 64);
+    if (any) sv.tile_steppable[T / 64] |= 1ull << (T % 64);
   }
-  active_words.reserve(tile_words);
-  frozen_now.reserve(lat.count_open());
-  frozen_obstacles.reserve(lat.count_open());
-  reopened_now.reserve(lat.count_open());
-  reclosed.reserve(lat.count_open());
-  omega_waits.reserve(lat.count_open());  // frozen_obstacles and reclosed together hold each open cell at most once
+  sv.active_words.reserve(sv.tile_words);
+  sv.frozen_now.reserve(lat.count_open());
+  sv.frozen_obstacles.reserve(lat.count_open());
+  sv.reopened_now.reserve(lat.count_open());
+  sv.reclosed.reserve(lat.count_open());
+  sv.omega_waits.reserve(lat.count_open());  // frozen_obstacles and reclosed together hold each open cell at most once
   passages.reserve(lat.count_open());  // a plan whose cells close and re-open more often than this allocates
   descendable.reserve(n);
-  order.reserve(lat.count_open());
-  order_tmp.reserve(lat.count_open());
+  sv.order.reserve(lat.count_open());
+  sv.order_tmp.reserve(lat.count_open());
   // Every page written once now: the first plan then pays no page faults (some 900 on H3, several
   // milliseconds on a virtual machine), as none of the later ones does.
   const auto prefault = [](auto& v) {
@@ -199,34 +257,31 @@ GcmWorkspace::GcmWorkspace(const Lattice& lat, int threads) {
     v.resize(c);
     v.clear();
   };
-  for (ThreadPart& tp : parts) prefault(tp.frozen);
-  prefault(active_words);
-  prefault(frozen_now);
-  prefault(frozen_obstacles);
-  prefault(reopened_now);
-  prefault(reclosed);
-  prefault(omega_waits);
+  for (ThreadPart& tp : sv.parts) prefault(tp.frozen);
+  prefault(sv.active_words);
+  prefault(sv.frozen_now);
+  prefault(sv.frozen_obstacles);
+  prefault(sv.reopened_now);
+  prefault(sv.reclosed);
+  prefault(sv.omega_waits);
   prefault(passages);
   prefault(descendable);
-  prefault(order);
-  prefault(order_tmp);
+  prefault(sv.order);
+  prefault(sv.order_tmp);
 }
 
-size_t GcmWorkspace::bytes() const {
-  return (u.capacity() + un.capacity() + b.capacity() + cs.capacity() + cs_open.capacity() + ufreeze.capacity() + close_tau.capacity()) * 4 +
-         passages.capacity() * sizeof(Passage) + reclosed.capacity() * 4 + passage_at.capacity() * 4 + close_stamp.capacity() * 4 +
+size_t GcmData::bytes() const {
+  const Solver& sv = *solver_;
+  size_t parts = 0;
+  for (const ThreadPart& tp : sv.parts) parts += tp.frozen.capacity() * 4;
+  return (u.capacity() + sv.un.capacity() + b.capacity() + sv.cs.capacity() + sv.cs_open.capacity() + ufreeze.capacity() + close_tau.capacity()) * 4 +
+         passages.capacity() * sizeof(Passage) + sv.reclosed.capacity() * 4 + passage_at.capacity() * 4 + sv.close_stamp.capacity() * 4 +
          flag.capacity() + cls.capacity() + obj.capacity() * 2 + freeze_step.capacity() * 4 +
-         plane_stamp.capacity() * 4 + plane_arm.capacity() * 2 + plane_clear.capacity() * 8 +
-         (tile_chg.capacity() + tile_elo.capacity() + tile_ehi.capacity() + tile_keep.capacity() + tile_tmp1.capacity() + tile_tmp2.capacity() +
-          tile_active.capacity() + tile_steppable.capacity()) * 8 + active_words.capacity() * 4 +
-         (frozen_now.capacity() + frozen_obstacles.capacity() + reopened_now.capacity()) * 4 + descendable.capacity() + omega_waits.capacity() +
-         (order.capacity() + order_tmp.capacity()) * 8 + parts_bytes();
-}
-
-size_t GcmWorkspace::parts_bytes() const {
-  size_t b = 0;
-  for (const ThreadPart& tp : parts) b += tp.frozen.capacity() * 4;
-  return b;
+         sv.plane_stamp.capacity() * 4 + sv.plane_arm.capacity() * 2 + sv.plane_clear.capacity() * 8 +
+         (sv.tile_chg.capacity() + sv.tile_elo.capacity() + sv.tile_ehi.capacity() + sv.tile_keep.capacity() + sv.tile_tmp1.capacity() + sv.tile_tmp2.capacity() +
+          sv.tile_active.capacity() + sv.tile_steppable.capacity()) * 8 + sv.active_words.capacity() * 4 +
+         (sv.frozen_now.capacity() + sv.frozen_obstacles.capacity() + sv.reopened_now.capacity()) * 4 + descendable.capacity() + sv.omega_waits.capacity() +
+         (sv.order.capacity() + sv.order_tmp.capacity()) * 8 + parts;
 }
 
 LatticeSpec lattice_spec(const PlannerSettings& ps) {
@@ -329,14 +384,14 @@ namespace {
 class WaveBuild {
  public:
   WaveBuild(const Lattice& lat, const WaveConfig& cfg, const FrontCalibration& cal, const GcmInput& in, ExtendedObjects& ext,
-            GcmWorkspace& ws, const GcmOptions& opt)
-      : lat_(lat), cfg_(cfg), cal_(cal), in_(in), ext_(ext), ws_(ws), opt_(opt), open_(lat.open()), n_(lat.size()),
+            GcmData& ws, const GcmOptions& opt)
+      : lat_(lat), cfg_(cfg), cal_(cal), in_(in), ext_(ext), ws_(ws), sv_(GcmDataAccess::solver(ws)), opt_(opt), open_(lat.open()), n_(lat.size()),
         nx_(lat.nx()), ny_(lat.ny()), nz_(lat.nz()), sy_(static_cast<long>(lat.stride_y())), sz_(static_cast<long>(lat.stride_z())),
         iso_(cfg.stencil == StencilKind::isotropic),
-        chg_(ws.tile_chg.data() + ws.tile_guard), elo_(ws.tile_elo.data() + ws.tile_guard), ehi_(ws.tile_ehi.data() + ws.tile_guard),
-        tmc_(ws.tile_tmp1.data() + ws.tile_guard), tmy_(ws.tile_tmp2.data() + ws.tile_guard), act_(ws.tile_active.data()),
-        keep_(ws.tile_keep.data() + ws.tile_guard), steppable_(ws.tile_steppable.data()), nw_(static_cast<long>(ws.tile_words)),
-        sy_bits_(ws.ntx), sz_bits_(static_cast<long>(ws.ntx) * lat.ny()), ps_(lat.plane_size()), ps32_(static_cast<uint32_t>(ps_)) {
+        chg_(GcmDataAccess::solver(ws).tile_chg.data() + GcmDataAccess::solver(ws).tile_guard), elo_(GcmDataAccess::solver(ws).tile_elo.data() + GcmDataAccess::solver(ws).tile_guard), ehi_(GcmDataAccess::solver(ws).tile_ehi.data() + GcmDataAccess::solver(ws).tile_guard),
+        tmc_(GcmDataAccess::solver(ws).tile_tmp1.data() + GcmDataAccess::solver(ws).tile_guard), tmy_(GcmDataAccess::solver(ws).tile_tmp2.data() + GcmDataAccess::solver(ws).tile_guard), act_(GcmDataAccess::solver(ws).tile_active.data()),
+        keep_(GcmDataAccess::solver(ws).tile_keep.data() + GcmDataAccess::solver(ws).tile_guard), steppable_(GcmDataAccess::solver(ws).tile_steppable.data()), nw_(static_cast<long>(GcmDataAccess::solver(ws).tile_words)),
+        sy_bits_(GcmDataAccess::solver(ws).ntx), sz_bits_(static_cast<long>(GcmDataAccess::solver(ws).ntx) * lat.ny()), ps_(lat.plane_size()), ps32_(static_cast<uint32_t>(ps_)) {
     info_.map = cfg.map_v > 0 ? TimeMap{0.0, cfg.map_tau0, cfg.map_v, lat.cell_m(), lat.model().c}
                               : TimeMap{0.0, cal.tau_offset, cal.v_radial, lat.cell_m(), lat.model().c};
     info_.gamma_eff = lat.h3() ? cal.gamma_eff : 0.0;
@@ -359,15 +414,15 @@ class WaveBuild {
     // The thread team: T threads (this one and T − 1 workers) split the tile words of each step,
     // and each queries the front cells of its own words; every per-cell result is independent of
     // the split, so G is bit-identical for any T. One team run (two barriers) per step.
-    T_ = std::max(1, std::min(opt_.threads, static_cast<int>(ws_.parts.size())));
-    Team team(T_, ws_.parts);
+    T_ = std::max(1, std::min(opt_.threads, static_cast<int>(sv_.parts.size())));
+    Team team(T_, sv_.parts);
     split_.assign(static_cast<size_t>(T_) + 1, 0);
-    ws_.frozen_obstacles.clear();
-    ws_.reclosed.clear();
-    std::fill(ws_.close_stamp.begin(), ws_.close_stamp.end(), 0u);
+    sv_.frozen_obstacles.clear();
+    sv_.reclosed.clear();
+    std::fill(sv_.close_stamp.begin(), sv_.close_stamp.end(), 0u);
     ws_.passages.clear();
     cur_ = ws_.u.data();
-    nxt_ = ws_.un.data();
+    nxt_ = sv_.un.data();
     auto part = [this](int t, ThreadPart& tp) { kernel_part(t, tp); };
     int step = 0;
     for (step = 1; step <= in_.max_steps; ++step) {
@@ -412,7 +467,7 @@ class WaveBuild {
     std::sort(ws_.passages.begin(), ws_.passages.end(),
               [](const Passage& x, const Passage& y) { return x.cell < y.cell || (x.cell == y.cell && x.b < y.b); });
     if (step > in_.max_steps) info_.stop = StopReason::step_limit;
-    if (cur_ != ws_.u.data()) std::copy(ws_.un.begin(), ws_.un.end(), ws_.u.begin());
+    if (cur_ != ws_.u.data()) std::copy(sv_.un.begin(), sv_.un.end(), ws_.u.begin());
     info_.reached = updatable_ - unreached_ - info_.n_target - info_.n_obstacle + info_.source_cells;
     info_.build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wall0).count();
     return info_;
@@ -422,9 +477,9 @@ class WaveBuild {
   // Every per-build array to its initial state; the open lattice's weight sums once per (lattice,
   // stencil, γ).
   void reset_workspace() {
-    if (ws_.cs_key != wz_ + static_cast<float>(cfg_.stencil) * 1000.f) {
-      ws_.cs_key = wz_ + static_cast<float>(cfg_.stencil) * 1000.f;
-      for (size_t i = 0; i < n_; ++i) ws_.cs_open[i] = open_[i] ? conduction_sum(lat_, open_, i, cfg_.stencil, wz_) : -1.f;
+    if (sv_.cs_key != wz_ + static_cast<float>(cfg_.stencil) * 1000.f) {
+      sv_.cs_key = wz_ + static_cast<float>(cfg_.stencil) * 1000.f;
+      for (size_t i = 0; i < n_; ++i) sv_.cs_open[i] = open_[i] ? conduction_sum(lat_, open_, i, cfg_.stencil, wz_) : -1.f;
     }
     std::fill(ws_.u.begin(), ws_.u.end(), 0.f);
     std::fill(ws_.b.begin(), ws_.b.end(), kInf);
@@ -432,10 +487,10 @@ class WaveBuild {
     std::fill(ws_.cls.begin(), ws_.cls.end(), 0);
     std::fill(ws_.obj.begin(), ws_.obj.end(), -1);
     std::fill(ws_.freeze_step.begin(), ws_.freeze_step.end(), -1);
-    std::fill(ws_.plane_stamp.begin(), ws_.plane_stamp.end(), 0);
-    std::fill(ws_.plane_clear.begin(), ws_.plane_clear.end(), -static_cast<double>(kInf));
-    for (ThreadPart& tp : ws_.parts) tp.clear_step();
-    for (auto* v : {&ws_.tile_chg, &ws_.tile_elo, &ws_.tile_ehi, &ws_.tile_keep, &ws_.tile_tmp1, &ws_.tile_tmp2, &ws_.tile_active})
+    std::fill(sv_.plane_stamp.begin(), sv_.plane_stamp.end(), 0);
+    std::fill(sv_.plane_clear.begin(), sv_.plane_clear.end(), -static_cast<double>(kInf));
+    for (ThreadPart& tp : sv_.parts) tp.clear_step();
+    for (auto* v : {&sv_.tile_chg, &sv_.tile_elo, &sv_.tile_ehi, &sv_.tile_keep, &sv_.tile_tmp1, &sv_.tile_tmp2, &sv_.tile_active})
       std::fill(v->begin(), v->end(), 0ull);
     for (size_t i = 0; i < n_; ++i) ws_.flag[i] = open_[i] ? kCellOpen : 0;
   }
@@ -462,11 +517,11 @@ class WaveBuild {
     chg_hi_ = std::max(chg_hi_, q);
   }
 
-  // Tiles to step next (act_, ws.active_words): the changed tiles spread along x at their edges,
+  // Tiles to step next (act_, GcmDataAccess::solver(ws).active_words): the changed tiles spread along x at their edges,
   // then dilated by one row in j and one level in α (the 3 × 3 rows around each), restricted to
   // tiles with an open cell. Clears the changed sets and the scratch.
   void spread_changes() {
-    ws_.active_words.clear();
+    sv_.active_words.clear();
     if (chg_hi_ < 0 && keep_hi_ < 0) return;
     const long dy = sy_bits_ / 64 + 1, dz = lat_.h3() ? sz_bits_ / 64 + 1 : 0;
     if (chg_hi_ < 0) chg_lo_ = chg_hi_ = keep_lo_;  // only kept tiles: an empty changed range there
@@ -485,7 +540,7 @@ class WaveBuild {
       if (dz) m |= shl_word(tmy_, q, sz_bits_) | shr_word(tmy_, q, sz_bits_);
       m = (m | keep_[q]) & steppable_[q];
       act_[q] = m;
-      if (m) ws_.active_words.push_back(static_cast<uint32_t>(q));
+      if (m) sv_.active_words.push_back(static_cast<uint32_t>(q));
     }
     std::fill(tmc_ + clo, tmc_ + chi + 1, 0ull);
     std::fill(tmy_ + ylo, tmy_ + yhi + 1, 0ull);
@@ -498,10 +553,10 @@ class WaveBuild {
   }
 
   void sweep_all() {
-    ws_.active_words.clear();
+    sv_.active_words.clear();
     for (long q = 0; q < nw_; ++q) {
       act_[q] = steppable_[q];
-      if (act_[q]) ws_.active_words.push_back(static_cast<uint32_t>(q));
+      if (act_[q]) sv_.active_words.push_back(static_cast<uint32_t>(q));
     }
   }
 
@@ -546,9 +601,9 @@ class WaveBuild {
     for (size_t idx = 0; idx < n_; ++idx) {
       if (ws_.flag[idx] & kCellSource) ++info_.source_cells;
       else if (ws_.flag[idx] & kCellOpen) ++updatable_;
-      ws_.cs[idx] = (ws_.flag[idx] == kCellOpen) ? ws_.cs_open[idx] : -1.f;
+      sv_.cs[idx] = (ws_.flag[idx] == kCellOpen) ? sv_.cs_open[idx] : -1.f;
     }
-    std::copy(ws_.u.begin(), ws_.u.end(), ws_.un.begin());
+    std::copy(ws_.u.begin(), ws_.u.end(), sv_.un.begin());
     unreached_ = updatable_;
     return true;
   }
@@ -566,14 +621,14 @@ class WaveBuild {
   // The words split so that every thread steps about as many tiles (not words: a word holds 1 to
   // 64 active tiles): thread t steps words [split_[t], split_[t+1]).
   void split_words() {
-    const size_t nwords_step = ws_.active_words.size();
+    const size_t nwords_step = sv_.active_words.size();
     if (T_ > 1) {
       size_t total = 0;
-      for (const uint32_t q : ws_.active_words) total += popcount64(act_[q]);
+      for (const uint32_t q : sv_.active_words) total += popcount64(act_[q]);
       size_t acc = 0, wi = 0;
       for (int t = 1; t < T_; ++t) {
         const size_t want = total * static_cast<size_t>(t) / static_cast<size_t>(T_);
-        while (wi < nwords_step && acc < want) acc += popcount64(act_[ws_.active_words[wi++]]);
+        while (wi < nwords_step && acc < want) acc += popcount64(act_[sv_.active_words[wi++]]);
         split_[static_cast<size_t>(t)] = wi;
       }
     }
@@ -592,7 +647,7 @@ class WaveBuild {
     ws_.flag[idx] |= kCellFrozen;
     ws_.ufreeze[idx] = nxt_[idx];
     nxt_[idx] = 0.f;
-    ws_.cs[idx] = -1.f;
+    sv_.cs[idx] = -1.f;
     ws_.cls[idx] = static_cast<uint8_t>(tc.cls);
     ws_.obj[idx] = static_cast<int16_t>(tc.object);
     ws_.freeze_step[idx] = step_;
@@ -629,22 +684,22 @@ class WaveBuild {
   // is idle then, and a cache entry holds for whichever thread reads it next (same step, same time).
   Touch touch_now(size_t idx) {
     const uint32_t level = static_cast<uint32_t>(idx / ps_), p = static_cast<uint32_t>(idx - level * ps_);
-    return touch_now(level, p, ws_.plane_stamp.data(), ws_.plane_arm.data(), ws_.plane_clear.data());
+    return touch_now(level, p, sv_.plane_stamp.data(), sv_.plane_arm.data(), sv_.plane_clear.data());
   }
 
   // Thread t's share of a step: the kernel on its tile words, then the front cells' queries.
   void kernel_part(int t, ThreadPart& tp) {
     const size_t w0 = split_[static_cast<size_t>(t)], w1 = split_[static_cast<size_t>(t) + 1];
-    uint32_t* const pstamp = ws_.plane_stamp.data() + static_cast<size_t>(t) * ps_;
-    int16_t* const parm = ws_.plane_arm.data() + static_cast<size_t>(t) * ps_;
-    double* const pclear = ws_.plane_clear.data() + static_cast<size_t>(t) * ps_;
+    uint32_t* const pstamp = sv_.plane_stamp.data() + static_cast<size_t>(t) * ps_;
+    int16_t* const parm = sv_.plane_arm.data() + static_cast<size_t>(t) * ps_;
+    double* const pclear = sv_.plane_clear.data() + static_cast<size_t>(t) * ps_;
     uint8_t lanes[64] = {};  // front-band bits per tile of one mask word
     for (size_t wi = w0; wi < w1; ++wi) {
-      const uint32_t q = ws_.active_words[wi];
+      const uint32_t q = sv_.active_words[wi];
       const uint64_t m = act_[q];
       act_[q] = 0;
       const size_t base = static_cast<size_t>(q) * 64 * kTile;
-      const RowScan sc = step_fn_(cur_, nxt_, ws_.cs.data(), ws_.b.data(), base, m, sy_, sz_, kp_, lanes);
+      const RowScan sc = step_fn_(cur_, nxt_, sv_.cs.data(), ws_.b.data(), base, m, sy_, sz_, kp_, lanes);
       tp.cell_updates += static_cast<size_t>(sc.tiles) * kTile;
       // Each word belongs to one thread: plain stores (the sets are zero before the kernel).
       if (sc.changed) {
@@ -681,8 +736,8 @@ class WaveBuild {
   // list for any T. Returns whether any cell changed (the front is alive).
   bool merge_parts(size_t& frozen_unreached) {
     bool any_change = false;
-    ws_.frozen_now.clear();
-    for (ThreadPart& tp : ws_.parts) {
+    sv_.frozen_now.clear();
+    for (ThreadPart& tp : sv_.parts) {
       any_change |= tp.chg_hi >= 0;
       chg_lo_ = std::min(chg_lo_, tp.chg_lo);
       chg_hi_ = std::max(chg_hi_, tp.chg_hi);
@@ -694,7 +749,7 @@ class WaveBuild {
       info_.n_target += tp.n_target;
       info_.n_obstacle += tp.n_obstacle;
       info_.queries += tp.queries;
-      ws_.frozen_now.insert(ws_.frozen_now.end(), tp.frozen.begin(), tp.frozen.end());
+      sv_.frozen_now.insert(sv_.frozen_now.end(), tp.frozen.begin(), tp.frozen.end());
       tp.clear_step();
     }
     return any_change;
@@ -715,18 +770,18 @@ class WaveBuild {
             c += wd_ * (float(conducts(j + 1 + sy_)) + float(conducts(j + 1 - sy_)) + float(conducts(j - 1 + sy_)) +
                         float(conducts(j - 1 - sy_)));
           if (lat_.h3()) c += wz_ * (float(conducts(j + sz_)) + float(conducts(j - sz_)));
-          ws_.cs[j] = c;
+          sv_.cs[j] = c;
         }
   }
 
   // The neighbours of new Ω cells lose a conducting neighbour.
   void freeze_new() {
-    if (ws_.frozen_now.empty()) return;
-    for (uint32_t idx : ws_.frozen_now) changed_at(idx);
-    for (uint32_t idx : ws_.frozen_now) resum_around(idx);
+    if (sv_.frozen_now.empty()) return;
+    for (uint32_t idx : sv_.frozen_now) changed_at(idx);
+    for (uint32_t idx : sv_.frozen_now) resum_around(idx);
     if (cfg_.reopen_dt > 0)
-      for (uint32_t idx : ws_.frozen_now)
-        if (ws_.cls[idx] == static_cast<uint8_t>(CellClass::obstacle)) ws_.frozen_obstacles.push_back(idx);
+      for (uint32_t idx : sv_.frozen_now)
+        if (ws_.cls[idx] == static_cast<uint8_t>(CellClass::obstacle)) sv_.frozen_obstacles.push_back(idx);
   }
 
   // Effective obstacles whose object has left them open again (extended mode): the front waiting
@@ -737,11 +792,11 @@ class WaveBuild {
   void reopen_passed() {
     next_reopen_ = treal_ + cfg_.reopen_dt;
     close_entered_waiters();
-    ws_.reopened_now.clear();
+    sv_.reopened_now.clear();
     // A cell of Ω with no waiting neighbour before the closing has none after it (closing only takes
     // waiting cells away, re-opening makes none: a re-opened cell is at u = 0): omega_waits says
     // which to look at again.
-    const uint8_t* w = ws_.omega_waits.data();
+    const uint8_t* w = sv_.omega_waits.data();
     const auto passed = [&](uint32_t idx) {
       if (!*w++ || touch_now(idx).cls != CellClass::free) return false;
       bool waiting = false;
@@ -749,30 +804,30 @@ class WaveBuild {
       return waiting;
     };
     size_t keep_n = 0;
-    for (const uint32_t idx : ws_.frozen_obstacles) {
+    for (const uint32_t idx : sv_.frozen_obstacles) {
       if (passed(idx)) {
         open_again(idx);
         ++info_.reopened;
         continue;
       }
-      ws_.frozen_obstacles[keep_n++] = idx;
+      sv_.frozen_obstacles[keep_n++] = idx;
     }
-    ws_.frozen_obstacles.resize(keep_n);
+    sv_.frozen_obstacles.resize(keep_n);
     keep_n = 0;
     // The cells closed just now come last and have no entry: an object touches them (they stay).
-    const size_t listed = ws_.omega_waits.size() - (static_cast<size_t>(w - ws_.omega_waits.data()));
-    for (size_t k = 0; k < ws_.reclosed.size(); ++k) {
-      const uint32_t idx = ws_.reclosed[k];
+    const size_t listed = sv_.omega_waits.size() - (static_cast<size_t>(w - sv_.omega_waits.data()));
+    for (size_t k = 0; k < sv_.reclosed.size(); ++k) {
+      const uint32_t idx = sv_.reclosed[k];
       if (k < listed && passed(idx)) {
         ws_.passages.push_back({idx, ws_.b[idx], ws_.close_tau[idx], 0});  // the stay that the object ended
         open_again(idx);
         continue;
       }
-      ws_.reclosed[keep_n++] = idx;
+      sv_.reclosed[keep_n++] = idx;
     }
-    ws_.reclosed.resize(keep_n);
-    for (uint32_t idx : ws_.reopened_now) changed_at(idx);
-    for (uint32_t idx : ws_.reopened_now) resum_around(idx);
+    sv_.reclosed.resize(keep_n);
+    for (uint32_t idx : sv_.reopened_now) changed_at(idx);
+    for (uint32_t idx : sv_.reopened_now) resum_around(idx);
   }
 
   void open_again(uint32_t idx) {
@@ -782,7 +837,7 @@ class WaveBuild {
     ws_.b[idx] = kInf;  // reached again from now on
     ++unreached_;
     --info_.n_obstacle;
-    ws_.reopened_now.push_back(idx);
+    sv_.reopened_now.push_back(idx);
   }
 
   // The face neighbours of a cell (4 in H2, 6 in H3); an open cell has them all in the box (the
@@ -801,26 +856,26 @@ class WaveBuild {
   // extended image of a moving object carving its way through the reached region. The eq. (19)
   // front had tested them only at the instant it passed them.
   void close_entered_waiters() {
-    std::vector<uint32_t>& cand = ws_.reopened_now;  // scratch
+    std::vector<uint32_t>& cand = sv_.reopened_now;  // scratch
     cand.clear();
     // Each candidate once per step (close_stamp), in the order of the lists: the result does not
     // depend on it (a cell closes on its own pose alone).
     // With it, how many waiting neighbours each cell of Ω has (omega_waits, in the lists' order).
     const uint32_t stamp = static_cast<uint32_t>(step_);
-    ws_.omega_waits.clear();
-    for (const std::vector<uint32_t>* list : {&ws_.frozen_obstacles, &ws_.reclosed})
+    sv_.omega_waits.clear();
+    for (const std::vector<uint32_t>* list : {&sv_.frozen_obstacles, &sv_.reclosed})
       for (const uint32_t idx : *list) {
         uint8_t waits = 0;
         for_faces(idx, [&](size_t j) {
           if (ws_.flag[j] == kCellOpen && cur_[j] >= th_) {
             ++waits;
-            if (ws_.close_stamp[j] != stamp) {
-              ws_.close_stamp[j] = stamp;
+            if (sv_.close_stamp[j] != stamp) {
+              sv_.close_stamp[j] = stamp;
               cand.push_back(static_cast<uint32_t>(j));
             }
           }
         });
-        ws_.omega_waits.push_back(waits);
+        sv_.omega_waits.push_back(waits);
       }
     size_t n_closed = 0;
     for (const uint32_t j : cand) {
@@ -830,7 +885,7 @@ class WaveBuild {
       ws_.close_tau[j] = static_cast<float>(cfg_.h * step_);
       ws_.ufreeze[j] = cur_[j];
       cur_[j] = 0.f;
-      ws_.cs[j] = -1.f;
+      sv_.cs[j] = -1.f;
       ws_.cls[j] = static_cast<uint8_t>(CellClass::obstacle);
       ws_.obj[j] = static_cast<int16_t>(tc.object);
       ws_.freeze_step[j] = step_;
@@ -841,7 +896,7 @@ class WaveBuild {
     cand.resize(n_closed);
     for (uint32_t j : cand) changed_at(j);
     for (uint32_t j : cand) resum_around(j);
-    ws_.reclosed.insert(ws_.reclosed.end(), cand.begin(), cand.end());
+    sv_.reclosed.insert(sv_.reclosed.end(), cand.begin(), cand.end());
   }
 
   const Lattice& lat_;
@@ -849,7 +904,8 @@ class WaveBuild {
   const FrontCalibration& cal_;
   const GcmInput& in_;
   ExtendedObjects& ext_;
-  GcmWorkspace& ws_;
+  GcmData& ws_;
+  GcmData::Solver& sv_;
   const GcmOptions& opt_;
   const std::vector<uint8_t>& open_;
   const size_t n_;
@@ -887,14 +943,14 @@ class WaveBuild {
 }  // namespace
 
 GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibration& cal, const GcmInput& in,
-                  ExtendedObjects& ext, GcmWorkspace& ws, const GcmOptions& opt) {
+                  ExtendedObjects& ext, GcmData& ws, const GcmOptions& opt) {
   return WaveBuild(lat, cfg, cal, in, ext, ws, opt).run();
 }
 
 namespace {
 
 // The ended passages of a cell (sorted by b), empty for most.
-std::pair<const Passage*, const Passage*> passages_of(const GcmWorkspace& ws, size_t idx) {
+std::pair<const Passage*, const Passage*> passages_of(const GcmData& ws, size_t idx) {
   if (ws.descendable.empty() || !(ws.descendable[idx] & kHasPassages)) return {nullptr, nullptr};
   const Passage* const lo = ws.passages.data() + ws.passage_at[idx];
   const Passage* const end = ws.passages.data() + ws.passages.size();
@@ -905,7 +961,7 @@ std::pair<const Passage*, const Passage*> passages_of(const GcmWorkspace& ws, si
 
 // Until when (τ) the current passage of a reached cell lasts: until an object entered it if it is
 // closed now (kCellReclosed), else for good.
-double now_end(const GcmWorkspace& ws, size_t idx) {
+double now_end(const GcmData& ws, size_t idx) {
   return (ws.flag[idx] & kCellFrozen) ? double(ws.close_tau[idx]) : std::numeric_limits<double>::infinity();
 }
 
@@ -913,7 +969,7 @@ double now_end(const GcmWorkspace& ws, size_t idx) {
 // cannot: the cell's b (reached, descendable) unless an object entered it before `leave`
 // (kCellReclosed), or an earlier passage of it that lasted until then (extended mode, where
 // waiting cells close when an object enters them: WaveBuild::close_entered_waiters).
-double b_at(const GcmWorkspace& ws, size_t idx, double leave = std::numeric_limits<double>::infinity()) {
+double b_at(const GcmData& ws, size_t idx, double leave = std::numeric_limits<double>::infinity()) {
   const uint8_t f = ws.flag[idx];
   if (!(f & kCellOpen)) return kInf;
   double v = kInf;
@@ -926,13 +982,13 @@ double b_at(const GcmWorkspace& ws, size_t idx, double leave = std::numeric_limi
 }
 
 // A reached cell the descent may pass (held until `leave`, +inf: for good).
-bool valid_cell(const GcmWorkspace& ws, size_t idx, double leave = std::numeric_limits<double>::infinity()) {
+bool valid_cell(const GcmData& ws, size_t idx, double leave = std::numeric_limits<double>::infinity()) {
   return b_at(ws, idx, leave) != kInf;
 }
 
 // Multi-linear interpolation of b over the valid corners of the cell box around g (weights
 // renormalised over the valid ones), each held until `leave` (b_at); +inf if none is valid.
-double field_at(const Lattice& lat, const GcmWorkspace& ws, const Vec3& g, double leave) {
+double field_at(const Lattice& lat, const GcmData& ws, const Vec3& g, double leave) {
   const int dims = lat.h3() ? 3 : 2;
   const int lim[3] = {lat.nx() - 2, lat.ny() - 2, std::max(lat.nz() - 2, 0)};
   int base[3];
@@ -971,7 +1027,7 @@ Vec3 grid_of(const Lattice& lat, size_t idx) {
 
 // The valid neighbour (26- or 8-neighbourhood) with the smallest b below `below` (held until
 // `leave`, b_at), or npos; its b in *b_out.
-size_t best_neighbour(const Lattice& lat, const GcmWorkspace& ws, size_t idx, double below, double leave, double* b_out = nullptr) {
+size_t best_neighbour(const Lattice& lat, const GcmData& ws, size_t idx, double below, double leave, double* b_out = nullptr) {
   const long sx = 1, sy = static_cast<long>(lat.stride_y()), sz = static_cast<long>(lat.stride_z());
   const int kr = lat.h3() ? 1 : 0;
   size_t best = Lattice::npos;
@@ -1018,7 +1074,7 @@ void radix_sort_high32(std::vector<uint64_t>& v, std::vector<uint64_t>& tmp) {
 }
 }  // namespace
 
-void mark_descendable(const Lattice& lat, GcmWorkspace& ws) {
+void mark_descendable(const Lattice& lat, GcmData& ws) {
   // Passages in order of b: every reached cell's current one, and the ended ones of cells an object
   // entered after the front had passed them (ws.passages). A passage is descendable when its cell is
   // a source, or a neighbour has a descendable passage that began before it and was still open then
@@ -1038,14 +1094,14 @@ void mark_descendable(const Lattice& lat, GcmWorkspace& ws) {
     std::memcpy(&u, &b, sizeof u);
     return static_cast<uint64_t>((u & 0x80000000u) ? ~u : (u | 0x80000000u)) << 32;
   };
-  std::vector<uint64_t>& order = ws.order;
+  std::vector<uint64_t>& order = GcmDataAccess::solver(ws).order;
   order.clear();
   for (size_t i = 0; i < n; ++i) {
     const uint8_t f = ws.flag[i];
     if ((f & kCellOpen) && (!(f & kCellFrozen) || (f & kCellReclosed)) && ws.b[i] != kInf) order.push_back(key(ws.b[i]) | i);
   }
   for (size_t k = 0; k < ws.passages.size(); ++k) order.push_back(key(ws.passages[k].b) | (n + k));
-  radix_sort_high32(order, ws.order_tmp);
+  radix_sort_high32(order, GcmDataAccess::solver(ws).order_tmp);
   const long sy = static_cast<long>(lat.stride_y()), sz = static_cast<long>(lat.stride_z());
   const int kr = lat.h3() ? 1 : 0;
   for (const uint64_t o : order) {
@@ -1068,12 +1124,12 @@ void mark_descendable(const Lattice& lat, GcmWorkspace& ws) {
   }
 }
 
-size_t choose_target(const Lattice& lat, const GcmWorkspace& ws, const PlannerSettings& ps, const JointVec& q0) {
+size_t choose_target(const Lattice& lat, const GcmData& ws, const PlannerSettings& ps, const JointVec& q0) {
   const std::vector<size_t> r = rank_targets(lat, ws, ps, q0, 1);
   return r.empty() ? Lattice::npos : r.front();
 }
 
-std::vector<size_t> rank_targets(const Lattice& lat, const GcmWorkspace& ws, const PlannerSettings& ps, const JointVec& q0,
+std::vector<size_t> rank_targets(const Lattice& lat, const GcmData& ws, const PlannerSettings& ps, const JointVec& q0,
                                  size_t n) {
   struct Key {
     double k1, k2;
@@ -1113,7 +1169,7 @@ namespace {
 // One step of the descent along the characteristic direction of the anisotropic eikonal, −D∇b
 // with D = diag(1, 1, γ_eff), of at most 0.35 cells, halved until b decreases; false when no such
 // step exists (g, B unchanged).
-bool gradient_step(const Lattice& lat, const GcmWorkspace& ws, double ge, Vec3& g, double& B) {
+bool gradient_step(const Lattice& lat, const GcmData& ws, double ge, Vec3& g, double& B) {
   const bool h3 = lat.h3();
   const double delta = 0.5;
   Vec3 grad = Vec3::Zero();
@@ -1147,7 +1203,7 @@ bool gradient_step(const Lattice& lat, const GcmWorkspace& ws, double ge, Vec3& 
 // neighbours, at the rim or at Ω). The lowest neighbour of `from` not yet visited if it is at most
 // `escape` later than B, or npos; the checked timing of the path (the plan's validation) decides
 // whether the result is usable.
-size_t escape_pit(const Lattice& lat, const GcmWorkspace& ws, size_t from, double B, double escape, std::vector<size_t>& visited) {
+size_t escape_pit(const Lattice& lat, const GcmData& ws, size_t from, double B, double escape, std::vector<size_t>& visited) {
   visited.push_back(from);
   size_t next = Lattice::npos;
   double bb = B + escape;
@@ -1208,7 +1264,7 @@ void timed_path(const Lattice& lat, const GcmInfo& info, const std::vector<Vec3>
 
 }  // namespace
 
-Trajectory descend(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& info, size_t target, const Vec2& xh0,
+Trajectory descend(const Lattice& lat, const GcmData& ws, const GcmInfo& info, size_t target, const Vec2& xh0,
                    double alpha0, std::vector<double>* front_times) {
   Trajectory tr;
   if (target == Lattice::npos) return tr;
@@ -1270,7 +1326,7 @@ Trajectory descend(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& in
   return tr;
 }
 
-Trajectory shortcut(const Lattice& lat, const GcmWorkspace& ws, const Trajectory& tr, const std::vector<double>& front_times,
+Trajectory shortcut(const Lattice& lat, const GcmData& ws, const Trajectory& tr, const std::vector<double>& front_times,
                     const std::function<bool(const JointVec&, double)>& free_at) {
   const size_t n = tr.points.size();
   if (n < 3 || front_times.size() != n) return tr;
@@ -1339,7 +1395,7 @@ Trajectory shortcut(const Lattice& lat, const GcmWorkspace& ws, const Trajectory
   return out;
 }
 
-Trajectory closest_approach(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& info, const std::vector<Object>& objects,
+Trajectory closest_approach(const Lattice& lat, const GcmData& ws, const GcmInfo& info, const std::vector<Object>& objects,
                             double g, const Vec2& xh0, double alpha0, double& gap) {
   gap = std::numeric_limits<double>::infinity();
   const LimbModel& m = lat.model();
@@ -1427,7 +1483,7 @@ std::pair<double, double> fit_time_map(const Lattice& lat, const WaveConfig& cfg
       best = x;
     }
   }
-  GcmWorkspace ws(lat, 1);
+  GcmData ws(lat, 1);
   Object far;
   far.role = Role::target;
   far.motion.position = Vec2(1e6, 1e6);  // never touched, never lost: keeps the wave running
@@ -1530,20 +1586,31 @@ const PlannerSettings& usable(const LimbModel& model, const PlannerSettings& ps)
 }
 }  // namespace
 
-GcmPlanner::GcmPlanner(const LimbModel& model, const PlannerSettings& ps)
-    : model_(model), ps_(usable(model, ps)), lat_(model, lattice_spec(ps)), cfg_(wave_config(ps, lat_)),
-      cal_(&calibrate_front(cfg_, lat_.h3(), lat_.gamma())), ws_(lat_, ps.threads) {
-  if (lat_.h3()) std::tie(cfg_.map_v, cfg_.map_tau0) = fit_time_map(lat_, cfg_, *cal_);
+GcmModel::GcmModel(const LimbModel& limb, const PlannerSettings& ps)
+    : limb_(limb), ps_(usable(limb, ps)), lat_(limb, lattice_spec(ps)), cfg_(wave_config(ps, lat_)),
+      cal_(&calibrate_front(cfg_, lat_.h3(), lat_.gamma())) {
+  if (lat_.h3()) {
+    std::tie(cfg_.map_v, cfg_.map_tau0) = fit_time_map(lat_, cfg_, *cal_);
+  } else {
+    cfg_.map_v = cal_->v_radial;
+    cfg_.map_tau0 = cal_->tau_offset;
+  }
 }
+
+GcmData::GcmData(const GcmModel& model) : GcmData(model.lattice(), model.settings().threads) {}
 
 namespace {
 
-// The stages of GcmPlanner::plan after the wave: descents from the targets the front met, a late
+// The stages of plan_gcm after the wave: descents from the targets the front met, a late
 // target to wait for, and the reason and refuge when there is none.
+constexpr size_t kTargetTries = 64;       // effective targets an extended plan tries, best first
+constexpr double kReachTolerance = 0.005;  // m: a checked path's reach towards the target
+constexpr double kContactSlack = 0.01;     // s: a checked path may meet the target this much late
+
 struct PlanStages {
   const LimbModel& model;
   const Lattice& lat;
-  GcmWorkspace& ws;
+  GcmData& ws;
   const PlannerSettings& ps;
   Plan& p;
   const JointVec& q0;
@@ -1552,8 +1619,8 @@ struct PlanStages {
   ExtendedObjects& ext;   // the objects as the front checked them
   ExtendedObjects& vext;  // the path check's objects (see make_path_check)
   std::vector<uint8_t>& wait_done;
-  const size_t target_tries;    // GcmPlanner::kTargetTries
-  const double contact_slack;   // GcmPlanner::kContactSlack
+  const size_t target_tries;    // kTargetTries
+  const double contact_slack;   // kContactSlack
   std::string first_rejection;  // describe_rejection() of the first refused path
   static constexpr double kDwell = 0.005;  // s: a step of the path this much slower than c is a wait
 
@@ -1710,41 +1777,44 @@ void same_turn_as(const JointVec& q0, Trajectory& tr) {
 
 }  // namespace
 
-Plan GcmPlanner::plan(const JointVec& q0, const std::vector<Object>& objects, double gravity, double horizon,
-                      double ground_z, const GcmOptions& opt) {
+Plan plan_gcm(const GcmModel& gm, GcmData& data, const JointVec& q0, const std::vector<Object>& objects, double gravity,
+              double horizon, double ground_z, const GcmOptions& opt) {
+  const LimbModel& model = gm.limb();
+  const PlannerSettings& ps = gm.settings();
+  const Lattice& lat = gm.lattice();
   Plan p;
-  const LimbPose pose0 = forward_kinematics(model_, q0);
-  const double alpha0 = lat_.h3() ? q0[2] : ps_.alpha_star;
+  const LimbPose pose0 = forward_kinematics(model, q0);
+  const double alpha0 = lat.h3() ? q0[2] : ps.alpha_star;
   ExtendedOptions eo;
   eo.obstacle_margin = 0.0;
-  eo.target_margin = ps_.target_margin;
+  eo.target_margin = ps.target_margin;
   eo.ground_z = ground_z;
-  eo.time_slack = ps_.time_slack;
+  eo.time_slack = ps.time_slack;
   // A limb that starts closer to an obstacle than the planning margin would find every cell
   // around the start frozen and could not move at all: keep half of the clearance it has instead.
-  ExtendedObjects probe(model_, objects, gravity, eo);
+  ExtendedObjects probe(model, objects, gravity, eo);
   const double clear = probe.clearance(pose0);
-  eo.obstacle_margin = std::min(ps_.obstacle_margin, 0.5 * clear);
+  eo.obstacle_margin = std::min(ps.obstacle_margin, 0.5 * clear);
   if (clear <= 0.0) eo.time_slack = 0.0;  // already inside a fast object's allowance: plan without it
-  ExtendedObjects ext(model_, objects, gravity, eo);
+  ExtendedObjects ext(model, objects, gravity, eo);
   p.margin_used = eo.obstacle_margin;
   GcmInput in;
   in.xh0 = pose0.wrist;
   in.alpha0 = alpha0;
   in.horizon = horizon;
   GcmOptions o = opt;
-  o.threads = std::max(o.threads, ps_.threads);
-  p.info = build_gcm(lat_, cfg_, *cal_, in, ext, ws_, o);
+  o.threads = std::max(o.threads, ps.threads);
+  p.info = build_gcm(lat, gm.config(), gm.calibration(), in, ext, data, o);
   if (p.info.start_cell == Lattice::npos) {
     p.status = PlanStatus::start_invalid;
-    p.reason = "the start configuration is not an open lattice cell: " + lat_.why_closed(pose0.wrist, alpha0);
+    p.reason = "the start configuration is not an open lattice cell: " + lat.why_closed(pose0.wrist, alpha0);
     return p;
   }
-  const bool extended = ps_.mode == PlanMode::extended;
+  const bool extended = ps.mode == PlanMode::extended;
   // Extended mode descends only through cells with a path of ever earlier b to the start: next to
   // cells that froze in the band before crossing u_th, a cell can excite itself (f > 0 above 0.1)
   // and cross earlier than every open neighbour — a pit the descent cannot leave.
-  if (extended) mark_descendable(lat_, ws_);
+  if (extended) mark_descendable(lat, data);
   // Extended mode checks every candidate path as it will be executed, at its retimed times (eq. 17
   // retiming can only delay a path), and rejects one that touches an obstacle or a non-target ball
   // before it touches the target: a front that leaked through a thin band of Ω (cells freeze in
@@ -1758,14 +1828,14 @@ Plan GcmPlanner::plan(const JointVec& q0, const std::vector<Object>& objects, do
   vo.obstacle_margin = 0.5 * eo.obstacle_margin;
   vo.time_slack = 0.5 * eo.time_slack;
   vo.target_margin = eo.target_margin + kReachTolerance;
-  ExtendedObjects vext(model_, objects, gravity, vo);
-  PlanStages st{model_, lat_, ws_, ps_, p, q0, pose0, alpha0, ext, vext, wait_done_, kTargetTries, kContactSlack, {}};
+  ExtendedObjects vext(model, objects, gravity, vo);
+  PlanStages st{model, lat, data, ps, p, q0, pose0, alpha0, ext, vext, GcmDataAccess::solver(data).wait_done, kTargetTries, kContactSlack, {}};
   const auto w0 = PlanStages::Clock::now();
   int rejected = 0;
   Trajectory tr = st.descend_targets(extended, rejected);
   p.descend_ms = PlanStages::ms_since(w0);
   const double t_stop = horizon;
-  if (extended && (tr.points.empty() || ps_.policy == TargetPolicy::earliest)) st.late_target(tr, t_stop);
+  if (extended && (tr.points.empty() || ps.policy == TargetPolicy::earliest)) st.late_target(tr, t_stop);
   if (!tr.points.empty()) {
     p.trajectory = std::move(tr);
     p.status = PlanStatus::ok;

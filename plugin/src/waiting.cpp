@@ -8,7 +8,7 @@ namespace limbwave {
 namespace {
 
 // A cell the limb can be in from t(b) on: reached, not in Ω, and (when marked) descendable.
-bool reached(const GcmWorkspace& ws, size_t idx) {
+bool reached(const GcmData& ws, size_t idx) {
   return (ws.flag[idx] & kCellOpen) && !(ws.flag[idx] & kCellFrozen) && std::isfinite(ws.b[idx]) &&
          (ws.descendable.empty() || (ws.descendable[idx] & kPassageNow));
 }
@@ -76,7 +76,7 @@ double clear_until_contact(const Lattice& lat, size_t cell, ExtendedObjects& ext
   return t_to;
 }
 
-LateTarget find_late_target(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& info, ExtendedObjects& ext,
+LateTarget find_late_target(const Lattice& lat, const GcmData& ws, const GcmInfo& info, ExtendedObjects& ext,
                             double t_limit, const WaitOptions& opt, std::vector<uint8_t>& done,
                             const std::function<bool(const LateTarget&)>& accept) {
   LateTarget best;
@@ -139,7 +139,7 @@ LateTarget find_late_target(const Lattice& lat, const GcmWorkspace& ws, const Gc
   return none;
 }
 
-Refuge find_refuge(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& info, ExtendedObjects& ext, double t_end,
+Refuge find_refuge(const Lattice& lat, const GcmData& ws, const GcmInfo& info, ExtendedObjects& ext, double t_end,
                    size_t start, const WaitOptions& opt, const std::function<bool(const Refuge&)>& accept) {
   // Candidates in order of arrival (the start first: holding still), each checked from its arrival
   // on; the first that stays clear until t_end is the nearest safe refuge, else the longest clear.

@@ -120,7 +120,7 @@ class MapWriter {
     std::vector<std::string> snap_caps;
     GcmOptions opt;
     size_t next = 0;
-    opt.on_step = [&](int, double tau, double t, const float* u, const GcmWorkspace&, const ExtendedObjects&) {
+    opt.on_step = [&](int, double tau, double t, const float* u, const GcmData&, const ExtendedObjects&) {
       while (next < taus.size() && tau + 1e-9 >= taus[next]) {
         rasterise(lat, painter, t, cls_, obj_);
         snaps.push_back(sim::render_wave_slice(lat, u, cls_, start_level, scale_));
@@ -157,7 +157,7 @@ class MapWriter {
   void save(const fs::path& p, const cv::Mat& img) { save_png(p, img, written_); }
 
   // G with the path over it: slices through α and the oblique view (H3), or the plane (H2).
-  void map_pictures(const Lattice& lat, const GcmWorkspace& ws, const Plan& plan) {
+  void map_pictures(const Lattice& lat, const GcmData& ws, const Plan& plan) {
     if (!lat.h3()) {
       cv::Mat img = sim::render_gcm_slice(lat, ws, 0, scale_);
       if (plan.ok()) sim::draw_path(img, lat, plan.trajectory, scale_);
@@ -241,7 +241,7 @@ class MapWriter {
   }
 
   // G.npy, classes.npy and the trajectories as CSV.
-  bool exports(const Lattice& lat, const GcmWorkspace& ws, const Plan& plan) {
+  bool exports(const Lattice& lat, const GcmData& ws, const Plan& plan) {
     const float nanf = std::numeric_limits<float>::quiet_NaN();
     const auto G = lattice_view<float>(lat, [&](size_t i) { return lat.open()[i] ? ws.b[i] : nanf; });
     // classes: 0 reached free, 1 effective target, 2 effective obstacle, 3 never reached, 4 outside H.

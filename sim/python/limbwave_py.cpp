@@ -71,13 +71,13 @@ py::array lattice_array(const Map& m, F value) {
 
 py::array lattice_copy_f(const Map& m) {
   const Lattice& lat = m.planner->lattice();
-  const GcmWorkspace& ws = m.planner->workspace();
+  const GcmData& ws = m.planner->workspace();
   return lattice_array<float>(m, [&](size_t c) { return lat.open()[c] ? ws.b[c] : std::numeric_limits<float>::quiet_NaN(); });
 }
 
 py::array lattice_classes(const Map& m) {
   const Lattice& lat = m.planner->lattice();
-  const GcmWorkspace& ws = m.planner->workspace();
+  const GcmData& ws = m.planner->workspace();
   return lattice_array<uint8_t>(m, [&](size_t c) -> uint8_t {
     return !lat.open()[c] ? 4 : (ws.flag[c] & kCellFrozen) ? ws.cls[c] : std::isfinite(ws.b[c]) ? 0 : 3;
   });
@@ -87,7 +87,7 @@ py::array lattice_classes(const Map& m) {
 py::array lattice_b_view(py::object self) {
   const Map& m = self.cast<const Map&>();
   const Lattice& lat = m.planner->lattice();
-  const GcmWorkspace& ws = m.planner->workspace();
+  const GcmData& ws = m.planner->workspace();
   const std::vector<py::ssize_t> shape = {lat.nz(), lat.ny(), lat.nx()};
   const std::vector<py::ssize_t> strides = {static_cast<py::ssize_t>(sizeof(float)) * lat.nx() * lat.ny(),
                                             static_cast<py::ssize_t>(sizeof(float)) * lat.nx(), sizeof(float)};

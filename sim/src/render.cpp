@@ -40,7 +40,7 @@ cv::Mat slice(const Lattice& lat, int level, int scale, F cell_colour) {
 
 }  // namespace
 
-cv::Mat render_gcm_slice(const Lattice& lat, const GcmWorkspace& ws, int level, int scale) {
+cv::Mat render_gcm_slice(const Lattice& lat, const GcmData& ws, int level, int scale) {
   float bmax = 0;
   for (size_t i = 0; i < ws.b.size(); ++i)
     if (std::isfinite(ws.b[i])) bmax = std::max(bmax, ws.b[i]);
@@ -84,7 +84,7 @@ void draw_path(cv::Mat& img, const Lattice& lat, const Trajectory& tr, int scale
                   colour::path, 2, cv::LINE_AA, 0, 0.5);
 }
 
-cv::Mat render_oblique(const Lattice& lat, const GcmWorkspace& ws, const Trajectory* tr, double alpha_star,
+cv::Mat render_oblique(const Lattice& lat, const GcmData& ws, const Trajectory* tr, double alpha_star,
                        const Trajectory* rigid) {
   // Screen = (x, z) of the wrist plus α pushed up-right; voxels are painted far (high α) to near.
   const int W = 900, H = 760;

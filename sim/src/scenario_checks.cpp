@@ -381,7 +381,7 @@ constexpr int kMaxThreads = kMaxPlannerThreads;
 constexpr double kMaxLatticeBytes = 4.0 * (1u << 30);  // the planner's memory, for any scenario on any host
 
 // The lattice's size and the wave's step: what the planner will allocate (the lattice, its
-// workspace and the per-thread planes, about the bytes counted by GcmWorkspace::bytes), and the
+// workspace and the per-thread planes, about the bytes counted by GcmData::bytes), and the
 // monotone bound on h (wave.hpp, max_monotone_h) above which u leaves [0, 1] and the fronts lie.
 void check_lattice(const Scenario& s, Checker& c) {
   const PlannerSettings& p = s.planner;

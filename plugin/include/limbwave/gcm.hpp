@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -22,11 +23,11 @@ enum class PlanStatus { ok, no_target, start_invalid, refuge };
 const char* stop_reason_name(StopReason s);
 const char* plan_status_name(PlanStatus s);
 
-/// Cell flags (GcmWorkspace::flag). kCellReclosed marks a frozen cell that the front had reached
+/// Cell flags (GcmData::flag). kCellReclosed marks a frozen cell that the front had reached
 /// before an object entered it (extended mode: WaveBuild::close_entered_waiters in gcm.cpp).
 enum : uint8_t { kCellOpen = 1, kCellFrozen = 2, kCellSource = 4, kCellReclosed = 8 };
-/// Bits of GcmWorkspace::descendable: the cell's current passage (from b) leads to the start; the
-/// cell has ended passages (GcmWorkspace::passages).
+/// Bits of GcmData::descendable: the cell's current passage (from b) leads to the start; the
+/// cell has ended passages (GcmData::passages).
 enum : uint8_t { kPassageNow = 1, kHasPassages = 2 };
 
 /// A stay of the front in a cell that ended when an object entered the cell (extended mode): from
@@ -37,69 +38,42 @@ struct Passage {
   uint8_t descendable;  ///< leads to the start (mark_descendable)
 };
 
-/// What one thread of the solver collects during a step (merged by the calling thread). Aligned to
-/// a cache line: the threads update their parts tile word by tile word, and parts sharing a line
-/// made two threads slower than one.
-struct alignas(64) ThreadPart {
-  std::vector<uint32_t> frozen;  ///< cells frozen this step, in tile-word order
-  /// Ranges of tile-mask words with a changed tile / a front tile (empty: lo = max, hi = −1).
-  long chg_lo = std::numeric_limits<long>::max(), chg_hi = -1;
-  long keep_lo = std::numeric_limits<long>::max(), keep_hi = -1;
-  /// `reached`: cells that crossed u_th; `frozen_unreached`: cells frozen before they did;
-  /// `queries`: front cells queried.
-  size_t cell_updates = 0, reached = 0, frozen_unreached = 0, n_target = 0, n_obstacle = 0, queries = 0;
-  void clear_step();
-};
-
-/// Preallocated mutable state of one planner; every per-cell array is flat over the lattice box
-/// (nz × ny × nx, see Lattice). Allocated once, reused by every plan: the step loop allocates
-/// nothing.
-struct GcmWorkspace {
+/// The mutable data of one planner (GcmModel is the constant part): what a build leaves per cell,
+/// flat over the lattice box (nz × ny × nx, see Lattice), and, private, the solver's own state
+/// (tile bitsets, per-thread parts, caches, scratch lists). Allocated once, reused by every plan:
+/// the step loop allocates nothing.
+class GcmData {
+ public:
   /// `threads`: the most threads a build will use (per-thread scratch is allocated for them).
-  explicit GcmWorkspace(const Lattice& lat, int threads = 1);
-  std::vector<float> u, un;            ///< membrane potential (ping-pong buffers); 0 on Ω
+  explicit GcmData(const Lattice& lat, int threads = 1);
+  /// For `model`'s lattice and thread count.
+  explicit GcmData(const class GcmModel& model);
+  ~GcmData();
+  GcmData(GcmData&&) noexcept;
+  GcmData& operator=(GcmData&&) noexcept;
+
+  std::vector<float> u;                ///< membrane potential after the build; 0 on Ω
   std::vector<float> b;                ///< τ at which u first reached u_th; +inf if never (G, eq. 21)
-  std::vector<float> cs;               ///< Σ_taps w_J over the conducting neighbours J (Neumann) where the
-                                       ///< cell evolves; −1 where q_I = 0 of eq. (19) (closed, L, Ω)
-  std::vector<float> cs_open;          ///< cs of the open lattice before any plan (cached)
-  float cs_key = -1;                   ///< which (stencil, γ) cs_open belongs to
   std::vector<float> ufreeze;          ///< u of each frozen cell when it joined Ω (pictures)
   std::vector<float> close_tau;        ///< kCellReclosed cells: τ at which the object entered them
-  std::vector<uint8_t> flag;           ///< kCellOpen | kCellFrozen | kCellSource
+  std::vector<uint8_t> flag;           ///< kCellOpen | kCellFrozen | kCellSource | kCellReclosed
   std::vector<uint8_t> cls;            ///< CellClass of frozen cells (free elsewhere)
   std::vector<int16_t> obj;            ///< object that froze the cell (kGroundObject, or −1)
   std::vector<int32_t> freeze_step;    ///< step n at which the cell joined Ω, −1 if never
-  int threads = 1;
-  std::vector<uint32_t> plane_stamp;   ///< per thread × plane cell (ny × nx): step of the cached arm query
-  std::vector<int16_t> plane_arm;      ///< cached arm touch: object, −1 (hand may touch) or −3 (nothing near)
-  std::vector<double> plane_clear;     ///< per thread × plane cell: real time until which nothing can be near
-  std::vector<ThreadPart> parts;       ///< per thread
-  // Tiles: 8 cells along x (one AVX2 register); rows are padded to a multiple of 8 cells, so
-  // tile T holds cells [8T, 8T + 8) and flat bitsets hold one bit per tile (64 per word).
-  int ntx = 0;                  ///< tiles per row
-  size_t tile_words = 0;        ///< words of a tile bitset
-  long tile_guard = 0;          ///< zero words before and after the guarded bitsets (shifts stay in bounds)
-  std::vector<uint64_t> tile_chg, tile_elo, tile_ehi;   ///< guarded: changed tiles, changed first / last cell
-  std::vector<uint64_t> tile_keep;                      ///< guarded: tiles with a front cell (stepped again)
-  std::vector<uint64_t> tile_tmp1, tile_tmp2;           ///< guarded scratch of the dilation, kept zero
-  std::vector<uint64_t> tile_active;                    ///< tiles to step in this step
-  std::vector<uint64_t> tile_steppable;                 ///< tiles with an open cell, off the padding rows
-  std::vector<uint32_t> active_words;                   ///< words of tile_active that are not zero
-  std::vector<uint32_t> frozen_now;           ///< cells frozen in the current step
-  std::vector<uint32_t> frozen_obstacles;     ///< effective obstacles that may open again (extended mode)
-  std::vector<uint32_t> reopened_now;         ///< of those, opened again in the current step
-  std::vector<uint32_t> reclosed;             ///< kCellReclosed cells, which open again as the others do
-  std::vector<uint8_t> omega_waits;           ///< per cell of frozen_obstacles then reclosed: waiting neighbours (scratch)
-  std::vector<Passage> passages;              ///< ended passages, sorted by cell then b after the build
-  std::vector<uint32_t> passage_at;           ///< index of a cell's first one (kHasPassages cells)
-  std::vector<uint32_t> close_stamp;          ///< step at which a cell was last a closing candidate
+  std::vector<Passage> passages;       ///< ended passages, sorted by cell then b after the build
+  std::vector<uint32_t> passage_at;    ///< index of a cell's first one (kHasPassages cells)
   /// Extended mode, after the build: kPassageNow where a chain of passages with ever smaller b, each
   /// still open when the next began, leads to the start (mark_descendable), and kHasPassages;
   /// empty: every reached cell counts.
   std::vector<uint8_t> descendable;
-  std::vector<uint64_t> order, order_tmp;     ///< mark_descendable's passages in order of b (scratch)
+  /// Bytes held, the solver's state included.
   size_t bytes() const;
-  size_t parts_bytes() const;
+
+  struct Solver;  ///< the solver's state (gcm.cpp)
+
+ private:
+  friend struct GcmDataAccess;
+  std::unique_ptr<Solver> solver_;
 };
 
 /// The wave kernel's instruction set: every kernel computes the same bits (the same IEEE
@@ -120,7 +94,7 @@ struct GcmOptions {
   int threads = 1;          ///< threads of the build (at most the workspace's); G is the same for any
   /// Called after every step with the step, its mental and real time, the current u (flat, like
   /// every workspace array) and the extended objects posed at that time (pictures, analysis).
-  std::function<void(int step, double tau, double t, const float* u, const GcmWorkspace& ws,
+  std::function<void(int step, double tau, double t, const float* u, const GcmData& ws,
                      const ExtendedObjects& ext)>
       on_step;
 };
@@ -150,7 +124,7 @@ struct GcmInfo {
 /// Runs the wave from (xh0, α0) with the extended objects of `ext` (plan-relative times) until the
 /// horizon, the front dies out or covers the lattice. Fills ws; never throws on a valid lattice.
 GcmInfo build_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibration& cal,
-                  const GcmInput& in, ExtendedObjects& ext, GcmWorkspace& ws, const GcmOptions& opt = {});
+                  const GcmInput& in, ExtendedObjects& ext, GcmData& ws, const GcmOptions& opt = {});
 
 struct PathPoint {
   double t = 0;        ///< plan-relative time, s
@@ -191,12 +165,12 @@ float conduction_sum(const Lattice& lat, const std::vector<uint8_t>& conducts, s
 
 /// Fills ws.descendable: the reached cells from which a chain of neighbours with ever smaller b
 /// leads to a source cell (the start); descend() then walks only on those.
-void mark_descendable(const Lattice& lat, GcmWorkspace& ws);
+void mark_descendable(const Lattice& lat, GcmData& ws);
 
 /// The effective-target cell the policy prefers, or Lattice::npos when Ω has no target.
-size_t choose_target(const Lattice& lat, const GcmWorkspace& ws, const PlannerSettings& ps, const JointVec& q0);
+size_t choose_target(const Lattice& lat, const GcmData& ws, const PlannerSettings& ps, const JointVec& q0);
 /// The n effective-target cells the policy prefers most, best first (fewer if Ω has fewer).
-std::vector<size_t> rank_targets(const Lattice& lat, const GcmWorkspace& ws, const PlannerSettings& ps, const JointVec& q0,
+std::vector<size_t> rank_targets(const Lattice& lat, const GcmData& ws, const PlannerSettings& ps, const JointVec& q0,
                                  size_t n);
 
 /// Descends G from a cell to the start with sub-cell (multi-linear) interpolation; the points
@@ -204,7 +178,7 @@ std::vector<size_t> rank_targets(const Lattice& lat, const GcmWorkspace& ws, con
 /// time, the contact; from a reached cell it ends at t(b) there (contact_time is then that arrival;
 /// the caller adds any wait). Empty points if the descent fails. `front_times` (optional) receives
 /// each point's arrival time by the map alone, before eq. (17) retiming (shortcut() uses them).
-Trajectory descend(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& info, size_t target_cell,
+Trajectory descend(const Lattice& lat, const GcmData& ws, const GcmInfo& info, size_t target_cell,
                    const Vec2& xh0, double alpha0, std::vector<double>* front_times = nullptr);
 
 /// The descended path with its detours cut: from each point, the farthest later point reachable by
@@ -215,7 +189,7 @@ Trajectory descend(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& in
 /// before the front met the target there. `free_at(q, t)` (optional) must hold at every sampled
 /// pose at the time the new path passes it: the moving objects (a segment that meets an obstacle
 /// is not taken, a shorter one is).
-Trajectory shortcut(const Lattice& lat, const GcmWorkspace& ws, const Trajectory& tr, const std::vector<double>& front_times,
+Trajectory shortcut(const Lattice& lat, const GcmData& ws, const Trajectory& tr, const std::vector<double>& front_times,
                     const std::function<bool(const JointVec&, double)>& free_at = nullptr);
 
 /// Where a map without a target comes closest: over every reached cell, the hand's distance
@@ -223,7 +197,7 @@ Trajectory shortcut(const Lattice& lat, const GcmWorkspace& ws, const Trajectory
 /// yet lost), and the descent to the nearest such cell — the paper's Fig. 4C, the rigid wrist's
 /// path that "goes closely to the target" but fails. `gap` receives that distance (+inf and an
 /// empty trajectory when no reached cell sees a target in play).
-Trajectory closest_approach(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& info, const std::vector<Object>& objects,
+Trajectory closest_approach(const Lattice& lat, const GcmData& ws, const GcmInfo& info, const std::vector<Object>& objects,
                             double g, const Vec2& xh0, double alpha0, double& gap);
 
 /// The whole planner of one limb and one lattice: lattice, calibration and workspace are built
@@ -240,31 +214,59 @@ inline constexpr int kMaxPlannerThreads = 64;
 /// reports the same problems located in the file).
 std::string check_planner_settings(const LimbModel& model, const PlannerSettings& ps);
 
-class GcmPlanner {
+/// The constant part of a planner (GcmData is the mutable one, Pinocchio / MuJoCo style): the limb,
+/// the validated settings, the lattice, the wave's configuration and its front calibration, and
+/// the one τ → t map of its plans (H3: fitted on the lattice itself, fit_time_map; H2: the radial
+/// calibration), written into config().map_v / map_tau0. Built once per (limb, settings); any
+/// number of GcmData may plan with it, one plan at a time each.
+class GcmModel {
  public:
   /// Throws std::invalid_argument with check_planner_settings' text for settings it cannot plan with.
-  GcmPlanner(const LimbModel& model, const PlannerSettings& ps);
-  /// Plans from configuration q0 against objects anchored at this instant (see advance()).
-  Plan plan(const JointVec& q0, const std::vector<Object>& objects, double gravity, double horizon,
-            double ground_z = -std::numeric_limits<double>::infinity(), const GcmOptions& opt = {});
-  const Lattice& lattice() const { return lat_; }
-  const GcmWorkspace& workspace() const { return ws_; }
-  const FrontCalibration& calibration() const { return *cal_; }
-  const WaveConfig& config() const { return cfg_; }
+  GcmModel(const LimbModel& limb, const PlannerSettings& ps);
+  const LimbModel& limb() const { return limb_; }
   const PlannerSettings& settings() const { return ps_; }
-  const LimbModel& model() const { return model_; }
+  const Lattice& lattice() const { return lat_; }
+  const WaveConfig& config() const { return cfg_; }
+  const FrontCalibration& calibration() const { return *cal_; }
+  /// The τ → t map of a plan that starts at real time t0.
+  TimeMap time_map(double t0 = 0) const { return {t0, cfg_.map_tau0, cfg_.map_v, lat_.cell_m(), limb_.c}; }
 
  private:
-  LimbModel model_;
+  LimbModel limb_;
   PlannerSettings ps_;
   Lattice lat_;
   WaveConfig cfg_;
   const FrontCalibration* cal_;
-  GcmWorkspace ws_;
-  std::vector<uint8_t> wait_done_;  // scratch of find_late_target
-  static constexpr size_t kTargetTries = 64;       // effective targets an extended plan tries, best first
-  static constexpr double kReachTolerance = 0.005;  // m: a checked path's reach towards the target
-  static constexpr double kContactSlack = 0.01;     // s: a checked path may meet the target this much late
+};
+
+/// One plan: the wave of eq. 19 from configuration q0 against objects anchored at this instant
+/// (see advance()), then the descent, and in extended mode late targets and refuges. `data` must
+/// have been made for `model`'s lattice (GcmData(model)).
+Plan plan_gcm(const GcmModel& model, GcmData& data, const JointVec& q0, const std::vector<Object>& objects, double gravity,
+              double horizon, double ground_z = -std::numeric_limits<double>::infinity(), const GcmOptions& opt = {});
+
+/// A model and its data together: the planner of one limb and one lattice, built once; plan()
+/// reuses them.
+class GcmPlanner {
+ public:
+  /// Throws std::invalid_argument with check_planner_settings' text for settings it cannot plan with.
+  GcmPlanner(const LimbModel& model, const PlannerSettings& ps) : gm_(model, ps), data_(gm_) {}
+  /// Plans from configuration q0 against objects anchored at this instant (see advance()).
+  Plan plan(const JointVec& q0, const std::vector<Object>& objects, double gravity, double horizon,
+            double ground_z = -std::numeric_limits<double>::infinity(), const GcmOptions& opt = {}) {
+    return plan_gcm(gm_, data_, q0, objects, gravity, horizon, ground_z, opt);
+  }
+  const GcmModel& gcm_model() const { return gm_; }
+  const Lattice& lattice() const { return gm_.lattice(); }
+  const GcmData& workspace() const { return data_; }
+  const FrontCalibration& calibration() const { return gm_.calibration(); }
+  const WaveConfig& config() const { return gm_.config(); }
+  const PlannerSettings& settings() const { return gm_.settings(); }
+  const LimbModel& model() const { return gm_.limb(); }
+
+ private:
+  GcmModel gm_;
+  GcmData data_;
 };
 
 /// The τ → t map of a lattice fitted on the lattice itself: a free-space wave from a reference

@@ -50,7 +50,7 @@ struct LateTarget {
 /// stayed clear (no obstacle contact, no target on the arm) at every sample of [t(b_I), t).
 /// `done` is scratch of lat.size() bytes. A candidate `accept` refuses (e.g. its descent fails)
 /// is skipped and the search goes on. cell = npos when there is none.
-LateTarget find_late_target(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& info, ExtendedObjects& ext,
+LateTarget find_late_target(const Lattice& lat, const GcmData& ws, const GcmInfo& info, ExtendedObjects& ext,
                             double t_limit, const WaitOptions& opt, std::vector<uint8_t>& done,
                             const std::function<bool(const LateTarget&)>& accept = {});
 
@@ -70,7 +70,7 @@ struct Refuge {
 /// start cell `start`, reached at 0) taken in order of arrival, the first whose configuration stays
 /// clear from its arrival until t_end; if none does (within max_refuge_checks), the one clear for
 /// the longest after its arrival; candidates `accept` refuses are skipped. cell = npos when none.
-Refuge find_refuge(const Lattice& lat, const GcmWorkspace& ws, const GcmInfo& info, ExtendedObjects& ext, double t_end,
+Refuge find_refuge(const Lattice& lat, const GcmData& ws, const GcmInfo& info, ExtendedObjects& ext, double t_end,
                    size_t start, const WaitOptions& opt, const std::function<bool(const Refuge&)>& accept = {});
 
 /// What a limb following `tr` meets first, sampled every dt over trajectory times [t_from, t_to]

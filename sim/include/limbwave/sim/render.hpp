@@ -26,7 +26,7 @@ inline const cv::Scalar closed{70, 70, 70};      ///< outside the handspace
 
 /// One α-level of the final GCM: G colour-coded blue (early) → red (late), effective targets green,
 /// effective obstacles red, unreached white, closed cells grey; x right, z up; `scale` px per cell.
-cv::Mat render_gcm_slice(const Lattice& lat, const GcmWorkspace& ws, int level, int scale);
+cv::Mat render_gcm_slice(const Lattice& lat, const GcmData& ws, int level, int scale);
 /// One α-level of the wave at one instant: u colour-coded, the extended image (cls != 0) black.
 cv::Mat render_wave_slice(const Lattice& lat, const float* u, const std::vector<uint8_t>& ext_cls, int level,
                           int scale);
@@ -38,7 +38,7 @@ void draw_path(cv::Mat& img, const Lattice& lat, const Trajectory& tr, int scale
 /// start in blue and the path in magenta — the counterpart of the paper's Fig. 4B.
 /// `rigid` (optional): a path of the rigid wrist, drawn in blue in the α* plane (Fig. 4C's path that
 /// "goes closely to the target").
-cv::Mat render_oblique(const Lattice& lat, const GcmWorkspace& ws, const Trajectory* tr, double alpha_star,
+cv::Mat render_oblique(const Lattice& lat, const GcmData& ws, const Trajectory* tr, double alpha_star,
                        const Trajectory* rigid = nullptr);
 /// Tiles pictures into a grid with captions.
 cv::Mat montage(const std::vector<cv::Mat>& imgs, const std::vector<std::string>& captions, int cols);
