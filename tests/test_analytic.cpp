@@ -164,7 +164,7 @@ TEST(Analytic, E3BeyondNinetyDegreesUsesTheIntervalEq16Misses) {
   const Vec2 x = 1.6 * m.forearm * Vec2(std::cos(0.4), std::sin(0.4));
   const double r = 1.6, rho = m.rho();
   const double paper_dmin = std::sqrt((r - rho) * (r - rho) - s2) - ca;
-  ASSERT_GT(paper_dmin, m.h());
+  ASSERT_GT(paper_dmin, m.hand_ratio());
   const auto iv = E3_d_intervals(m, x, alpha);
   ASSERT_EQ(iv.size(), 1u);
   EXPECT_EQ(iv[0].first, 0.0);

@@ -166,7 +166,7 @@ std::optional<HandspaceSample> E2_at(const LimbModel& m, const Vec2& x_m, double
 std::vector<std::pair<double, double>> E3_d_intervals(const LimbModel& m, const Vec2& x_m,
                                                       double alpha) {
   std::vector<std::pair<double, double>> out;
-  const double rho = m.rho(), h = m.h(), r = x_m.norm() / m.forearm;
+  const double rho = m.rho(), h = m.hand_ratio(), r = x_m.norm() / m.forearm;
   if (!(r > kTinyAu)) return out;
   const double ca = std::cos(alpha), s2 = std::sin(alpha) * std::sin(alpha);
   const double Sm = (r - rho) * (r - rho) - s2, Sp = (r + rho) * (r + rho) - s2;
@@ -194,7 +194,7 @@ namespace {
 std::optional<HandspaceSample> e3_branch(const LimbModel& m, const Vec2& x, double r, double d,
                                          double alpha, int sigma) {
   const double rho = m.rho();
-  if (d < -kSlack || d > m.h() * (1 + kSlack)) return std::nullopt;
+  if (d < -kSlack || d > m.hand_ratio() * (1 + kSlack)) return std::nullopt;
   const double b2 = 1 + d * d + 2 * d * std::cos(alpha);  // β², eq. 14
   const double beta = std::sqrt(std::max(0.0, b2));
   if (beta <= kTinyAu) return std::nullopt;

@@ -428,7 +428,7 @@ class WaveBuild {
     for (step = 1; step <= in_.max_steps; ++step) {
       step_ = step;
       st_ = static_cast<uint32_t>(step);
-      kp_.tau_prev = h_ * static_cast<float>(step - 1);  // read by the team after the barrier
+      kern_.tau_prev = h_ * static_cast<float>(step - 1);  // read by the team after the barrier
       // Eq. (19) on every active tile, then, per tile while it is in cache: did it change, which
       // cells crossed u_th (eq. 21) and which lie on the front. Then effective objects (eq. 22):
       // front cells occupied by an extended object at this step's real time join Ω and freeze;
@@ -614,7 +614,7 @@ class WaveBuild {
     wd_ = iso_ ? 1.f / 6.f : 0.f;
     h_ = static_cast<float>(cfg_.h);
     th_ = static_cast<float>(cfg_.u_th);
-    kp_ = KernelParams{h_, static_cast<float>(cfg_.d0), wa_, wd_, wz_, static_cast<float>(cfg_.snap),
+    kern_ = KernelParams{h_, static_cast<float>(cfg_.d0), wa_, wd_, wz_, static_cast<float>(cfg_.snap),
                        static_cast<float>(cfg_.front_lo), static_cast<float>(cfg_.front_hi), th_, 0.f};
   }
 
@@ -656,7 +656,7 @@ class WaveBuild {
     tp.frozen.push_back(idx);
   }
 
-  // What touches the cell (level kp, plane position p) at this step's real time: the same as
+  // What touches the cell (padded level kp, plane position p) at this step's real time: the same as
   // ext_.classify(lat_.pose(idx)), through the caches of one thread (see query_cell).
   Touch touch_now(uint32_t level, uint32_t p, uint32_t* pstamp, int16_t* parm, double* pclear) {
     if (treal_ < pclear[p]) return {};  // arm and hand clear of everything for a while yet
@@ -699,7 +699,7 @@ class WaveBuild {
       const uint64_t m = act_[q];
       act_[q] = 0;
       const size_t base = static_cast<size_t>(q) * 64 * kTile;
-      const RowScan sc = step_fn_(cur_, nxt_, sv_.cs.data(), ws_.b.data(), base, m, sy_, sz_, kp_, lanes);
+      const RowScan sc = step_fn_(cur_, nxt_, sv_.cs.data(), ws_.b.data(), base, m, sy_, sz_, kern_, lanes);
       tp.cell_updates += static_cast<size_t>(sc.tiles) * kTile;
       // Each word belongs to one thread: plain stores (the sets are zero before the kernel).
       if (sc.changed) {
@@ -926,7 +926,7 @@ class WaveBuild {
   const uint32_t ps32_;
   GcmInfo info_;
   float wz_ = 0, wa_ = 0, wd_ = 0, h_ = 0, th_ = 0;
-  KernelParams kp_{};
+  KernelParams kern_{};
   StepFn step_fn_ = nullptr;
   long chg_lo_ = 0, chg_hi_ = -1, keep_lo_ = 0, keep_hi_ = -1;
   size_t updatable_ = 0, unreached_ = 0;

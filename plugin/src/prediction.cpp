@@ -109,11 +109,11 @@ ObjectTracker::ObjectTracker(const Scenario& scene)
       latency_(scene.noise.latency),
       exact_(scene.noise.position_sigma == 0 && scene.noise.velocity_sigma == 0) {
   for (const Object& o : scene.objects) {
-    KalmanParams kp;
-    kp.gravity = o.motion.type == MotionType::dynamic ? scene.world.gravity : 0.0;
-    kp.position_sigma = scene.noise.position_sigma;
-    kp.velocity_sigma = scene.noise.velocity_sigma;
-    filters_.emplace_back(kp);
+    KalmanParams fp;
+    fp.gravity = o.motion.type == MotionType::dynamic ? scene.world.gravity : 0.0;
+    fp.position_sigma = scene.noise.position_sigma;
+    fp.velocity_sigma = scene.noise.velocity_sigma;
+    filters_.emplace_back(fp);
   }
 }
 

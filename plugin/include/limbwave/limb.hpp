@@ -52,7 +52,9 @@ struct LimbModel {
   double gamma0 = 0.05; ///< wrist-rotation bias of eq. (17), m²/rad² (wrist alone: c/√γ0 rad/s)
 
   double rho() const { return upper_arm / forearm; }
-  double h() const { return hand / forearm; }
+  /// The hand's length in forearm units: the paper's h of Fig. 1 (the paper also calls the mental-time
+  /// step h, which is PlannerSettings::h here).
+  double hand_ratio() const { return hand / forearm; }
   /// Wrist distance from the shoulder at elbow angle θ, m.
   double wrist_radius(double theta) const;
   /// Smallest / largest wrist distance allowed by the elbow limits, m.
