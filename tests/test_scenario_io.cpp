@@ -483,6 +483,19 @@ TEST(ScenarioIo, StepCountBeyondAnIntIsRefusedNamingTheKey) {
   EXPECT_TRUE(load_scenario_file(kFig2, {"world.duration=1e6"}).ok());  // 1e9 steps still count
 }
 
+TEST(ScenarioIo, ARetiredPlannerKeySaysWhereItsSettingWent) {
+  // planner.replan_period / replan_tolerance were scenario keys until 2026-12-22; a file that still
+  // has one is told that the re-plan cadence is the controller's config now, at the key's line.
+  const LoadResult r = load_scenario_text("name: t\nplanner:\n  replan_period: 0.05\n", "old.yaml");
+  EXPECT_FALSE(r.ok());
+  EXPECT_TRUE(has(r, 3, "'planner.replan_period' is no longer a scenario key", "old.yaml")) << r.report();
+  EXPECT_NE(r.report().find("--config '{\"replan_period\": 0.1}'"), std::string::npos) << r.report();
+  EXPECT_TRUE(has(load_scenario_file(kFig2, {"planner.replan_tolerance=0.01"}), 1, "'planner.replan_tolerance' is no longer", "--set"));
+  // Any other unknown planner key still gets the list of the keys there are.
+  EXPECT_NE(load_scenario_file(kFig2, {"planner.replan_perod=1"}).report().find("unknown key 'replan_perod' in planner (expected one of"),
+            std::string::npos);
+}
+
 TEST(ScenarioIo, PlannerHAboveTheMonotoneBoundIsRefused) {
   // fig2 (H3, isotropic, d0 = 0.3, r = 64, K = 32 over 120 deg): gamma ≈ 0.41, bound ≈ 0.445.
   const LoadResult r = load_scenario_file(kFig2, {"planner.h=2"});

@@ -118,8 +118,6 @@ void fields(V& v, S& x) {
   v("obstacle_margin", x.obstacle_margin);
   v("target_margin", x.target_margin);
   v("time_slack", x.time_slack);
-  v("replan_period", x.replan_period);
-  v("replan_tolerance", x.replan_tolerance);
   v("threads", x.threads);
 }
 

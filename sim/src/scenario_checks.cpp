@@ -436,8 +436,6 @@ void check_planner(const Scenario& s, bool limb_ok, Checker& c) {
   c.expect(p.obstacle_margin >= 0, {"planner.obstacle_margin", "planner"}, "planner.obstacle_margin must be >= 0 m (got " + fmt(p.obstacle_margin) + ")");
   c.expect(p.time_slack >= 0, {"planner.time_slack", "planner"}, "planner.time_slack must be >= 0 s (got " + fmt(p.time_slack) + ")");
   c.expect(p.target_margin >= 0, {"planner.target_margin", "planner"}, "planner.target_margin must be >= 0 m (got " + fmt(p.target_margin) + ")");
-  c.expect(p.replan_period >= 0, {"planner.replan_period", "planner"}, "planner.replan_period must be >= 0 s (0 = never; got " + fmt(p.replan_period) + ")");
-  c.expect(p.replan_tolerance >= 0, {"planner.replan_tolerance", "planner"}, "planner.replan_tolerance must be >= 0 m (got " + fmt(p.replan_tolerance) + ")");
   c.expect(p.threads >= 1 && p.threads <= kMaxThreads, {"planner.threads", "planner"},
            "planner.threads must lie in [1, " + std::to_string(kMaxThreads) + "] (got " + std::to_string(p.threads) +
                "; the planner's team splits one lattice, and more threads than that only wait on each other)");

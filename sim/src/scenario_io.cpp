@@ -407,6 +407,14 @@ std::vector<std::string> keys_of(const Table<T>& t) {
   return k;
 }
 
+// Keys scenario files once had, and where their setting went.
+const char* retired_key(const std::string& section, const std::string& key) {
+  if (section == "planner" && (key == "replan_period" || key == "replan_tolerance"))
+    return "how often a controller re-plans is its own setting, not the planner's; give it to the controller, "
+           "e.g. --config '{\"replan_period\": 0.1}' (gcm-h2, gcm-h3; the oracle takes replan_tolerance)";
+  return nullptr;
+}
+
 template <class T>
 void read_map(Decoder& d, const Tree& t, const Table<T>& table, T& out, const std::string& kind = {},
               const std::string& noun = {}) {
@@ -428,6 +436,10 @@ void read_map(Decoder& d, const Tree& t, const Table<T>& table, T& out, const st
     seen[e.key] = e.at.line;
     const auto f = std::find_if(table.begin(), table.end(), [&](const Field<T>& x) { return x.key == e.key; });
     if (f == table.end()) {
+      if (const char* moved = retired_key(d.label, e.key)) {
+        d.sink.error(e.at, "'" + d.label + "." + e.key + "' is no longer a scenario key: " + moved);
+        continue;
+      }
       d.sink.error(e.at, "unknown key '" + e.key + "' " + where_in + " (expected one of " + join(keys_of(table)) + ")");
       continue;
     }
@@ -651,8 +663,6 @@ const Table<PlannerSettings>& planner_fields() {
       field<P>("obstacle_margin", in("metres"), Num{}, LW_REF(obstacle_margin)),
       field<P>("target_margin", in("metres"), Num{}, LW_REF(target_margin)),
       field<P>("time_slack", in("seconds"), Num{}, LW_REF(time_slack)),
-      field<P>("replan_period", in("seconds"), Num{}, LW_REF(replan_period)),
-      field<P>("replan_tolerance", in("metres"), Num{}, LW_REF(replan_tolerance)),
       field<P>("threads", "an integer >= 1", Int{}, LW_REF(threads)),
   };
   return t;

@@ -32,8 +32,8 @@ class GcmController : public sdk::Controller {
     const nlohmann::json cfg = sdk::parse_config(config, kConfigKeys);
     PlannerSettings ps = s.planner;
     ps.space = kH3 ? Space::H3 : Space::H2;
-    replan_period_ = sdk::config_number(cfg, "replan_period", ps.replan_period);
-    replan_tol_ = sdk::config_number(cfg, "replan_tolerance", ps.replan_tolerance);
+    replan_period_ = sdk::config_number(cfg, "replan_period", 0.1);
+    replan_tol_ = sdk::config_number(cfg, "replan_tolerance", 0.02);
     // Within this time of the planned contact the plan is kept: a new map from a limb already in
     // motion cannot improve a contact a few cells away, and switching targets then costs catches.
     commit_ = sdk::config_number(cfg, "commit_time", 0.05);

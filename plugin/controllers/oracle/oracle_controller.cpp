@@ -38,8 +38,7 @@
 // scenario's planner.obstacle_margin), tight_margin (m, 0.0015), fine_r (64), fine_K (32), fine_dt
 // (s, 0.001), fast_wrist_speed (m/s, 6), fast_joint_speed (rad/s, 40), fast_lag (s, 0.02: the
 // lag-robust searches' lag, 0 for none), stages (1–4, default 4: the last stage tried), rollout
-// (1; 0: take the first catch found, unchecked), replan_tolerance (m, default the scenario's
-// planner.replan_tolerance).
+// (1; 0: take the first catch found, unchecked), replan_tolerance (m, default 0.02).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -118,7 +117,7 @@ class OracleController : public sdk::Controller {
     stages_ = config_int(cfg, "stages", 4);
     use_rollout_ = config_int(cfg, "rollout", 1);
     if (use_rollout_ != 0 && use_rollout_ != 1) throw sdk::BadInput("config key 'rollout' must be 0 or 1, got " + std::to_string(use_rollout_));
-    replan_tol_ = sdk::config_number(cfg, "replan_tolerance", s.planner.replan_tolerance);
+    replan_tol_ = sdk::config_number(cfg, "replan_tolerance", 0.02);
     if (params_.r < 2 || params_.K < 2 || fine_.r < 2 || fine_.K < 2 || !(params_.dt > 0) || !(fine_.dt > 0) ||
         !(params_.obstacle_margin >= 0) || !(tight_ >= 0) || !(params_.target_margin >= 0) || !(replan_tol_ > 0) ||
         !(params_.max_joint_speed >= 0))

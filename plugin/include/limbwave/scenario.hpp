@@ -112,8 +112,6 @@ struct PlannerSettings {
   /// A moving object's clearance grows by its speed × this, s: the map knows when a cell is reached
   /// only to about one cell of travel (cell/c ≈ 6 ms), a fast bar covers that much more ground.
   double time_slack = 0.008;
-  double replan_period = 0.1;     ///< closed loop: re-plan every this many seconds (0 = never)
-  double replan_tolerance = 0.02; ///< re-plan when the target leaves its prediction by this, m
   int threads = 1;                ///< wave threads (results identical for any count)
 };
 
