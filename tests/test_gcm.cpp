@@ -762,3 +762,42 @@ TEST(GcmPlanner, APathFromPastTheShouldersCutStaysOnTheStartsTurn) {
     EXPECT_NEAR(q[0], s0, 1e-6);
   }
 }
+
+TEST(GcmPlanner, AStartAccelerationStartsThePathFromRest) {
+  // planner.start_acceleration A: over every segment the path is no faster, in the eq.-17 metric,
+  // than a start from rest at constant acceleration A is by the segment's end, √(2 A s), and never
+  // faster than c (eq. 17). Checked on the fig. 4 plan (its hand travels some 30 cm); the same plan
+  // without A starts faster than the ramp allows, so the check tells the two apart. The 1e-9
+  // relative tolerance is rounding in the times (sums of a few hundred segment durations).
+  const fixtures::Fig4 f;
+  const LimbModel m;
+  const auto speeds_ok = [&](const Trajectory& tr, double A) {
+    double s = 0;
+    bool ok = true;
+    for (size_t i = 1; i < tr.points.size(); ++i) {
+      const PathPoint &a = tr.points[i - 1], &b = tr.points[i];
+      const double ds = std::sqrt((b.xh - a.xh).squaredNorm() + m.gamma0 * (b.alpha - a.alpha) * (b.alpha - a.alpha));
+      s += ds;
+      const double v = ds / (b.t - a.t);
+      ok &= v <= m.c * (1 + 1e-9);
+      if (A > 0) ok &= v <= std::sqrt(2 * A * s) * (1 + 1e-9);
+    }
+    return ok;
+  };
+  PlannerSettings ps;
+  const Plan plain = GcmPlanner(m, ps).plan(f.q0, f.objects, 9.81, f.horizon);
+  ASSERT_TRUE(plain.ok()) << plain.reason;
+  constexpr double A = 20.0;  // m/s²: c = 1.5 m/s is reached after c²/2A = 5.6 cm
+  EXPECT_TRUE(speeds_ok(plain.trajectory, 0.0));
+  EXPECT_FALSE(speeds_ok(plain.trajectory, A)) << "the plain plan already starts as slowly as the ramp: the test tells nothing";
+  ps.start_acceleration = A;
+  const Plan ramped = GcmPlanner(m, ps).plan(f.q0, f.objects, 9.81, f.horizon);
+  ASSERT_TRUE(ramped.ok()) << ramped.reason;
+  EXPECT_TRUE(speeds_ok(ramped.trajectory, A));
+  // The retiming only delays: the contact is as late or later.
+  EXPECT_GE(ramped.trajectory.contact_time, plain.trajectory.contact_time - 1e-9);
+  // Refused as the other settings are.
+  ps.start_acceleration = -1;
+  EXPECT_NE(check_planner_settings(m, ps).find("planner.start_acceleration: expected >= 0 m/s^2, got -1"), std::string::npos)
+      << check_planner_settings(m, ps);
+}

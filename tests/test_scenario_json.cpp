@@ -105,6 +105,8 @@ void same(const Scenario& a, const Scenario& b) {
   same(pa.effort_weights, pb.effort_weights, "planner.effort_weights");
   same(pa.obstacle_margin, pb.obstacle_margin, "planner.obstacle_margin");
   same(pa.target_margin, pb.target_margin, "planner.target_margin");
+  same(pa.time_slack, pb.time_slack, "planner.time_slack");
+  same(pa.start_acceleration, pb.start_acceleration, "planner.start_acceleration");
   EXPECT_EQ(pa.threads, pb.threads);
   same(a.noise.position_sigma, b.noise.position_sigma, "noise.position_sigma");
   same(a.noise.velocity_sigma, b.noise.velocity_sigma, "noise.velocity_sigma");
@@ -136,7 +138,7 @@ Scenario every_kind() {
   s.physics.joint_damping = std::numeric_limits<double>::denorm_min();
   s.world.ground_z = -std::numeric_limits<double>::max();
   s.planner = {Space::H2, 77, 5, deg2rad(12.5), StencilKind::compact, 0.7, 0.123456789012345678, 0.45, 3.25, 1.75,
-               TargetPolicy::least_effort, PlanMode::paper, deg2rad(-33), Vec3(0.5, 2, 1e-9), 0.02, 0.003, 0.05, 4};
+               TargetPolicy::least_effort, PlanMode::paper, deg2rad(-33), Vec3(0.5, 2, 1e-9), 0.02, 0.003, 0.05, 4, 1.0 / 3};
   s.noise = {0.001, 0.01, 0.1, 0.02};
   Object ball;
   ball.name = "ball";

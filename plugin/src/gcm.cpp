@@ -1226,7 +1226,7 @@ size_t escape_pit(const Lattice& lat, const GcmData& ws, size_t from, double B, 
 // The descent's points (target first, grid coordinates, with their τ) reversed into start → target
 // order with real times, the exact start closing the path at t = 0, and retimed to eq. (17).
 void timed_path(const Lattice& lat, const GcmInfo& info, const std::vector<Vec3>& pts, const std::vector<double>& taus, const Vec2& xh0,
-                double alpha0, std::vector<double>* front_times, Trajectory& tr) {
+                double alpha0, std::vector<double>* front_times, double start_acceleration, Trajectory& tr) {
   const LimbModel& m = lat.model();
   const bool h3 = lat.h3();
   tr.points.reserve(pts.size() + 1);
@@ -1251,13 +1251,17 @@ void timed_path(const Lattice& lat, const GcmInfo& info, const std::vector<Vec3>
   }
   // Inside the start spheroid b is 0 (it is held at u = 1), so the map gives the first points too
   // early; near a frozen target the last step may be short in τ. A forward pass enforces eq. (17)
-  // exactly: no segment is faster than c in the metric ‖Δx‖² + γ0 Δα².
+  // exactly: no segment is faster than c in the metric ‖Δx‖² + γ0 Δα²; with a start acceleration
+  // A, nor faster than √(2 A s), s the path length to the segment's end (a start from rest).
+  double s = 0;
   for (size_t i = 1; i < tr.points.size(); ++i) {
     PathPoint& p = tr.points[i];
     const PathPoint& a = tr.points[i - 1];
     const double da = h3 ? p.alpha - a.alpha : 0.0;
     const double ds = std::sqrt((p.xh - a.xh).squaredNorm() + m.gamma0 * da * da);
     p.t = std::max(p.t, a.t + ds / m.c);
+    s += ds;
+    if (start_acceleration > 0 && s > 0) p.t = std::max(p.t, a.t + ds / std::sqrt(2 * start_acceleration * s));
   }
   tr.contact_time = tr.points.back().t;
 }
@@ -1265,7 +1269,7 @@ void timed_path(const Lattice& lat, const GcmInfo& info, const std::vector<Vec3>
 }  // namespace
 
 Trajectory descend(const Lattice& lat, const GcmData& ws, const GcmInfo& info, size_t target, const Vec2& xh0,
-                   double alpha0, std::vector<double>* front_times) {
+                   double alpha0, std::vector<double>* front_times, double start_acceleration) {
   Trajectory tr;
   if (target == Lattice::npos) return tr;
   const double ge = lat.h3() ? info.gamma_eff : 1.0;
@@ -1322,7 +1326,7 @@ Trajectory descend(const Lattice& lat, const GcmData& ws, const GcmInfo& info, s
     taus.push_back(B);
     if (it == max_iter - 1) return Trajectory{};
   }
-  timed_path(lat, info, pts, taus, xh0, alpha0, front_times, tr);
+  timed_path(lat, info, pts, taus, xh0, alpha0, front_times, start_acceleration, tr);
   return tr;
 }
 
@@ -1558,6 +1562,7 @@ std::string check_planner_settings(const LimbModel& model, const PlannerSettings
   if (!(ps.obstacle_margin >= 0)) bad("obstacle_margin", ">= 0 m", ps.obstacle_margin);
   if (!(ps.target_margin >= 0)) bad("target_margin", ">= 0 m", ps.target_margin);
   if (!(ps.time_slack >= 0)) bad("time_slack", ">= 0 s", ps.time_slack);
+  if (!(ps.start_acceleration >= 0)) bad("start_acceleration", ">= 0 m/s^2", ps.start_acceleration);
   if (ps.r == 0 || ps.r >= 2) {
     const int r = ps.r ? ps.r : default_r(ps.space);
     const double cell = (model.upper_arm + model.forearm) / r;
@@ -1664,7 +1669,7 @@ struct PlanStages {
     Trajectory tr;
     std::vector<double> front_t;
     for (const size_t c : rank_targets(lat, ws, ps, q0, extended ? target_tries : 1)) {
-      tr = descend(lat, ws, p.info, c, pose0.wrist, alpha0, extended ? &front_t : nullptr);
+      tr = descend(lat, ws, p.info, c, pose0.wrist, alpha0, extended ? &front_t : nullptr, ps.start_acceleration);
       if (tr.points.empty()) continue;
       if (!extended) break;
       // The descent can wander along the rim of Ω and take longer than the front did (eq. 17
@@ -1692,7 +1697,7 @@ struct PlanStages {
     const double limit = tr.points.empty() ? t_stop : tr.contact_time;
     Trajectory wait;
     const auto accept = [&](const LateTarget& lt) {
-      Trajectory w = descend(lat, ws, p.info, lt.cell, pose0.wrist, alpha0);
+      Trajectory w = descend(lat, ws, p.info, lt.cell, pose0.wrist, alpha0, nullptr, ps.start_acceleration);
       if (w.points.empty() || !(w.points.back().t < lt.contact)) return false;
       PathPoint hold = w.points.back();
       hold.t = lt.contact;
@@ -1744,7 +1749,7 @@ struct PlanStages {
         p0.q = q0;
         w.points.push_back(p0);
       } else {
-        w = descend(lat, ws, p.info, rf.cell, pose0.wrist, alpha0);
+        w = descend(lat, ws, p.info, rf.cell, pose0.wrist, alpha0, nullptr, ps.start_acceleration);
         if (w.points.empty()) return false;
         if (check_path(model, w, vext, 0.0, w.duration(), WaitOptions{}.dt).forbidden < w.duration() + 1e-9) return false;
       }

@@ -118,6 +118,7 @@ void fields(V& v, S& x) {
   v("obstacle_margin", x.obstacle_margin);
   v("target_margin", x.target_margin);
   v("time_slack", x.time_slack);
+  v("start_acceleration", x.start_acceleration);
   v("threads", x.threads);
 }
 

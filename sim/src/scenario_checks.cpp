@@ -435,6 +435,8 @@ void check_planner(const Scenario& s, bool limb_ok, Checker& c) {
   c.expect(p.effort_weights.minCoeff() >= 0, {"planner.effort_weights", "planner"}, "planner.effort_weights must all be >= 0");
   c.expect(p.obstacle_margin >= 0, {"planner.obstacle_margin", "planner"}, "planner.obstacle_margin must be >= 0 m (got " + fmt(p.obstacle_margin) + ")");
   c.expect(p.time_slack >= 0, {"planner.time_slack", "planner"}, "planner.time_slack must be >= 0 s (got " + fmt(p.time_slack) + ")");
+  c.expect(p.start_acceleration >= 0, {"planner.start_acceleration", "planner"},
+           "planner.start_acceleration must be >= 0 m/s^2 (0 = none; got " + fmt(p.start_acceleration) + ")");
   c.expect(p.target_margin >= 0, {"planner.target_margin", "planner"}, "planner.target_margin must be >= 0 m (got " + fmt(p.target_margin) + ")");
   c.expect(p.threads >= 1 && p.threads <= kMaxThreads, {"planner.threads", "planner"},
            "planner.threads must lie in [1, " + std::to_string(kMaxThreads) + "] (got " + std::to_string(p.threads) +

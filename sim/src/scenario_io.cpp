@@ -664,6 +664,7 @@ const Table<PlannerSettings>& planner_fields() {
       field<P>("target_margin", in("metres"), Num{}, LW_REF(target_margin)),
       field<P>("time_slack", in("seconds"), Num{}, LW_REF(time_slack)),
       field<P>("threads", "an integer >= 1", Int{}, LW_REF(threads)),
+      field<P>("start_acceleration", in("m/s^2"), Num{}, LW_REF(start_acceleration)),
   };
   return t;
 }

@@ -178,8 +178,11 @@ std::vector<size_t> rank_targets(const Lattice& lat, const GcmData& ws, const Pl
 /// time, the contact; from a reached cell it ends at t(b) there (contact_time is then that arrival;
 /// the caller adds any wait). Empty points if the descent fails. `front_times` (optional) receives
 /// each point's arrival time by the map alone, before eq. (17) retiming (shortcut() uses them).
+/// `start_acceleration` > 0: the retiming also starts the path from rest at that acceleration
+/// (PlannerSettings::start_acceleration).
 Trajectory descend(const Lattice& lat, const GcmData& ws, const GcmInfo& info, size_t target_cell,
-                   const Vec2& xh0, double alpha0, std::vector<double>* front_times = nullptr);
+                   const Vec2& xh0, double alpha0, std::vector<double>* front_times = nullptr,
+                   double start_acceleration = 0.0);
 
 /// The descended path with its detours cut: from each point, the farthest later point reachable by
 /// one straight handspace segment whose every pose (sampled at a third of a cell) solves the IK

@@ -113,6 +113,10 @@ struct PlannerSettings {
   /// only to about one cell of travel (cell/c ≈ 6 ms), a fast bar covers that much more ground.
   double time_slack = 0.008;
   int threads = 1;                ///< wave threads (results identical for any count)
+  /// A path starts from rest: over each of its segments it is no faster than a constant
+  /// acceleration of this much (m/s², in the eq.-17 metric) from the start would be by the
+  /// segment's end, so the motors, whose torques are finite, can follow it (0 = eq. 17 alone).
+  double start_acceleration = 0.0;
 };
 
 struct ObservationNoise {
