@@ -388,10 +388,10 @@ class WaveBuild {
       : lat_(lat), cfg_(cfg), cal_(cal), in_(in), ext_(ext), ws_(ws), sv_(GcmDataAccess::solver(ws)), opt_(opt), open_(lat.open()), n_(lat.size()),
         nx_(lat.nx()), ny_(lat.ny()), nz_(lat.nz()), sy_(static_cast<long>(lat.stride_y())), sz_(static_cast<long>(lat.stride_z())),
         iso_(cfg.stencil == StencilKind::isotropic),
-        chg_(GcmDataAccess::solver(ws).tile_chg.data() + GcmDataAccess::solver(ws).tile_guard), elo_(GcmDataAccess::solver(ws).tile_elo.data() + GcmDataAccess::solver(ws).tile_guard), ehi_(GcmDataAccess::solver(ws).tile_ehi.data() + GcmDataAccess::solver(ws).tile_guard),
-        tmc_(GcmDataAccess::solver(ws).tile_tmp1.data() + GcmDataAccess::solver(ws).tile_guard), tmy_(GcmDataAccess::solver(ws).tile_tmp2.data() + GcmDataAccess::solver(ws).tile_guard), act_(GcmDataAccess::solver(ws).tile_active.data()),
-        keep_(GcmDataAccess::solver(ws).tile_keep.data() + GcmDataAccess::solver(ws).tile_guard), steppable_(GcmDataAccess::solver(ws).tile_steppable.data()), nw_(static_cast<long>(GcmDataAccess::solver(ws).tile_words)),
-        sy_bits_(GcmDataAccess::solver(ws).ntx), sz_bits_(static_cast<long>(GcmDataAccess::solver(ws).ntx) * lat.ny()), ps_(lat.plane_size()), ps32_(static_cast<uint32_t>(ps_)) {
+        chg_(sv_.tile_chg.data() + sv_.tile_guard), elo_(sv_.tile_elo.data() + sv_.tile_guard), ehi_(sv_.tile_ehi.data() + sv_.tile_guard),
+        tmc_(sv_.tile_tmp1.data() + sv_.tile_guard), tmy_(sv_.tile_tmp2.data() + sv_.tile_guard), act_(sv_.tile_active.data()),
+        keep_(sv_.tile_keep.data() + sv_.tile_guard), steppable_(sv_.tile_steppable.data()), nw_(static_cast<long>(sv_.tile_words)),
+        sy_bits_(sv_.ntx), sz_bits_(static_cast<long>(sv_.ntx) * lat.ny()), ps_(lat.plane_size()), ps32_(static_cast<uint32_t>(ps_)) {
     info_.map = cfg.map_v > 0 ? TimeMap{0.0, cfg.map_tau0, cfg.map_v, lat.cell_m(), lat.model().c}
                               : TimeMap{0.0, cal.tau_offset, cal.v_radial, lat.cell_m(), lat.model().c};
     info_.gamma_eff = lat.h3() ? cal.gamma_eff : 0.0;
@@ -517,7 +517,7 @@ class WaveBuild {
     chg_hi_ = std::max(chg_hi_, q);
   }
 
-  // Tiles to step next (act_, GcmDataAccess::solver(ws).active_words): the changed tiles spread along x at their edges,
+  // Tiles to step next (act_, sv_.active_words): the changed tiles spread along x at their edges,
   // then dilated by one row in j and one level in α (the 3 × 3 rows around each), restricted to
   // tiles with an open cell. Clears the changed sets and the scratch.
   void spread_changes() {
@@ -1094,14 +1094,15 @@ void mark_descendable(const Lattice& lat, GcmData& ws) {
     std::memcpy(&u, &b, sizeof u);
     return static_cast<uint64_t>((u & 0x80000000u) ? ~u : (u | 0x80000000u)) << 32;
   };
-  std::vector<uint64_t>& order = GcmDataAccess::solver(ws).order;
+  GcmData::Solver& sv = GcmDataAccess::solver(ws);
+  std::vector<uint64_t>& order = sv.order;
   order.clear();
   for (size_t i = 0; i < n; ++i) {
     const uint8_t f = ws.flag[i];
     if ((f & kCellOpen) && (!(f & kCellFrozen) || (f & kCellReclosed)) && ws.b[i] != kInf) order.push_back(key(ws.b[i]) | i);
   }
   for (size_t k = 0; k < ws.passages.size(); ++k) order.push_back(key(ws.passages[k].b) | (n + k));
-  radix_sort_high32(order, GcmDataAccess::solver(ws).order_tmp);
+  radix_sort_high32(order, sv.order_tmp);
   const long sy = static_cast<long>(lat.stride_y()), sz = static_cast<long>(lat.stride_z());
   const int kr = lat.h3() ? 1 : 0;
   for (const uint64_t o : order) {
@@ -1624,8 +1625,6 @@ struct PlanStages {
   ExtendedObjects& ext;   // the objects as the front checked them
   ExtendedObjects& vext;  // the path check's objects (see make_path_check)
   std::vector<uint8_t>& wait_done;
-  const size_t target_tries;    // kTargetTries
-  const double contact_slack;   // kContactSlack
   std::string first_rejection;  // describe_rejection() of the first refused path
   static constexpr double kDwell = 0.005;  // s: a step of the path this much slower than c is a wait
 
@@ -1634,7 +1633,7 @@ struct PlanStages {
 
   // Whether the path, as it will be executed, touches the target before anything it must not.
   bool catches(const Trajectory& t) const {
-    const PathCheck c = check_path(model, t, vext, 0.0, t.contact_time + contact_slack, WaitOptions{}.dt);
+    const PathCheck c = check_path(model, t, vext, 0.0, t.contact_time + kContactSlack, WaitOptions{}.dt);
     return !(c.forbidden < c.target);
   }
 
@@ -1668,7 +1667,7 @@ struct PlanStages {
   Trajectory descend_targets(bool extended, int& rejected) {
     Trajectory tr;
     std::vector<double> front_t;
-    for (const size_t c : rank_targets(lat, ws, ps, q0, extended ? target_tries : 1)) {
+    for (const size_t c : rank_targets(lat, ws, ps, q0, extended ? kTargetTries : 1)) {
       tr = descend(lat, ws, p.info, c, pose0.wrist, alpha0, extended ? &front_t : nullptr, ps.start_acceleration);
       if (tr.points.empty()) continue;
       if (!extended) break;
@@ -1682,7 +1681,7 @@ struct PlanStages {
         tr = std::move(cut);
         break;
       }
-      const PathCheck pc = check_path(model, tr, vext, 0.0, tr.contact_time + contact_slack, WaitOptions{}.dt);
+      const PathCheck pc = check_path(model, tr, vext, 0.0, tr.contact_time + kContactSlack, WaitOptions{}.dt);
       if (!(pc.forbidden < pc.target)) break;
       if (rejected == 0) first_rejection = describe_rejection(tr, pc);
       tr = Trajectory{};
@@ -1834,7 +1833,7 @@ Plan plan_gcm(const GcmModel& gm, GcmData& data, const JointVec& q0, const std::
   vo.time_slack = 0.5 * eo.time_slack;
   vo.target_margin = eo.target_margin + kReachTolerance;
   ExtendedObjects vext(model, objects, gravity, vo);
-  PlanStages st{model, lat, data, ps, p, q0, pose0, alpha0, ext, vext, GcmDataAccess::solver(data).wait_done, kTargetTries, kContactSlack, {}};
+  PlanStages st{model, lat, data, ps, p, q0, pose0, alpha0, ext, vext, GcmDataAccess::solver(data).wait_done, {}};
   const auto w0 = PlanStages::Clock::now();
   int rejected = 0;
   Trajectory tr = st.descend_targets(extended, rejected);
