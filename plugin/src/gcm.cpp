@@ -1224,6 +1224,23 @@ size_t escape_pit(const Lattice& lat, const GcmData& ws, size_t from, double B, 
   return next;
 }
 
+// A forward pass that only delays: no segment faster than c in the eq.-17 metric ‖Δx‖² + γ0 Δα²,
+// and with a start acceleration A > 0 none faster than √(2 A s), s the path length to the
+// segment's end (a start from rest). contact_time follows the last point.
+void retime(Trajectory& tr, const LimbModel& m, bool h3, double start_acceleration) {
+  double s = 0;
+  for (size_t i = 1; i < tr.points.size(); ++i) {
+    PathPoint& p = tr.points[i];
+    const PathPoint& a = tr.points[i - 1];
+    const double da = h3 ? p.alpha - a.alpha : 0.0;
+    const double ds = std::sqrt((p.xh - a.xh).squaredNorm() + m.gamma0 * da * da);
+    p.t = std::max(p.t, a.t + ds / m.c);
+    s += ds;
+    if (start_acceleration > 0 && s > 0) p.t = std::max(p.t, a.t + ds / std::sqrt(2 * start_acceleration * s));
+  }
+  if (!tr.points.empty()) tr.contact_time = tr.points.back().t;
+}
+
 // The descent's points (target first, grid coordinates, with their τ) reversed into start → target
 // order with real times, the exact start closing the path at t = 0, and retimed to eq. (17).
 void timed_path(const Lattice& lat, const GcmInfo& info, const std::vector<Vec3>& pts, const std::vector<double>& taus, const Vec2& xh0,
@@ -1251,20 +1268,8 @@ void timed_path(const Lattice& lat, const GcmInfo& info, const std::vector<Vec3>
     for (const PathPoint& p : tr.points) front_times->push_back(p.t);
   }
   // Inside the start spheroid b is 0 (it is held at u = 1), so the map gives the first points too
-  // early; near a frozen target the last step may be short in τ. A forward pass enforces eq. (17)
-  // exactly: no segment is faster than c in the metric ‖Δx‖² + γ0 Δα²; with a start acceleration
-  // A, nor faster than √(2 A s), s the path length to the segment's end (a start from rest).
-  double s = 0;
-  for (size_t i = 1; i < tr.points.size(); ++i) {
-    PathPoint& p = tr.points[i];
-    const PathPoint& a = tr.points[i - 1];
-    const double da = h3 ? p.alpha - a.alpha : 0.0;
-    const double ds = std::sqrt((p.xh - a.xh).squaredNorm() + m.gamma0 * da * da);
-    p.t = std::max(p.t, a.t + ds / m.c);
-    s += ds;
-    if (start_acceleration > 0 && s > 0) p.t = std::max(p.t, a.t + ds / std::sqrt(2 * start_acceleration * s));
-  }
-  tr.contact_time = tr.points.back().t;
+  // early; near a frozen target the last step may be short in τ.
+  retime(tr, m, h3, start_acceleration);
 }
 
 }  // namespace
@@ -1677,7 +1682,10 @@ struct PlanStages {
         vext.set_time(t);
         return vext.classify(forward_kinematics(model, q)).cls != CellClass::obstacle;
       };
-      if (Trajectory cut = shortcut(lat, ws, tr, front_t, free_at); cut.contact_time < tr.contact_time - 1e-9 && catches(cut)) {
+      Trajectory cut = shortcut(lat, ws, tr, front_t, free_at);
+      // shortcut() times the cut path by eq. 17 alone; a start from rest applies to it too.
+      if (ps.start_acceleration > 0) retime(cut, model, lat.h3(), ps.start_acceleration);
+      if (cut.contact_time < tr.contact_time - 1e-9 && catches(cut)) {
         tr = std::move(cut);
         break;
       }
