@@ -1,6 +1,7 @@
 # plugin/: everything that thinks. limbwave::core depends on Eigen and FCL only.
 add_library(limbwave_core STATIC
   src/limb.cpp
+  src/limb_dynamics.cpp
   src/scenario.cpp
   src/lattice.cpp
   src/geometry2d.cpp

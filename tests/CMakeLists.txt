@@ -22,6 +22,7 @@ limbwave_test(test_scenario_io SOURCES test_scenario_io.cpp LIBS limbwave::sim)
 add_dependencies(test_scenario_io limbwave)  # the test runs the built `limbwave validate`
 limbwave_test(test_scenario_json SOURCES test_scenario_json.cpp LIBS limbwave::scenario_json limbwave::sim)
 limbwave_test(test_world SOURCES test_world.cpp LIBS limbwave::sim)
+limbwave_test(test_limb_dynamics SOURCES test_limb_dynamics.cpp LIBS limbwave::sim)
 limbwave_test(test_rollout SOURCES test_rollout.cpp LIBS limbwave::sim)
 limbwave_test(test_object_contacts SOURCES test_object_contacts.cpp LIBS limbwave::sim)
 

@@ -72,8 +72,8 @@ TEST(ScenarioIo, Fig2ValuesIncludingTheIncludedLimb) {
   EXPECT_DOUBLE_EQ(s.initial[2], 0.0);
   EXPECT_DOUBLE_EQ(s.limb.c, 1.5);
   EXPECT_DOUBLE_EQ(s.limb.gamma0, 0.05);
-  EXPECT_EQ(s.physics.mass, Vec3(1.2, 0.8, 0.25));
-  EXPECT_EQ(s.physics.torque_limit, Vec3(80, 50, 8));
+  EXPECT_EQ(s.limb.mass, Vec3(1.2, 0.8, 0.25));
+  EXPECT_EQ(s.limb.torque_limit, Vec3(80, 50, 8));
   EXPECT_DOUBLE_EQ(s.physics.kp, 0.3);
   EXPECT_DOUBLE_EQ(s.physics.kd, 1.0);
   // The scenario's own sections.
@@ -491,6 +491,10 @@ TEST(ScenarioIo, ARetiredPlannerKeySaysWhereItsSettingWent) {
   EXPECT_TRUE(has(r, 3, "'planner.replan_period' is no longer a scenario key", "old.yaml")) << r.report();
   EXPECT_NE(r.report().find("--config '{\"replan_period\": 0.1}'"), std::string::npos) << r.report();
   EXPECT_TRUE(has(load_scenario_file(kFig2, {"planner.replan_tolerance=0.01"}), 1, "'planner.replan_tolerance' is no longer", "--set"));
+  // planner.start_acceleration (opt-in, 2026-12-22) gave way to timing by the limb's dynamics.
+  const LoadResult sa = load_scenario_file(kFig2, {"planner.start_acceleration=80"});
+  EXPECT_TRUE(has(sa, 1, "'planner.start_acceleration' is no longer a scenario key", "--set")) << sa.report();
+  EXPECT_NE(sa.report().find("\"dynamic_timing\": \"all\""), std::string::npos) << sa.report();
   // Any other unknown planner key still gets the list of the keys there are.
   EXPECT_NE(load_scenario_file(kFig2, {"planner.replan_perod=1"}).report().find("unknown key 'replan_perod' in planner (expected one of"),
             std::string::npos);

@@ -45,8 +45,8 @@ void same(const Scenario& a, const Scenario& b) {
   EXPECT_EQ(la.shoulder_continuous, lb.shoulder_continuous);
   same(la.c, lb.c, "limb.c");
   same(la.gamma0, lb.gamma0, "limb.gamma0");
-  same(a.physics.mass, b.physics.mass, "physics.mass");
-  same(a.physics.torque_limit, b.physics.torque_limit, "physics.torque_limit");
+  same(a.limb.mass, b.limb.mass, "limb.mass");
+  same(a.limb.torque_limit, b.limb.torque_limit, "limb.torque_limit");
   same(a.physics.joint_damping, b.physics.joint_damping, "physics.joint_damping");
   same(a.physics.kp, b.physics.kp, "physics.kp");
   same(a.physics.kd, b.physics.kd, "physics.kd");
@@ -106,7 +106,6 @@ void same(const Scenario& a, const Scenario& b) {
   same(pa.obstacle_margin, pb.obstacle_margin, "planner.obstacle_margin");
   same(pa.target_margin, pb.target_margin, "planner.target_margin");
   same(pa.time_slack, pb.time_slack, "planner.time_slack");
-  same(pa.start_acceleration, pb.start_acceleration, "planner.start_acceleration");
   EXPECT_EQ(pa.threads, pb.threads);
   same(a.noise.position_sigma, b.noise.position_sigma, "noise.position_sigma");
   same(a.noise.velocity_sigma, b.noise.velocity_sigma, "noise.velocity_sigma");
@@ -136,9 +135,11 @@ Scenario every_kind() {
   s.initial = JointVec(-1.0 / 3, 2.0 / 3, -0.0);
   s.physics.kp = 1e-300;
   s.physics.joint_damping = std::numeric_limits<double>::denorm_min();
+  s.limb.mass = Vec3(1.0 / 3, 1e-3, 7.25);
+  s.limb.torque_limit = Vec3(80, 1.0 / 7, 1e6);
   s.world.ground_z = -std::numeric_limits<double>::max();
   s.planner = {Space::H2, 77, 5, deg2rad(12.5), StencilKind::compact, 0.7, 0.123456789012345678, 0.45, 3.25, 1.75,
-               TargetPolicy::least_effort, PlanMode::paper, deg2rad(-33), Vec3(0.5, 2, 1e-9), 0.02, 0.003, 0.05, 4, 1.0 / 3};
+               TargetPolicy::least_effort, PlanMode::paper, deg2rad(-33), Vec3(0.5, 2, 1e-9), 0.02, 0.003, 0.05, 4};
   s.noise = {0.001, 0.01, 0.1, 0.02};
   Object ball;
   ball.name = "ball";

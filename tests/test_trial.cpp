@@ -149,6 +149,30 @@ TEST(Trial, ClosedLoopReproducesThePaper) {
   EXPECT_EQ(h2.outcome, Outcome::missed) << h2.reason;
 }
 
+TEST(Trial, DynamicTimingIsWhatTheMotorsFollow) {
+  // A ball thrown at 3.1 m/s across fig2's limb (thrown suite, trial 47 of seed 1): only the
+  // second map, at 3 m/s, finds a catch, along a path that swings the folded arm. Timed by eq. 17
+  // its joint speeds change faster than the torques and the 100 Hz commands allow, and the wrist
+  // falls 38 mm behind its command (measured); timed by the limb's dynamics the motors keep it
+  // within 7.6 mm, inside the 1 cm obstacle margin from which the point-acceleration bound is
+  // derived (gcm_controller.cpp). Bullet's contacts decide both trials: a catch either way.
+  const Scenario s = load("fig2_falling_ball.yaml", {"objects.ball.motion.position=[-0.709393136, 0.244500978]",
+                                                     "objects.ball.motion.velocity=[3.13319305, 0.0139491203]",
+                                                     "objects.ball.lost_below=-0.10", "limb.initial.shoulder=-98.7170203",
+                                                     "limb.initial.elbow=66.2446977", "world.duration=1.2"});
+  const TrialResult plain = run_trial(s, "gcm-h3");
+  TrialOptions o;
+  o.config = R"({"dynamic_timing": "second-map"})";
+  const TrialResult dyn = run_trial(s, "gcm-h3", o);
+  EXPECT_EQ(plain.outcome, Outcome::caught) << plain.reason;
+  EXPECT_EQ(dyn.outcome, Outcome::caught) << dyn.reason;
+  EXPECT_GT(plain.max_tracking_error, 0.025) << "eq. 17's plan was followed closely: the test tells nothing";
+  EXPECT_LT(dyn.max_tracking_error, s.planner.obstacle_margin);
+  // A bad value is refused with the values there are.
+  o.config = R"({"dynamic_timing": "yes"})";
+  EXPECT_THROW(run_trial(s, "gcm-h3", o), PluginError);
+}
+
 TEST(Trial, ResultRecordHasTheDesignFields) {
   TrialOptions o;
   o.seed = 7;

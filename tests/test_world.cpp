@@ -209,7 +209,7 @@ TEST(WorldMotors, HoldingTorquesEqualStatics) {
 
 TEST(WorldMotors, TooWeakMotorsSagAndNeverExceedTheirLimit) {
   Scenario s = limb_only({0, kPi, 0});
-  s.physics.torque_limit = Vec3(0.1, 0.1, 0.1);  // the shoulder needs 6.9 N·m to hold
+  s.limb.torque_limit = Vec3(0.1, 0.1, 0.1);  // the shoulder needs 6.9 N·m to hold
   sim::World w(s);
   double peak = 0;
   for (int n = 0; n < 1000; ++n) {
@@ -273,7 +273,7 @@ TEST(WorldMotors, NoHiddenDampingAFreeShoulderSwingsBackToItsHeight) {
   // Euler at 1 kHz keeps the energy to ~1e-6 rad of amplitude (measured 2.6e-6); Bullet's default
   // damping of 0.04 falls 0.1 rad short. Tolerance 1e-4 rad: between the two.
   Scenario s = limb_only({0, kPi, 0});
-  s.physics.torque_limit = Vec3(0, 50, 8);
+  s.limb.torque_limit = Vec3(0, 50, 8);
   auto lowest = [](const Scenario& sc) {
     sim::World w(sc);
     double low = 0;

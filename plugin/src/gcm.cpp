@@ -3,6 +3,7 @@
 #include "wave_kernel.hpp"
 #include "limbwave/waiting.hpp"
 #include "limbwave/geometry2d.hpp"
+#include "limbwave/limb_dynamics.hpp"
 #include "limbwave/prediction.hpp"
 #include "limbwave/wave.hpp"
 
@@ -1224,27 +1225,10 @@ size_t escape_pit(const Lattice& lat, const GcmData& ws, size_t from, double B, 
   return next;
 }
 
-// A forward pass that only delays: no segment faster than c in the eq.-17 metric ‖Δx‖² + γ0 Δα²,
-// and with a start acceleration A > 0 none faster than √(2 A s), s the path length to the
-// segment's end (a start from rest). contact_time follows the last point.
-void retime(Trajectory& tr, const LimbModel& m, bool h3, double start_acceleration) {
-  double s = 0;
-  for (size_t i = 1; i < tr.points.size(); ++i) {
-    PathPoint& p = tr.points[i];
-    const PathPoint& a = tr.points[i - 1];
-    const double da = h3 ? p.alpha - a.alpha : 0.0;
-    const double ds = std::sqrt((p.xh - a.xh).squaredNorm() + m.gamma0 * da * da);
-    p.t = std::max(p.t, a.t + ds / m.c);
-    s += ds;
-    if (start_acceleration > 0 && s > 0) p.t = std::max(p.t, a.t + ds / std::sqrt(2 * start_acceleration * s));
-  }
-  if (!tr.points.empty()) tr.contact_time = tr.points.back().t;
-}
-
 // The descent's points (target first, grid coordinates, with their τ) reversed into start → target
 // order with real times, the exact start closing the path at t = 0, and retimed to eq. (17).
 void timed_path(const Lattice& lat, const GcmInfo& info, const std::vector<Vec3>& pts, const std::vector<double>& taus, const Vec2& xh0,
-                double alpha0, std::vector<double>* front_times, double start_acceleration, Trajectory& tr) {
+                double alpha0, std::vector<double>* front_times, const PathTiming& timing, Trajectory& tr) {
   const LimbModel& m = lat.model();
   const bool h3 = lat.h3();
   tr.points.reserve(pts.size() + 1);
@@ -1269,13 +1253,82 @@ void timed_path(const Lattice& lat, const GcmInfo& info, const std::vector<Vec3>
   }
   // Inside the start spheroid b is 0 (it is held at u = 1), so the map gives the first points too
   // early; near a frozen target the last step may be short in τ.
-  retime(tr, m, h3, start_acceleration);
+  retime(tr, m, h3, timing);
 }
 
 }  // namespace
 
+namespace {
+
+// The limb's speed along the path now (eq.-17 metric), towards the path's first direction: the
+// chord to its first point a centimetre away (or its end). Never negative.
+double start_speed(const Trajectory& tr, const LimbModel& m, bool h3, const JointVec& qd0) {
+  constexpr double kDirectionRun = 0.01;  // m: a few cells, past the grid's first sub-cell steps
+  const PathPoint& p0 = tr.points.front();
+  const auto metric = [&](const PathPoint& b) {
+    const double da = h3 ? b.alpha - p0.alpha : 0.0;
+    return std::sqrt((b.xh - p0.xh).squaredNorm() + m.gamma0 * da * da);
+  };
+  size_t k = 1;
+  while (k + 1 < tr.points.size() && metric(tr.points[k]) < kDirectionRun) ++k;
+  const Vec3 d(tr.points[k].xh.x() - p0.xh.x(), tr.points[k].xh.y() - p0.xh.y(), h3 ? tr.points[k].alpha - p0.alpha : 0.0);
+  const double dn = metric(tr.points[k]);
+  if (!(dn > 0)) return 0.0;
+  const Vec3 w = jacobian_handspace(m, p0.q) * qd0;  // (ẋ, ż, α̇) now
+  return std::max(0.0, (w[0] * d[0] + w[1] * d[1] + (h3 ? m.gamma0 * w[2] * d[2] : 0.0)) / dn);
+}
+
+// The duration of each segment of the path at the fastest speeds the limb's dynamics allow from v0
+// (dynamic_speeds on a grid of about kGrid), or empty when the limb cannot hold its start.
+std::vector<double> dynamic_durations(const Trajectory& tr, const LimbModel& m, bool h3, double v0, double g, double pa) {
+  constexpr double kGrid = 0.005;     // m: a corner counts as a bend of about this radius
+  constexpr double kMinSpeed = 0.01;  // m/s: where the torques allow no speed at all, a crawl
+  std::vector<double> s{0.0};
+  std::vector<JointVec> q{tr.points.front().q};
+  std::vector<size_t> at{0};  // grid index of each path point
+  for (size_t i = 1; i < tr.points.size(); ++i) {
+    const PathPoint &a = tr.points[i - 1], &b = tr.points[i];
+    const double da = h3 ? b.alpha - a.alpha : 0.0;
+    const double ds = std::sqrt((b.xh - a.xh).squaredNorm() + m.gamma0 * da * da);
+    const int pieces = std::max(1, static_cast<int>(std::ceil(ds / kGrid)));
+    for (int k = 1; k <= pieces; ++k) {
+      const double f = static_cast<double>(k) / pieces;
+      JointVec qq = k == pieces ? b.q : ik_clamped(m, a.xh + f * (b.xh - a.xh), a.alpha + f * (b.alpha - a.alpha));
+      qq[0] = q.back()[0] + wrap_angle(qq[0] - q.back()[0]);
+      if (ds > 0) {
+        s.push_back(s.back() + ds / pieces);
+        q.push_back(qq);
+      }
+    }
+    at.push_back(s.size() - 1);
+  }
+  const std::vector<double> v = dynamic_speeds(m, s, q, m.c, v0, g, !h3, pa);
+  if (v.empty()) return {};
+  std::vector<double> dur(tr.points.size(), 0.0);
+  for (size_t i = 1; i < tr.points.size(); ++i)
+    for (size_t k = at[i - 1]; k < at[i]; ++k)
+      dur[i] += 2 * (s[k + 1] - s[k]) / (std::max(v[k], kMinSpeed) + std::max(v[k + 1], kMinSpeed));
+  return dur;
+}
+
+}  // namespace
+
+void retime(Trajectory& tr, const LimbModel& m, bool h3, const PathTiming& timing) {
+  std::vector<double> dur;  // the dynamics' segment durations
+  if (timing.dynamic && tr.points.size() >= 2)
+    dur = dynamic_durations(tr, m, h3, start_speed(tr, m, h3, timing.qd0), timing.gravity, timing.point_acceleration);
+  for (size_t i = 1; i < tr.points.size(); ++i) {
+    PathPoint& p = tr.points[i];
+    const PathPoint& a = tr.points[i - 1];
+    const double da = h3 ? p.alpha - a.alpha : 0.0;
+    p.t = std::max(p.t, a.t + std::sqrt((p.xh - a.xh).squaredNorm() + m.gamma0 * da * da) / m.c);
+    if (!dur.empty()) p.t = std::max(p.t, a.t + dur[i]);
+  }
+  if (!tr.points.empty()) tr.contact_time = tr.points.back().t;
+}
+
 Trajectory descend(const Lattice& lat, const GcmData& ws, const GcmInfo& info, size_t target, const Vec2& xh0,
-                   double alpha0, std::vector<double>* front_times, double start_acceleration) {
+                   double alpha0, std::vector<double>* front_times, const PathTiming& timing) {
   Trajectory tr;
   if (target == Lattice::npos) return tr;
   const double ge = lat.h3() ? info.gamma_eff : 1.0;
@@ -1332,7 +1385,7 @@ Trajectory descend(const Lattice& lat, const GcmData& ws, const GcmInfo& info, s
     taus.push_back(B);
     if (it == max_iter - 1) return Trajectory{};
   }
-  timed_path(lat, info, pts, taus, xh0, alpha0, front_times, start_acceleration, tr);
+  timed_path(lat, info, pts, taus, xh0, alpha0, front_times, timing, tr);
   return tr;
 }
 
@@ -1568,7 +1621,6 @@ std::string check_planner_settings(const LimbModel& model, const PlannerSettings
   if (!(ps.obstacle_margin >= 0)) bad("obstacle_margin", ">= 0 m", ps.obstacle_margin);
   if (!(ps.target_margin >= 0)) bad("target_margin", ">= 0 m", ps.target_margin);
   if (!(ps.time_slack >= 0)) bad("time_slack", ">= 0 s", ps.time_slack);
-  if (!(ps.start_acceleration >= 0)) bad("start_acceleration", ">= 0 m/s^2", ps.start_acceleration);
   if (ps.r == 0 || ps.r >= 2) {
     const int r = ps.r ? ps.r : default_r(ps.space);
     const double cell = (model.upper_arm + model.forearm) / r;
@@ -1630,6 +1682,7 @@ struct PlanStages {
   ExtendedObjects& ext;   // the objects as the front checked them
   ExtendedObjects& vext;  // the path check's objects (see make_path_check)
   std::vector<uint8_t>& wait_done;
+  const PathTiming timing;       // how every path is timed
   std::string first_rejection;  // describe_rejection() of the first refused path
   static constexpr double kDwell = 0.005;  // s: a step of the path this much slower than c is a wait
 
@@ -1673,7 +1726,7 @@ struct PlanStages {
     Trajectory tr;
     std::vector<double> front_t;
     for (const size_t c : rank_targets(lat, ws, ps, q0, extended ? kTargetTries : 1)) {
-      tr = descend(lat, ws, p.info, c, pose0.wrist, alpha0, extended ? &front_t : nullptr, ps.start_acceleration);
+      tr = descend(lat, ws, p.info, c, pose0.wrist, alpha0, extended ? &front_t : nullptr, timing);
       if (tr.points.empty()) continue;
       if (!extended) break;
       // The descent can wander along the rim of Ω and take longer than the front did (eq. 17
@@ -1683,8 +1736,8 @@ struct PlanStages {
         return vext.classify(forward_kinematics(model, q)).cls != CellClass::obstacle;
       };
       Trajectory cut = shortcut(lat, ws, tr, front_t, free_at);
-      // shortcut() times the cut path by eq. 17 alone; a start from rest applies to it too.
-      if (ps.start_acceleration > 0) retime(cut, model, lat.h3(), ps.start_acceleration);
+      // shortcut() times the cut path by eq. 17 alone; the dynamics apply to it too.
+      if (timing.dynamic) retime(cut, model, lat.h3(), timing);
       if (cut.contact_time < tr.contact_time - 1e-9 && catches(cut)) {
         tr = std::move(cut);
         break;
@@ -1704,7 +1757,7 @@ struct PlanStages {
     const double limit = tr.points.empty() ? t_stop : tr.contact_time;
     Trajectory wait;
     const auto accept = [&](const LateTarget& lt) {
-      Trajectory w = descend(lat, ws, p.info, lt.cell, pose0.wrist, alpha0, nullptr, ps.start_acceleration);
+      Trajectory w = descend(lat, ws, p.info, lt.cell, pose0.wrist, alpha0, nullptr, timing);
       if (w.points.empty() || !(w.points.back().t < lt.contact)) return false;
       PathPoint hold = w.points.back();
       hold.t = lt.contact;
@@ -1756,7 +1809,7 @@ struct PlanStages {
         p0.q = q0;
         w.points.push_back(p0);
       } else {
-        w = descend(lat, ws, p.info, rf.cell, pose0.wrist, alpha0, nullptr, ps.start_acceleration);
+        w = descend(lat, ws, p.info, rf.cell, pose0.wrist, alpha0, nullptr, timing);
         if (w.points.empty()) return false;
         if (check_path(model, w, vext, 0.0, w.duration(), WaitOptions{}.dt).forbidden < w.duration() + 1e-9) return false;
       }
@@ -1841,7 +1894,9 @@ Plan plan_gcm(const GcmModel& gm, GcmData& data, const JointVec& q0, const std::
   vo.time_slack = 0.5 * eo.time_slack;
   vo.target_margin = eo.target_margin + kReachTolerance;
   ExtendedObjects vext(model, objects, gravity, vo);
-  PlanStages st{model, lat, data, ps, p, q0, pose0, alpha0, ext, vext, GcmDataAccess::solver(data).wait_done, {}};
+  PathTiming timing = opt.timing;
+  timing.gravity = gravity;
+  PlanStages st{model, lat, data, ps, p, q0, pose0, alpha0, ext, vext, GcmDataAccess::solver(data).wait_done, timing, {}};
   const auto w0 = PlanStages::Clock::now();
   int rejected = 0;
   Trajectory tr = st.descend_targets(extended, rejected);

@@ -53,6 +53,9 @@ std::string LimbModel::check() const {
     o << "wrist limits must satisfy -180 < lo <= hi < 180 deg; ";
   if (!(c > 0)) o << "wrist speed bound c must be > 0; ";
   if (!(gamma0 > 0)) o << "gamma0 must be > 0; ";
+  if (!(mass.minCoeff() > 0)) o << "every segment mass must be > 0 kg; ";
+  // 0 is a free joint (the Bullet world's tests swing one); a scenario file is held to > 0.
+  if (!(torque_limit.minCoeff() >= 0)) o << "every joint torque limit must be >= 0 N·m; ";
   std::string s = o.str();
   if (!s.empty()) s.resize(s.size() - 2);
   return s;

@@ -38,12 +38,12 @@ void fields(V& v, S& x) {
   v("shoulder_continuous", x.shoulder_continuous);
   v("c", x.c);
   v("gamma0", x.gamma0);
+  v("mass", x.mass);
+  v("torque_limit", x.torque_limit);
 }
 
 template <class V, Is<LimbPhysics> S>
 void fields(V& v, S& x) {
-  v("mass", x.mass);
-  v("torque_limit", x.torque_limit);
   v("joint_damping", x.joint_damping);
   v("kp", x.kp);
   v("kd", x.kd);
@@ -118,7 +118,6 @@ void fields(V& v, S& x) {
   v("obstacle_margin", x.obstacle_margin);
   v("target_margin", x.target_margin);
   v("time_slack", x.time_slack);
-  v("start_acceleration", x.start_acceleration);
   v("threads", x.threads);
 }
 

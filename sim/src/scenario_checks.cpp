@@ -70,9 +70,9 @@ void check_limb(const Scenario& s, Checker& c) {
                  range_deg(joints[j].lim));
   }
   for (int i = 0; i < 3; ++i) {
-    c.expect(s.physics.mass[i] > 0, {"limb.mass", "limb"}, "limb.mass must be > 0 kg for every segment (got " + fmt(s.physics.mass[i]) + ")");
-    c.expect(s.physics.torque_limit[i] > 0, {"limb.torque_limit", "limb"},
-             "limb.torque_limit must be > 0 N·m for every joint (got " + fmt(s.physics.torque_limit[i]) + ")");
+    c.expect(s.limb.mass[i] > 0, {"limb.mass", "limb"}, "limb.mass must be > 0 kg for every segment (got " + fmt(s.limb.mass[i]) + ")");
+    c.expect(s.limb.torque_limit[i] > 0, {"limb.torque_limit", "limb"},
+             "limb.torque_limit must be > 0 N·m for every joint (got " + fmt(s.limb.torque_limit[i]) + ")");
   }
   c.expect(s.physics.joint_damping >= 0, {"limb.joint_damping", "limb"}, "limb.joint_damping must be >= 0 (got " + fmt(s.physics.joint_damping) + ")");
   c.expect(s.physics.kp > 0 && s.physics.kp <= 1, {"limb.motor_kp", "limb"},
@@ -435,8 +435,6 @@ void check_planner(const Scenario& s, bool limb_ok, Checker& c) {
   c.expect(p.effort_weights.minCoeff() >= 0, {"planner.effort_weights", "planner"}, "planner.effort_weights must all be >= 0");
   c.expect(p.obstacle_margin >= 0, {"planner.obstacle_margin", "planner"}, "planner.obstacle_margin must be >= 0 m (got " + fmt(p.obstacle_margin) + ")");
   c.expect(p.time_slack >= 0, {"planner.time_slack", "planner"}, "planner.time_slack must be >= 0 s (got " + fmt(p.time_slack) + ")");
-  c.expect(p.start_acceleration >= 0, {"planner.start_acceleration", "planner"},
-           "planner.start_acceleration must be >= 0 m/s^2 (0 = none; got " + fmt(p.start_acceleration) + ")");
   c.expect(p.target_margin >= 0, {"planner.target_margin", "planner"}, "planner.target_margin must be >= 0 m (got " + fmt(p.target_margin) + ")");
   c.expect(p.threads >= 1 && p.threads <= kMaxThreads, {"planner.threads", "planner"},
            "planner.threads must lie in [1, " + std::to_string(kMaxThreads) + "] (got " + std::to_string(p.threads) +

@@ -412,6 +412,9 @@ const char* retired_key(const std::string& section, const std::string& key) {
   if (section == "planner" && (key == "replan_period" || key == "replan_tolerance"))
     return "how often a controller re-plans is its own setting, not the planner's; give it to the controller, "
            "e.g. --config '{\"replan_period\": 0.1}' (gcm-h2, gcm-h3; the oracle takes replan_tolerance)";
+  if (section == "planner" && key == "start_acceleration")
+    return "a path's start is now timed by the limb's own masses and torque limits (limb.mass, limb.torque_limit); "
+           "ask the gcm controllers for it with --config '{\"dynamic_timing\": \"all\"}' (or \"second-map\")";
   return nullptr;
 }
 
@@ -622,8 +625,8 @@ const Table<Scenario>& limb_fields() {
       section<Scenario>("initial", initial_fields, [](Scenario& s) -> Scenario& { return s; }),
       field<Scenario>("wrist_speed", in("m/s"), Num{}, LW_REF(limb.c)),
       field<Scenario>("gamma0", in("m²/rad²"), Num{}, LW_REF(limb.gamma0)),
-      field<Scenario>("mass", "a list [upper arm, forearm, hand] in kg", Fixed<3>{}, LW_REF(physics.mass)),
-      field<Scenario>("torque_limit", "a list [shoulder, elbow, wrist] in N·m", Fixed<3>{}, LW_REF(physics.torque_limit)),
+      field<Scenario>("mass", "a list [upper arm, forearm, hand] in kg", Fixed<3>{}, LW_REF(limb.mass)),
+      field<Scenario>("torque_limit", "a list [shoulder, elbow, wrist] in N·m", Fixed<3>{}, LW_REF(limb.torque_limit)),
       field<Scenario>("joint_damping", "a number >= 0", Num{}, LW_REF(physics.joint_damping)),
       field<Scenario>("motor_kp", "a number in (0, 1]", Num{}, LW_REF(physics.kp)),
       field<Scenario>("motor_kd", "a number >= 0", Num{}, LW_REF(physics.kd)),
@@ -664,7 +667,6 @@ const Table<PlannerSettings>& planner_fields() {
       field<P>("target_margin", in("metres"), Num{}, LW_REF(target_margin)),
       field<P>("time_slack", in("seconds"), Num{}, LW_REF(time_slack)),
       field<P>("threads", "an integer >= 1", Int{}, LW_REF(threads)),
-      field<P>("start_acceleration", in("m/s^2"), Num{}, LW_REF(start_acceleration)),
   };
   return t;
 }

@@ -84,7 +84,7 @@ void check_scenario(const Scenario& s) {
   if (!(s.world.physics_rate > 0) || !std::isfinite(s.world.physics_rate))
     throw std::invalid_argument("world.physics_rate must be > 0");
   for (int i = 0; i < 3; ++i)
-    if (!(s.physics.mass[i] > 0)) throw std::invalid_argument("limb link masses must be > 0");
+    if (!(s.limb.mass[i] > 0)) throw std::invalid_argument("limb link masses must be > 0");
   for (size_t i = 0; i < s.objects.size(); ++i) {
     const Object& o = s.objects[i];
     const std::string who = "object " + std::to_string(i) + " (" + o.name + "): ";
@@ -251,7 +251,7 @@ struct World::Impl {
     limb = std::make_unique<btMultiBody>(3, 1.0, btVector3(1, 1, 1), /*fixedBase=*/true, /*canSleep=*/false);
     limb->setBaseWorldTransform(btTransform::getIdentity());
     for (int i = 0; i < 3; ++i) {
-      const double L = length[static_cast<size_t>(i)], mass = ph.mass[i];
+      const double L = length[static_cast<size_t>(i)], mass = m.mass[i];
       const double transverse = mass * (3 * r * r + L * L) / 12;
       const btVector3 inertia(mass * r * r / 2, transverse, transverse);
       // Link frames sit at the link centre with x along the link; at joint angle 0 a link continues
@@ -310,7 +310,7 @@ struct World::Impl {
     // Motors; the initial targets hold the initial pose against gravity from the first step.
     for (int i = 0; i < dofs(); ++i) {
       motors[static_cast<size_t>(i)] =
-          std::make_unique<btMultiBodyJointMotor>(limb.get(), i, 0, 0.0, ph.torque_limit[i] * dt);
+          std::make_unique<btMultiBodyJointMotor>(limb.get(), i, 0, 0.0, s.limb.torque_limit[i] * dt);
       // Now, not lazily at the first solve: getAppliedImpulse() reads an array that only exists
       // after it (a world queried before any solve dereferenced null).
       motors[static_cast<size_t>(i)]->finalizeMultiDof();

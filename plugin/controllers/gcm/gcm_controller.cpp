@@ -24,7 +24,8 @@ namespace {
 
 constexpr bool kH3 = LIMBWAVE_GCM_SPACE == 3;
 const char* const kConfigKeys[] = {"replan_period", "retry_period", "replan_tolerance", "commit_time", "plan_latency",
-                                   "mode",          "threat_horizon", "object_contacts", "fast_wrist_speed", nullptr};
+                                   "mode",          "threat_horizon", "object_contacts", "fast_wrist_speed",
+                                   "dynamic_timing", nullptr};
 
 class GcmController : public sdk::Controller {
  public:
@@ -76,6 +77,23 @@ class GcmController : public sdk::Controller {
         {"replan_period", replan_period_}, {"commit_time", commit_}, {"plan_latency", latency_}, {"threat_horizon", threat_horizon_}};
     for (const auto& [k, v] : nonneg)
       if (!(v >= 0)) throw sdk::BadInput(std::string(k) + " must be >= 0 (s), got " + std::to_string(v));
+    // How plans are timed (gcm.hpp, PathTiming): "off" by eq. 17 alone; "second-map" the second
+    // map's plans also by the limb's dynamics — the first map's speed c is the bound the paper
+    // plans with, the second map's is beyond it and its plans are what the motors failed to follow
+    // (plugin/README.md, "Timing by the limb's dynamics"); "all" every plan. Off by default: on
+    // the evaluation suites it trades catches for collisions (the same README section).
+    if (cfg.contains("dynamic_timing")) {
+      const std::string v = cfg["dynamic_timing"].is_string() ? cfg["dynamic_timing"].get<std::string>() : "";
+      if (v == "off") dyn_first_ = dyn_second_ = false;
+      else if (v == "second-map") dyn_second_ = true;
+      else if (v == "all") dyn_first_ = dyn_second_ = true;
+      else throw sdk::BadInput("config key 'dynamic_timing' must be \"off\", \"second-map\" or \"all\"");
+    }
+    // A limb point's acceleration under dynamic timing: the motors follow a target that moves on at
+    // the commanded velocity until the next control tick, Δt later; a path accelerating at a
+    // leaves that line by a Δt²/2 by then, which should stay within the obstacle margin m:
+    // a ≤ 2 m / Δt² (200 m/s² for the default 1 cm at 100 Hz).
+    point_acceleration_ = 2 * std::max(ps.obstacle_margin, 1e-3) * s.world.control_rate * s.world.control_rate;
     if (!(fast_c_ >= 0)) throw sdk::BadInput("fast_wrist_speed must be >= 0 (m/s; 0 = no second map), got " + std::to_string(fast_c_));
     const std::pair<const char*, double> pos[] = {{"replan_tolerance", replan_tol_}, {"retry_period", retry_}};
     for (const auto& [k, v] : pos)
@@ -190,25 +208,38 @@ class GcmController : public sdk::Controller {
       for (Object& o : objs) o = advance(o, latency_, scene_.world.gravity);
     const double horizon = std::max(0.0, (scene_.planner.horizon > 0 ? std::min(scene_.planner.horizon, scene_.world.duration - t0)
                                                                     : scene_.world.duration - t0));
+    // The plan starts from the limb's pose and joint speeds (a dynamically timed path leaves at the
+    // speed the limb already has along it); with a latency, from where the plan being followed
+    // will have them then.
     JointVec q0 = q;
+    JointVec qd0(obs.qd[0], obs.qd[1], obs.qd[2]);
     if (latency_ > 0) {
       if (has_plan_) {
-        JointVec qd;
-        plan_.trajectory.sample(t0 - plan_t0_, q0, qd);
+        plan_.trajectory.sample(t0 - plan_t0_, q0, qd0);
       } else {
         q0 = hold_;
+        qd0.setZero();
       }
     }
-    if (!kH3) q0[2] = scene_.planner.alpha_star;
+    if (!kH3) {
+      q0[2] = scene_.planner.alpha_star;
+      qd0[2] = 0;
+    }
+    GcmOptions go, gf;  // the first and the second map's
+    for (GcmOptions* o : {&go, &gf}) {
+      o->timing.dynamic = o == &go ? dyn_first_ : dyn_second_;
+      o->timing.qd0 = qd0;
+      o->timing.point_acceleration = point_acceleration_;
+    }
     const auto w0 = std::chrono::steady_clock::now();
-    Plan p = planner_->plan(q0, objs, scene_.world.gravity, horizon, scene_.world.ground_z);
+    Plan p = planner_->plan(q0, objs, scene_.world.gravity, horizon, scene_.world.ground_z, go);
     if (extended_ && fast_c_ > scene_.limb.c && !p.ok()) {
       if (!fast_planner_) {
         LimbModel m = scene_.limb;
         m.c = fast_c_;
         fast_planner_ = std::make_unique<GcmPlanner>(m, planner_->settings());
       }
-      Plan f = fast_planner_->plan(q0, objs, scene_.world.gravity, horizon, scene_.world.ground_z);
+      Plan f = fast_planner_->plan(q0, objs, scene_.world.gravity, horizon, scene_.world.ground_z, gf);
       // Its catch; or, when the refuge at c is hit before the horizon, its refuge if that one stays
       // clear longer (a stone about to land on the arm: the faster limb gets out of the way).
       const bool hit = p.status == PlanStatus::refuge && p.clear_until < horizon - 1e-9;
@@ -299,6 +330,8 @@ class GcmController : public sdk::Controller {
   double threat_horizon_ = 0.3;
   bool contacts_ = false;  // predict the objects' contacts with each other
   double fast_c_ = 0;      // wrist speed of the second map, m/s (0: none)
+  bool dyn_first_ = false, dyn_second_ = false;  // dynamic_timing of the first and the second map
+  double point_acceleration_ = 0;                // PathTiming::point_acceleration, m/s²
   std::unique_ptr<GcmPlanner> fast_planner_;  // built at the first plan that needs it
   mutable std::vector<Object> cache_;
   mutable double cache_t_ = std::numeric_limits<double>::quiet_NaN();

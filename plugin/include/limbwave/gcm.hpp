@@ -88,16 +88,34 @@ bool wave_kernel_available(WaveKernel k);
 WaveKernel wave_kernel_chosen(WaveKernel k);
 
 /// How build_gcm runs (results never depend on these).
+/// How a path is timed. By default eq. 17 alone: no faster than c in the metric ‖ẋ‖² + γ0 α̇²,
+/// and no earlier than the front reached each point. `dynamic` adds the limb's dynamics: from the
+/// speed the limb already has along the path (its velocity's component along the chord over the
+/// first centimetre of path, never negative), no faster anywhere than the motors' torques allow
+/// (M q̈ + C q̇ + G within ±LimbModel::torque_limit, limb_dynamics.hpp), speeding up and slowing down
+/// in time, and no limb point (elbow, wrist, tip) accelerating faster than `point_acceleration`
+/// (the motors follow commands that the controller updates at its rate: see the gcm controller's
+/// dynamic_timing). A limb that cannot hold the path's start against gravity is timed by eq. 17.
+struct PathTiming {
+  bool dynamic = false;
+  JointVec qd0 = JointVec::Zero();  ///< the limb's joint speeds at the start, rad/s
+  double gravity = 9.81;            ///< m/s²
+  double point_acceleration = std::numeric_limits<double>::infinity();  ///< m/s²
+};
+
 struct GcmOptions {
   bool full_sweep = false;  ///< step every tile every step (the banded solver's own cross-check)
   WaveKernel kernel = WaveKernel::best;  ///< the wave kernel (tests compare them all)
   int threads = 1;          ///< threads of the build (at most the workspace's); G is the same for any
+  /// How every path of the plan is timed (PathTiming; gravity is plan_gcm's). Default: eq. 17.
+  PathTiming timing;
   /// Called after every step with the step, its mental and real time, the current u (flat, like
   /// every workspace array) and the extended objects posed at that time (pictures, analysis).
   std::function<void(int step, double tau, double t, const float* u, const GcmData& ws,
                      const ExtendedObjects& ext)>
       on_step;
 };
+
 
 struct GcmInput {
   Vec2 xh0{0, 0};      ///< start wrist position, m
@@ -178,11 +196,15 @@ std::vector<size_t> rank_targets(const Lattice& lat, const GcmData& ws, const Pl
 /// time, the contact; from a reached cell it ends at t(b) there (contact_time is then that arrival;
 /// the caller adds any wait). Empty points if the descent fails. `front_times` (optional) receives
 /// each point's arrival time by the map alone, before eq. (17) retiming (shortcut() uses them).
-/// `start_acceleration` > 0: the retiming also starts the path from rest at that acceleration
-/// (PlannerSettings::start_acceleration).
+/// `timing`: how the path is timed (PathTiming; the default is eq. 17 alone).
 Trajectory descend(const Lattice& lat, const GcmData& ws, const GcmInfo& info, size_t target_cell,
                    const Vec2& xh0, double alpha0, std::vector<double>* front_times = nullptr,
-                   double start_acceleration = 0.0);
+                   const PathTiming& timing = {});
+
+/// Retimes a path in place, only ever delaying its points: no segment faster than c in the eq.-17
+/// metric ‖Δx‖² + γ0 Δα² and, when timing.dynamic, none faster than the limb's dynamics allow
+/// (PathTiming). contact_time follows the last point.
+void retime(Trajectory& tr, const LimbModel& m, bool h3, const PathTiming& timing);
 
 /// The descended path with its detours cut: from each point, the farthest later point reachable by
 /// one straight handspace segment whose every pose (sampled at a third of a cell) solves the IK

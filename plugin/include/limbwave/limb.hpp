@@ -50,6 +50,10 @@ struct LimbModel {
   bool shoulder_continuous = false;  ///< true: no cut where the shoulder angle wraps
   double c = 1.5;       ///< wrist speed bound of eq. (17), m/s
   double gamma0 = 0.05; ///< wrist-rotation bias of eq. (17), m²/rad² (wrist alone: c/√γ0 rad/s)
+  /// The segments' masses, kg: uniform rods of the segment's length (limb_dynamics.hpp; the Bullet
+  /// world builds the same bodies). Upper arm, forearm, hand.
+  Vec3 mass{1.2, 0.8, 0.25};
+  Vec3 torque_limit{80.0, 50.0, 8.0};  ///< largest motor torque of shoulder, elbow, wrist, N·m
 
   double rho() const { return upper_arm / forearm; }
   /// The hand's length in forearm units: the paper's h of Fig. 1 (the paper also calls the mental-time

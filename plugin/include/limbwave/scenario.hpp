@@ -61,10 +61,9 @@ struct Object {
   double lost_at = std::numeric_limits<double>::infinity();
 };
 
-/// Physical properties of the limb used by the Bullet world (the planner does not see them).
+/// How the Bullet world damps the limb and drives its motors: the simulator's settings, which the
+/// planner does not see (the masses and torque limits are the limb's own, LimbModel).
 struct LimbPhysics {
-  Vec3 mass{1.2, 0.8, 0.25};          ///< upper arm, forearm, hand, kg
-  Vec3 torque_limit{80.0, 50.0, 8.0}; ///< shoulder, elbow, wrist, N·m
   double joint_damping = 0.0;         ///< Bullet link damping (linear and angular)
   double kp = 0.3;   ///< motor position gain: fraction of the position error removed per physics step
   double kd = 1.0;   ///< motor velocity gain (1 = track the velocity target exactly when torque allows)
@@ -113,10 +112,6 @@ struct PlannerSettings {
   /// only to about one cell of travel (cell/c ≈ 6 ms), a fast bar covers that much more ground.
   double time_slack = 0.008;
   int threads = 1;                ///< wave threads (results identical for any count)
-  /// A path starts from rest: over each of its segments it is no faster than a constant
-  /// acceleration of this much (m/s², in the eq.-17 metric) from the start would be by the
-  /// segment's end, so the motors, whose torques are finite, can follow it (0 = eq. 17 alone).
-  double start_acceleration = 0.0;
 };
 
 struct ObservationNoise {

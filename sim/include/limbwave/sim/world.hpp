@@ -13,14 +13,15 @@
 // torque change sign. The shoulder angle is not wrapped: a sweep past ±π reads beyond ±π.
 //
 // Decisions written down here:
-// - Links are solid cylinders of the limb radius about their centre (axis along the link:
+// - Links are solid cylinders of the limb radius and LimbModel::mass about their centre, the bodies
+//   the planner's dynamics assume too (limb_dynamics.hpp) (axis along the link:
 //   I_xx = m r²/2, I_yy = I_zz = m(3r² + L²)/12); colliders are btCapsuleShapeX(radius, L) centred
 //   on each link, i.e. exactly the planner's capsules (segment between the joints, limb radius).
 // - Link damping is LimbPhysics::joint_damping, linear and angular (Bullet's default 0.04 is
 //   overridden even when 0). The multibody's gyroscopic term only acts on a floating base and is
 //   off; rigid bodies have Bullet's implicit gyroscopic force off (bodies turn only about y, a
 //   principal axis, where ω × Iω is zero, so this changes no physics, only rounding).
-// - Motors: btMultiBodyJointMotor, max impulse torque_limit · dt, position gain LimbPhysics::kp
+// - Motors: btMultiBodyJointMotor, max impulse LimbModel::torque_limit · dt, position gain LimbPhysics::kp
 //   (fraction of the error removed per step) and velocity gain LimbPhysics::kd. Between two
 //   set_joint_targets() calls the position target moves on at the velocity target (q + qd·Δt):
 //   Bullet's motor follows a target moving that way with no lag, while a held position target with
