@@ -1260,19 +1260,21 @@ void timed_path(const Lattice& lat, const GcmInfo& info, const std::vector<Vec3>
 
 namespace {
 
+// The length of the handspace segment a → b in the eq.-17 metric √(‖Δx‖² + γ0 Δα²) (Δα = 0 in H2).
+double eq17_length(const LimbModel& m, const PathPoint& a, const PathPoint& b, bool h3) {
+  const double da = h3 ? b.alpha - a.alpha : 0.0;
+  return std::sqrt((b.xh - a.xh).squaredNorm() + m.gamma0 * da * da);
+}
+
 // The limb's speed along the path now (eq.-17 metric), towards the path's first direction: the
 // chord to its first point a centimetre away (or its end). Never negative.
 double start_speed(const Trajectory& tr, const LimbModel& m, bool h3, const JointVec& qd0) {
   constexpr double kDirectionRun = 0.01;  // m: a few cells, past the grid's first sub-cell steps
   const PathPoint& p0 = tr.points.front();
-  const auto metric = [&](const PathPoint& b) {
-    const double da = h3 ? b.alpha - p0.alpha : 0.0;
-    return std::sqrt((b.xh - p0.xh).squaredNorm() + m.gamma0 * da * da);
-  };
   size_t k = 1;
-  while (k + 1 < tr.points.size() && metric(tr.points[k]) < kDirectionRun) ++k;
+  while (k + 1 < tr.points.size() && eq17_length(m, p0, tr.points[k], h3) < kDirectionRun) ++k;
   const Vec3 d(tr.points[k].xh.x() - p0.xh.x(), tr.points[k].xh.y() - p0.xh.y(), h3 ? tr.points[k].alpha - p0.alpha : 0.0);
-  const double dn = metric(tr.points[k]);
+  const double dn = eq17_length(m, p0, tr.points[k], h3);
   if (!(dn > 0)) return 0.0;
   const Vec3 w = jacobian_handspace(m, p0.q) * qd0;  // (ẋ, ż, α̇) now
   return std::max(0.0, (w[0] * d[0] + w[1] * d[1] + (h3 ? m.gamma0 * w[2] * d[2] : 0.0)) / dn);
@@ -1288,8 +1290,7 @@ std::vector<double> dynamic_durations(const Trajectory& tr, const LimbModel& m, 
   std::vector<size_t> at{0};  // grid index of each path point
   for (size_t i = 1; i < tr.points.size(); ++i) {
     const PathPoint &a = tr.points[i - 1], &b = tr.points[i];
-    const double da = h3 ? b.alpha - a.alpha : 0.0;
-    const double ds = std::sqrt((b.xh - a.xh).squaredNorm() + m.gamma0 * da * da);
+    const double ds = eq17_length(m, a, b, h3);
     const int pieces = std::max(1, static_cast<int>(std::ceil(ds / kGrid)));
     for (int k = 1; k <= pieces; ++k) {
       const double f = static_cast<double>(k) / pieces;
@@ -1320,8 +1321,7 @@ void retime(Trajectory& tr, const LimbModel& m, bool h3, const PathTiming& timin
   for (size_t i = 1; i < tr.points.size(); ++i) {
     PathPoint& p = tr.points[i];
     const PathPoint& a = tr.points[i - 1];
-    const double da = h3 ? p.alpha - a.alpha : 0.0;
-    p.t = std::max(p.t, a.t + std::sqrt((p.xh - a.xh).squaredNorm() + m.gamma0 * da * da) / m.c);
+    p.t = std::max(p.t, a.t + eq17_length(m, a, p, h3) / m.c);
     if (!dur.empty()) p.t = std::max(p.t, a.t + dur[i]);
   }
   if (!tr.points.empty()) tr.contact_time = tr.points.back().t;
@@ -1397,9 +1397,7 @@ Trajectory shortcut(const Lattice& lat, const GcmData& ws, const Trajectory& tr,
   const bool h3 = lat.h3();
   // The time the new path reaches point b from point a (left at ta).
   const auto arrive = [&](const PathPoint& A, double ta, size_t b) {
-    const PathPoint& B = tr.points[b];
-    const double da = h3 ? B.alpha - A.alpha : 0.0;
-    return std::max(front_times[b], ta + std::sqrt((B.xh - A.xh).squaredNorm() + m.gamma0 * da * da) / m.c);
+    return std::max(front_times[b], ta + eq17_length(m, A, tr.points[b], h3) / m.c);
   };
   // Whether the straight segment from point a (left at ta) to point b passes only where the map
   // allows, and (free_at) clear of the moving objects at the times it passes.
@@ -1447,9 +1445,7 @@ Trajectory shortcut(const Lattice& lat, const GcmData& ws, const Trajectory& tr,
     PathPoint p = tr.points[k];
     if (!out.points.empty()) {
       const PathPoint& a = out.points.back();
-      const double da = h3 ? p.alpha - a.alpha : 0.0;
-      const double ds = std::sqrt((p.xh - a.xh).squaredNorm() + m.gamma0 * da * da);
-      p.t = std::max(front_times[k], a.t + ds / m.c);
+      p.t = std::max(front_times[k], a.t + eq17_length(m, a, p, h3) / m.c);
       p.q[0] = a.q[0] + wrap_angle(p.q[0] - a.q[0]);
     }
     out.points.push_back(p);
@@ -1713,8 +1709,7 @@ struct PlanStages {
     size_t k = 0;
     while (k + 2 < t.points.size() && t.points[k + 1].t <= pc.forbidden) ++k;
     const PathPoint &a = t.points[k], &b = t.points[k + 1];
-    const double da = b.alpha - a.alpha;
-    const double run = std::sqrt((b.xh - a.xh).squaredNorm() + model.gamma0 * da * da) / model.c;
+    const double run = eq17_length(model, a, b, lat.h3()) / model.c;
     if (b.t - a.t > std::max(kDwell, 2 * run))
       o << ", while it waits from t = " << a.t << " to " << b.t << " s where the front stalled";
     return o.str();

@@ -10,21 +10,13 @@ namespace limbwave {
 namespace {
 
 // Derivatives of the absolute segment directions with respect to q (limb.hpp): upper = q0,
-// forearm = q0 + π − q1, hand = q0 + π − q1 + q2.
+// forearm = q0 + π − q1, hand = q0 + π − q1 + q2; a segment's angular velocity is kDir[k] · q̇.
 constexpr double kDir[3][3] = {{1, 0, 0}, {1, -1, 0}, {1, -1, 1}};
 
 // ∂(centre of segment k)/∂q, 2×3.
 Eigen::Matrix<double, 2, 3> centre_jacobian(const LimbModel& m, const JointVec& q, int k) {
-  const LimbPose p = forward_kinematics(m, q);
-  const double ang[3] = {p.upper_angle, p.forearm_angle, p.hand_angle};
   const double len[3] = {m.upper_arm, m.forearm, m.hand};
-  Eigen::Matrix<double, 2, 3> J = Eigen::Matrix<double, 2, 3>::Zero();
-  for (int i = 0; i <= k; ++i) {
-    const double L = i == k ? len[i] / 2 : len[i];
-    const Vec2 perp(-std::sin(ang[i]), std::cos(ang[i]));
-    for (int j = 0; j < 3; ++j) J.col(j) += L * kDir[i][j] * perp;
-  }
-  return J;
+  return jacobian_point(m, q, static_cast<Segment>(k), len[k] / 2);
 }
 
 }  // namespace
