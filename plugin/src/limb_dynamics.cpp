@@ -61,16 +61,15 @@ JointVec velocity_torque(const LimbModel& m, const JointVec& q, const JointVec& 
 
 namespace {
 
-// The torque constraints at one point of a path: −T ≤ a u + b x + g ≤ T per joint, with x = ṡ²
-// and u = s̈ = x'/2.
+// The constraints at one point of a path: −T ≤ a u + b x + g ≤ T per row (the joint torques and
+// the limb points' accelerations), with x = ṡ² and u = s̈ = x'/2.
 struct PathConstraint {
   static constexpr int kRows = 9;  // 3 joint torques, then x and z of the elbow, wrist and tip
-  Eigen::Matrix<double, kRows, 1> a, b, g, T;
-  int n = kRows;  // rows in use
-  // The range of u the torques allow at x (lo > hi: none).
+  Eigen::Matrix<double, kRows, 1> a, b, g, T;  // a row with T = +inf does not count
+  // The range of u the rows allow at x (lo > hi: none).
   std::pair<double, double> u_range(double x) const {
     double lo = -std::numeric_limits<double>::infinity(), hi = std::numeric_limits<double>::infinity();
-    for (int j = 0; j < n; ++j) {
+    for (int j = 0; j < kRows; ++j) {
       if (!(T[j] < std::numeric_limits<double>::infinity())) continue;
       const double rest = b[j] * x + g[j];
       if (std::abs(a[j]) < 1e-12) {

@@ -92,7 +92,8 @@ class GcmController : public sdk::Controller {
     // A limb point's acceleration under dynamic timing: the motors follow a target that moves on at
     // the commanded velocity until the next control tick, Δt later; a path accelerating at a
     // leaves that line by a Δt²/2 by then, which should stay within the obstacle margin m:
-    // a ≤ 2 m / Δt² (200 m/s² for the default 1 cm at 100 Hz).
+    // a ≤ 2 m / Δt² (200 m/s² for the default 1 cm at 100 Hz). A margin of 0 would forbid every
+    // move; 1 mm is the floor (a path then deviates by at most that between two ticks).
     point_acceleration_ = 2 * std::max(ps.obstacle_margin, 1e-3) * s.world.control_rate * s.world.control_rate;
     if (!(fast_c_ >= 0)) throw sdk::BadInput("fast_wrist_speed must be >= 0 (m/s; 0 = no second map), got " + std::to_string(fast_c_));
     const std::pair<const char*, double> pos[] = {{"replan_tolerance", replan_tol_}, {"retry_period", retry_}};
