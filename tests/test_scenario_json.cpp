@@ -234,6 +234,21 @@ TEST(ScenarioJson, FieldNamesAreTheMemberNamesInSiAndRadians) {
   EXPECT_TRUE(j["initial"].is_array());
 }
 
+TEST(ScenarioJson, AControllerSeesTheLimbButNotTheSimulatorsMotorSettings) {
+  // The scene a plugin receives drops "physics" (damping, motor gains) and keeps everything else,
+  // the limb's masses and torque limits among it: decoded, it is the scenario with the physics'
+  // defaults, byte for byte once those are put back.
+  const Scenario s = every_kind();
+  const nlohmann::json j = nlohmann::json::parse(controller_scene_json_text(s));
+  EXPECT_FALSE(j.contains("physics"));
+  EXPECT_EQ(j["limb"]["mass"][2], 7.25);
+  Scenario back = scenario_from_json(j);
+  same(back.physics.kp, LimbPhysics{}.kp, "physics.kp");
+  same(back.physics.joint_damping, LimbPhysics{}.joint_damping, "physics.joint_damping");
+  back.physics = s.physics;
+  EXPECT_EQ(scenario_to_json_text(back), scenario_to_json_text(s));
+}
+
 TEST(ScenarioJson, OmittedKeysKeepDefaults) {
   const Scenario s = scenario_from_json(nlohmann::json::parse(R"({"name": "x", "objects": [{"name": "b"}]})"));
   EXPECT_EQ(s.name, "x");

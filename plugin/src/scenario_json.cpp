@@ -304,6 +304,12 @@ Scenario scenario_from_json(const nlohmann::json& j) {
 
 std::string scenario_to_json_text(const Scenario& s) { return to_json(s).dump(); }
 
+std::string controller_scene_json_text(const Scenario& s) {
+  nlohmann::json j = to_json(s);
+  j.erase("physics");
+  return j.dump();
+}
+
 Scenario scenario_from_json_text(const std::string& text) {
   nlohmann::json j;
   try {

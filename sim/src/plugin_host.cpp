@@ -131,7 +131,7 @@ ControllerInstance::ControllerInstance(std::shared_ptr<const ControllerPlugin> p
                                        const std::string& config)
     : plugin_(std::move(plugin)) {
   char err[1024] = {0};
-  const std::string scene_json = scenario_to_json_text(scene);
+  const std::string scene_json = controller_scene_json_text(scene);
   self_ = plugin_->api().create(scene_json.c_str(), config.c_str(), err, sizeof err);
   if (!self_)
     throw PluginError("controller '" + plugin_->name() + "' refused the scene/config: " + (err[0] ? err : "(no reason given)"));

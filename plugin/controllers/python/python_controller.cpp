@@ -96,7 +96,7 @@ class PythonController : public limbwave::sdk::Controller {
       }
       obj_ = std::make_unique<py::object>(type(**kwargs));
       step_ = std::make_unique<py::object>(obj_->attr("step"));
-      if (py::hasattr(*obj_, "reset")) obj_->attr("reset")(json.attr("loads")(limbwave::scenario_to_json_text(s)));
+      if (py::hasattr(*obj_, "reset")) obj_->attr("reset")(json.attr("loads")(limbwave::controller_scene_json_text(s)));
     } catch (const py::error_already_set& e) {
       throw limbwave::sdk::BadInput(python_error(e));
     }

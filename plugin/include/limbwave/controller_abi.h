@@ -2,7 +2,8 @@
  *
  * A controller is a shared library exporting one function, LW_CONTROLLER_ENTRY, that returns a
  * pointer to a static lw_controller_api. The host (sim/) checks abi_version, creates one instance
- * per trial from the scene (the scenario as JSON text, SI units and radians, see
+ * per trial from the scene (the scenario as JSON text, SI units and radians, without the
+ * simulator's own damping and motor gains: controller_scene_json_text in
  * limbwave/scenario_json.hpp) and a config string (a JSON object, "{}" by default), then calls
  * step() at the control rate with an observation and receives a joint command. No C++ type or
  * exception crosses this boundary; a failing call returns a negative status and last_error()

@@ -23,6 +23,10 @@ Scenario scenario_from_json(const nlohmann::json& j);
 
 /// Compact, deterministic JSON text of the scenario (same Scenario → same bytes).
 std::string scenario_to_json_text(const Scenario& s);
+/// The scene a controller plugin receives (controller_abi.h): scenario_to_json_text without the
+/// "physics" section (LimbPhysics: Bullet's link damping and the motor gains), the simulator's own
+/// settings, on which no controller may rely; decoded, it gives the physics' defaults.
+std::string controller_scene_json_text(const Scenario& s);
 /// Parses scenario_to_json_text output; throws std::runtime_error on bad text or content.
 Scenario scenario_from_json_text(const std::string& text);
 
