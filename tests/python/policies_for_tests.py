@@ -11,3 +11,11 @@ class Raises:
 class NotANumber:
     def step(self, obs):
         return {"q": [0.0, float("nan"), 0.0]}
+
+
+class RaisesInReset:
+    def reset(self, scene):
+        raise KeyError("no_such_key")
+
+    def step(self, obs):
+        return obs["q"]

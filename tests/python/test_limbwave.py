@@ -111,6 +111,12 @@ class PythonController(unittest.TestCase):
         p, rec = self.run_cmd({"class": "policies_for_tests.NotANumber", "path": here})
         self.assertEqual(rec["outcome"], "controller-error")
         self.assertIn("the command's q is not finite", rec["reason"])
+        # A reset() that raises is bad input with the Python message (it once crashed the trial
+        # process: the policy's objects were released without the interpreter's lock).
+        p, rec = self.run_cmd({"class": "policies_for_tests.RaisesInReset", "path": here})
+        self.assertEqual(p.returncode, 2, p.stderr)
+        self.assertIn("KeyError: 'no_such_key'", p.stderr)
+        self.assertNotIn("SIGSEGV", p.stderr)
         # A class that cannot be imported is bad input: exit 2, nothing run.
         p, rec = self.run_cmd({"class": "no_such_module.X"})
         self.assertEqual(p.returncode, 2)

@@ -98,7 +98,16 @@ class PythonController : public limbwave::sdk::Controller {
       step_ = std::make_unique<py::object>(obj_->attr("step"));
       if (py::hasattr(*obj_, "reset")) obj_->attr("reset")(json.attr("loads")(limbwave::controller_scene_json_text(s)));
     } catch (const py::error_already_set& e) {
+      // The Python objects go now, with the GIL held: a constructor that throws never runs the
+      // destructor, and members destroyed during the unwinding without the GIL crashed the process
+      // (a policy whose reset() raised ended the trial with SIGSEGV instead of its message).
+      step_.reset();
+      obj_.reset();
       throw limbwave::sdk::BadInput(python_error(e));
+    } catch (...) {
+      step_.reset();
+      obj_.reset();
+      throw;
     }
   }
   ~PythonController() override {
