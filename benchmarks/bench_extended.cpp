@@ -47,11 +47,11 @@ ExtendedOptions options(Narrowphase np) {
 
 const LimbModel kLimb{};
 // Far from both objects: the limb straight along −x.
-const JointVec kFree(kPi, kPi, 0.0);
+const JointVec kFree = joints({kPi, kPi, 0.0});
 // The straight limb pointing at the ball: only its hand reaches it (the ball is 0.733 m out).
-const JointVec kAtBall(std::atan2(0.55, 0.485), kPi, 0.0);
+const JointVec kAtBall = joints({std::atan2(0.55, 0.485), kPi, 0.0});
 // The straight limb along +x: its forearm crosses the bar at x = 0.42.
-const JointVec kAtBar(0.0, kPi, 0.0);
+const JointVec kAtBar = joints({0.0, kPi, 0.0});
 
 void classify(benchmark::State& st, Narrowphase np, Object obj, JointVec q, CellClass expect) {
   ExtendedObjects ext(kLimb, {obj}, kG, options(np));

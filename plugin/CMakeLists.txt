@@ -63,6 +63,7 @@ limbwave_controller(gcm-h2 SOURCES controllers/gcm/gcm_controller.cpp DEFINES LI
 limbwave_controller(test-hold TEST_ONLY SOURCES controllers/testing/hold.cpp)
 limbwave_controller(test-wrong-abi TEST_ONLY SOURCES controllers/testing/wrong_abi.cpp)
 limbwave_controller(test-faulty TEST_ONLY SOURCES controllers/testing/faulty.cpp)
+limbwave_controller(test-abi3 TEST_ONLY SOURCES controllers/testing/abi3.cpp)
 
 # Potential-field baselines (one source, three fields; see controllers/pf/pf_field.hpp).
 limbwave_controller(pf-khatib SOURCES controllers/pf/pf_controller.cpp DEFINES LIMBWAVE_PF_KIND=0)

@@ -34,7 +34,7 @@ inline Object box_obstacle(Vec2 centre, Vec2 size, std::string name = "bar") {
 /// fig2_falling_ball.yaml: the ball alone, start (−60°, 100°, 0°).
 struct Fig2 {
   std::vector<Object> objects{falling_ball()};
-  JointVec q0{deg2rad(-60), deg2rad(100), 0.0};
+  JointVec q0 = joints({deg2rad(-60), deg2rad(100), 0.0});
   double horizon = 0.6;
 };
 
@@ -42,7 +42,7 @@ struct Fig2 {
 /// z = -0.05 up; start (−75°, 110°, 0°).
 struct Fig4 {
   std::vector<Object> objects{falling_ball({0.505, 0.50}, 0.03), box_obstacle({0.45, 0.625}, {0.01, 1.35})};
-  JointVec q0{deg2rad(-75), deg2rad(110), 0.0};
+  JointVec q0 = joints({deg2rad(-75), deg2rad(110), 0.0});
   double horizon = 0.5;
   /// The objects as a map started `t0` after the trial start sees them (the limb held still).
   std::vector<Object> at(double t0) const {
@@ -78,7 +78,7 @@ inline Execution execute(const LimbModel& m, const Trajectory& tr, const std::ve
     if (n > 0) {
       const LimbPose a = forward_kinematics(m, qp), b = forward_kinematics(m, q);
       const double da = q[2] - qp[2];
-      e.vmax = std::max(e.vmax, std::sqrt((b.wrist - a.wrist).squaredNorm() + m.gamma0 * da * da) / dt);
+      e.vmax = std::max(e.vmax, std::sqrt((b.wrist - a.wrist).squaredNorm() + m.wrist_gamma0() * da * da) / dt);
     }
     if (e.first_target >= 0) break;
     qp = q;

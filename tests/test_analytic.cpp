@@ -18,6 +18,9 @@
 
 using namespace limbwave;
 
+// These tests are of the default 3-segment limb (upper arm, forearm, hand).
+constexpr int kSegments = 3;
+
 namespace {
 
 std::string show(const Vec2& v) {
@@ -49,24 +52,24 @@ std::vector<NamedLimb> limbs() {
   std::vector<NamedLimb> v;
   v.push_back({"default", LimbModel{}});
   LimbModel a;
-  a.upper_arm = 0.35;
-  a.forearm = 0.25;
-  a.hand = 0.10;
-  a.elbow = {deg2rad(20), deg2rad(170)};
-  a.shoulder = {deg2rad(-150), deg2rad(120)};
+  a.length[0] = 0.35;
+  a.length[1] = 0.25;
+  a.length[2] = 0.10;
+  a.limits[1] = {deg2rad(20), deg2rad(170)};
+  a.limits[0] = {deg2rad(-150), deg2rad(120)};
   v.push_back({"long_upper", a});
   LimbModel b;
-  b.upper_arm = 0.22;
-  b.forearm = 0.30;
-  b.hand = 0.20;
-  b.wrist = {deg2rad(-130), deg2rad(75)};
+  b.length[0] = 0.22;
+  b.length[1] = 0.30;
+  b.length[2] = 0.20;
+  b.limits[2] = {deg2rad(-130), deg2rad(75)};
   v.push_back({"short_upper", b});
   return v;
 }
 
 std::vector<double> alphas_across(const LimbModel& m, int k) {
   std::vector<double> a;
-  for (int i = 0; i < k; ++i) a.push_back(m.wrist.lo + m.wrist.width() * i / (k - 1));
+  for (int i = 0; i < k; ++i) a.push_back(m.wrist().lo + m.wrist().width() * i / (k - 1));
   return a;
 }
 
@@ -79,6 +82,9 @@ std::vector<HandspaceSample> sample_segment(const LimbModel& m, const Vec2& p, S
       return sample_E2(m, p, n, alphas);
     case Segment::hand:
       return sample_E3(m, p, n, alphas);
+    case Segment::finger:
+    case Segment::fingertip:
+      break;  // E1–E3 are the 3-segment limb's
   }
   return {};
 }
@@ -135,11 +141,11 @@ TEST(Analytic, KnownValuesOfTheDefaultLimb) {
 TEST(Analytic, E3HasACounterClockwiseElbowBranchThatEq15Misses) {
   // The configuration of analytic.cpp's example: elbow 10°, wrist 90°, the point at the hand tip.
   const LimbModel m;
-  const JointVec q(0.0, deg2rad(10), deg2rad(90));
+  const JointVec q = joints({0.0, deg2rad(10), deg2rad(90)});
   const LimbPose lp = forward_kinematics(m, q);
   LimbModel wide = m;
-  wide.wrist = {-deg2rad(100), deg2rad(100)};
-  const auto v = E3_at(wide, lp.tip, m.hand, q[2]);
+  wide.limits[2] = {-deg2rad(100), deg2rad(100)};
+  const auto v = E3_at(wide, lp.tip, m.hand(), q[2]);
   ASSERT_EQ(v.size(), 2u) << "point " << show(lp.tip);
   // Eq. 15 puts the elbow clockwise of x (σ = −1); this configuration's elbow is counter-clockwise.
   EXPECT_GT(lp.tip.x() * lp.elbow.y() - lp.tip.y() * lp.elbow.x(), 0.0);
@@ -156,19 +162,19 @@ TEST(Analytic, E3BeyondNinetyDegreesUsesTheIntervalEq16Misses) {
   // d_min = √((|x| − ρ)² − sin²α) − cos α ≈ 0.90 > h, i.e. no contact, yet the hand bent back
   // touches x for d ∈ [0, −√(…) − cos α] ≈ [0, 0.276].
   LimbModel m;
-  m.upper_arm = 0.22;
-  m.forearm = 0.30;
-  m.hand = 0.20;
-  m.wrist = {deg2rad(-130), deg2rad(75)};
+  m.length[0] = 0.22;
+  m.length[1] = 0.30;
+  m.length[2] = 0.20;
+  m.limits[2] = {deg2rad(-130), deg2rad(75)};
   const double alpha = -2.2, ca = std::cos(alpha), s2 = std::sin(alpha) * std::sin(alpha);
-  const Vec2 x = 1.6 * m.forearm * Vec2(std::cos(0.4), std::sin(0.4));
+  const Vec2 x = 1.6 * m.forearm() * Vec2(std::cos(0.4), std::sin(0.4));
   const double r = 1.6, rho = m.rho();
   const double paper_dmin = std::sqrt((r - rho) * (r - rho) - s2) - ca;
   ASSERT_GT(paper_dmin, m.hand_ratio());
   const auto iv = E3_d_intervals(m, x, alpha);
   ASSERT_EQ(iv.size(), 1u);
   EXPECT_EQ(iv[0].first, 0.0);
-  EXPECT_NEAR(iv[0].second / m.forearm, -std::sqrt((r - rho) * (r - rho) - s2) - ca, 1e-12);
+  EXPECT_NEAR(iv[0].second / m.forearm(), -std::sqrt((r - rho) * (r - rho) - s2) - ca, 1e-12);
   const auto v = sample_E3(m, x, 64, {alpha});
   ASSERT_FALSE(v.empty());
   for (const auto& s : v) {
@@ -186,7 +192,7 @@ TEST(Analytic, DegeneratePointsAndBadInput) {
   EXPECT_TRUE(sample_E1(m, Vec2(0.2, 0), 16, {deg2rad(70)}).empty());  // α outside J
   EXPECT_THROW(sample_E1(m, Vec2(0.2, 0), 1, {0.0}), std::invalid_argument);
   LimbModel narrow = m;
-  narrow.shoulder = {deg2rad(-90), deg2rad(90)};
+  narrow.limits[0] = {deg2rad(-90), deg2rad(90)};
   EXPECT_TRUE(
       sample_E1(narrow, Vec2(-0.2, 0.01), 16, {0.0}).empty());  // arg x outside the shoulder range
 }
@@ -199,7 +205,7 @@ TEST(Analytic, InverseKinematicsKeepsTheElbowSideAtTheHole) {
   const LimbModel m;
   for (double theta : {1e-3, 1e-6, 1e-9})
     for (double q0 : {-2.5, 0.3, 3.0}) {
-      const JointVec q(q0, theta, 0.1);
+      const JointVec q = joints({q0, theta, 0.1});
       const IkResult ik = inverse_kinematics(m, forward_kinematics(m, q).wrist, q[2]);
       ASSERT_TRUE(ik.ok()) << show(q);
       EXPECT_LT(std::abs(wrap_angle(ik.q[0] - q0)), 1e-5) << show(q) << " IK " << show(ik.q);
@@ -262,9 +268,9 @@ TEST(Analytic, ImagesAreComplete) {
     std::uniform_real_distribution<double> u(0.0, 1.0);
     int checked = 0;
     for (int t = 0; t < 600; ++t) {
-      const JointVec q(m.shoulder.lo + m.shoulder.width() * u(rng),
-                       m.elbow.lo + m.elbow.width() * u(rng),
-                       m.wrist.lo + m.wrist.width() * u(rng));
+      const JointVec q = joints({m.shoulder().lo + m.shoulder().width() * u(rng),
+                       m.elbow().lo + m.elbow().width() * u(rng),
+                       m.wrist().lo + m.wrist().width() * u(rng)});
       const Segment seg = Segment(t % 3);
       const LimbPose lp = forward_kinematics(m, q);
       const auto ab = lp.segment(seg);
@@ -362,9 +368,9 @@ Agreement compare(const Lattice& lat, const std::vector<uint8_t>& mk,
   // point is thinner than a cell and may fall between cell centres, so samples within half a
   // cell of a fold circle, or 3 cells of a point hole, need not have a marked neighbour.
   const LimbModel& m = lat.model();
-  const double c = lat.cell_m(), inner = std::abs(m.upper_arm - m.forearm);
+  const double c = lat.cell_m(), inner = std::abs(m.upper_arm() - m.forearm());
   const double hole = inner + (inner < c ? 3 * c : 0.5 * c),
-               rim = m.upper_arm + m.forearm - 0.5 * c;
+               rim = m.upper_arm() + m.forearm() - 0.5 * c;
   for (size_t n = 0; n < v.size(); ++n) {
     if (const double rw = v[n].xh.norm(); rw < hole || rw > rim) {
       ++a.samples_skipped;
@@ -411,11 +417,11 @@ std::vector<BandLimb> band_limbs() {
   // 0.35 / 0.25 / 0.10 m, elbow 20…170°, shoulder −150…120°: a real hole (the forearm reaches
   // 0.10…0.60 m) and a wedge the shoulder cannot enter.
   LimbModel l = d;
-  l.upper_arm = 0.35;
-  l.forearm = 0.25;
-  l.hand = 0.10;
-  l.elbow = {deg2rad(20), deg2rad(170)};
-  l.shoulder = {deg2rad(-150), deg2rad(120)};
+  l.length[0] = 0.35;
+  l.length[1] = 0.25;
+  l.length[2] = 0.10;
+  l.limits[1] = {deg2rad(20), deg2rad(170)};
+  l.limits[0] = {deg2rad(-150), deg2rad(120)};
   BandLimb b{"long_upper",
              l,
              {{"three segments", Vec2(0.15, 0.2), 3},

@@ -30,8 +30,9 @@ std::string scenario_path(const std::string& name) { return std::string(LIMBWAVE
 // A configuration drawn uniformly inside the joint limits of the default limb.
 JointVec random_q(const LimbModel& m, std::mt19937& rng) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  return {m.shoulder.lo + u(rng) * m.shoulder.width(), m.elbow.lo + u(rng) * m.elbow.width(),
-          m.wrist.lo + u(rng) * m.wrist.width()};
+  JointVec q = JointVec::Zero(m.segments);
+  for (int k = 0; k < m.segments; ++k) q[k] = m.limits[static_cast<size_t>(k)].lo + u(rng) * m.limits[static_cast<size_t>(k)].width();
+  return q;
 }
 
 // A random shape of every kind near `around`.
@@ -132,7 +133,7 @@ TEST(PfField, FirasRepulsionIsZeroBeyondRho0AndGrowsTowardsContact) {
   // beyond ρ0; a step along the push opens the clearance.
   const LimbModel m;
   const pf::Params p = pf::default_params(pf::Kind::khatib);
-  const JointVec q(deg2rad(-60), deg2rad(100), 0.0);
+  const JointVec q = joints({deg2rad(-60), deg2rad(100), 0.0});
   const LimbPose pose = forward_kinematics(m, q);
   const Vec2 out_dir(-std::sin(pose.hand_angle), std::cos(pose.hand_angle));  // normal to the hand, up
   const Vec2 mid = 0.5 * (pose.wrist + pose.tip);
@@ -215,9 +216,9 @@ TEST(PfField, CommandsRespectTheSpeedBoundAndTheJointLimits) {
     for (int i = 0; i < 600; ++i) {
       pf::FieldInput in;
       in.q = random_q(m, rng);
-      if (i % 5 == 0) in.q[1] = (i % 10 == 0) ? m.elbow.hi - 0.001 : m.elbow.lo + 0.001;  // at a stop
-      if (i % 7 == 0) in.q[2] = m.wrist.hi + 0.01 * u(rng);
-      in.qd = 8.0 * JointVec(u(rng), u(rng), u(rng));
+      if (i % 5 == 0) in.q[1] = (i % 10 == 0) ? m.elbow().hi - 0.001 : m.elbow().lo + 0.001;  // at a stop
+      if (i % 7 == 0) in.q[2] = m.wrist().hi + 0.01 * u(rng);
+      in.qd = 8.0 * joints({u(rng), u(rng), u(rng)});
       in.has_goal = i % 9 != 0;
       in.goal = 0.8 * Vec2(u(rng), u(rng));
       in.goal_velocity = 3.0 * Vec2(u(rng), u(rng));
@@ -225,12 +226,12 @@ TEST(PfField, CommandsRespectTheSpeedBoundAndTheJointLimits) {
       const LimbPose pose = forward_kinematics(m, in.q);
       for (int j = 0; j < 3; ++j) in.objects.push_back(field_object(random_object(rng, pose.segment(Segment(j))[1], 0.06), j == 2));
       // The motors' target may lag or lead the observed pose, even past a limit.
-      JointVec q_ref = in.q + 0.04 * JointVec(u(rng), u(rng), u(rng));
+      JointVec q_ref = in.q + 0.04 * joints({u(rng), u(rng), u(rng)});
       const pf::JointCommand c = pf::integrate_tick(m, p, k, in, q_ref, dt);
       ASSERT_TRUE(c.q.allFinite() && c.qd.allFinite());
       EXPECT_LE(pf::compound_speed(m, in.q, c.qd), 1.01 * m.c) << "kind " << static_cast<int>(k) << " case " << i;
       EXPECT_LE(c.qd.cwiseAbs().maxCoeff(), p.max_joint_speed + 1e-9);
-      const JointLimits lim[3] = {m.shoulder, m.elbow, m.wrist};
+      const auto& lim = m.limits;
       for (int j = 0; j < 3; ++j) {
         const double end = c.q[j] + c.qd[j] * dt;
         EXPECT_GE(c.q[j], lim[j].lo + p.limit_margin - 1e-9) << "joint " << j << " case " << i;

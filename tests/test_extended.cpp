@@ -31,6 +31,9 @@
 
 using namespace limbwave;
 
+// These tests are of the default 3-segment limb (upper arm, forearm, hand).
+constexpr int kSegments = 3;
+
 namespace {
 
 constexpr double kG = 9.81;
@@ -272,8 +275,9 @@ Shape random_shape(Rng& rng, ShapeType t) {
 }
 
 JointVec random_q(Rng& rng, const LimbModel& m) {
-  return {rng.u(m.shoulder.lo, m.shoulder.hi), rng.u(m.elbow.lo, m.elbow.hi),
-          rng.u(m.wrist.lo, m.wrist.hi)};
+  // Braced lists evaluate left to right: shoulder, elbow, wrist draws in that order.
+  return joints({rng.u(m.shoulder().lo, m.shoulder().hi), rng.u(m.elbow().lo, m.elbow().hi),
+                 rng.u(m.wrist().lo, m.wrist().hi)});
 }
 
 Vec2 body_centroid(const Shape& s) {
@@ -543,7 +547,7 @@ TEST(ExtendedFastVsFcl, SegmentShapeDistanceMatchesFclDistance) {
 namespace {
 
 // The straight limb along +x: shoulder (0, 0), elbow (0.3, 0), wrist (0.6, 0), tip (0.72, 0).
-const JointVec kStraight(0.0, kPi, 0.0);
+const JointVec kStraight = joints({0.0, kPi, 0.0});
 
 Touch classify_with(const std::vector<Object>& objs, const JointVec& q, Narrowphase np,
                     ExtendedOptions opt = {}) {
@@ -639,7 +643,7 @@ TEST_P(ExtendedRules, GroundPlaneMakesLowConfigurationsObstacles) {
   // Straight along +x: the lowest limb point is at z = −radius, above the ground.
   EXPECT_EQ(ext.classify(forward_kinematics(m, kStraight)).cls, CellClass::free);
   // Hanging down: the elbow is at z = −0.3: the arm part reports the ground.
-  const LimbPose down = forward_kinematics(m, JointVec(-kPi / 2, kPi, 0));
+  const LimbPose down = forward_kinematics(m, joints({-kPi / 2, kPi, 0}));
   EXPECT_EQ(ext.arm_touch(down.elbow, down.wrist), kGroundObject);
   Touch c = ext.classify(down);
   EXPECT_EQ(c.cls, CellClass::obstacle);
@@ -649,7 +653,7 @@ TEST_P(ExtendedRules, GroundPlaneMakesLowConfigurationsObstacles) {
   // −0.205 − 0.12·sin 80° = −0.323.
   opt.ground_z = -0.3;
   const ExtendedObjects low(m, {}, kG, opt);
-  const LimbPose hand_low = forward_kinematics(m, JointVec(-deg2rad(20), kPi, -deg2rad(60)));
+  const LimbPose hand_low = forward_kinematics(m, joints({-deg2rad(20), kPi, -deg2rad(60)}));
   ASSERT_GT(hand_low.wrist.y() - m.radius, opt.ground_z);
   ASSERT_LT(hand_low.tip.y() - m.radius, opt.ground_z);
   EXPECT_EQ(low.arm_touch(hand_low.elbow, hand_low.wrist), -1);
@@ -676,7 +680,7 @@ TEST_P(ExtendedRules, GroundPlaneMakesLowConfigurationsObstacles) {
   o2 = opt;
   o2.ground_z = -m.radius + 1e-9;
   EXPECT_EQ(ExtendedObjects(m, {}, kG, o2)
-                .classify(forward_kinematics(m, JointVec(kPi / 2, kPi, 0)))
+                .classify(forward_kinematics(m, joints({kPi / 2, kPi, 0})))
                 .object,
             kGroundObject);
   // No ground (the default −inf): hanging down is free.
@@ -967,7 +971,7 @@ namespace {
 
 LimbModel round_limb() {
   LimbModel m;
-  m.shoulder = {-kPi, kPi};
+  m.limits[0] = {-kPi, kPi};
   m.shoulder_continuous = true;
   return m;
 }
@@ -1306,7 +1310,7 @@ TEST(ExtendedPresence, TargetIsAbsentFromItsLostTimeOn) {
     EXPECT_FALSE(one.any_present());
     EXPECT_EQ(one.hand_touch(wrist, tip).cls, CellClass::free);
     EXPECT_TRUE(
-        one.touches(forward_kinematics(m, JointVec(std::atan2(-0.05, 0.58), kPi, 0))).empty());
+        one.touches(forward_kinematics(m, joints({std::atan2(-0.05, 0.58), kPi, 0}))).empty());
     one.set_time(t_lost + 1.0);
     EXPECT_FALSE(one.present(0));
     EXPECT_FALSE(one.target_ahead());

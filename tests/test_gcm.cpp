@@ -282,7 +282,7 @@ TEST(Gcm, BandedSolverIsBitIdenticalToTheStraightforwardReference) {
     bar.motion.velocity = Vec2(0.4 * U(rng), 0.0);
     bar.motion.angular_velocity = U(rng);
     reopened += expect_same_as_reference(Case{"random " + std::to_string(n), n % 2 ? Space::H3 : Space::H2, n % 2 ? 24 : 50,
-                                  10, {ball, bar}, JointVec(deg2rad(-40), deg2rad(110), 0.2 * U(rng)), 0.5}, &reclosed);
+                                  10, {ball, bar}, joints({deg2rad(-40), deg2rad(110), 0.2 * U(rng)}), 0.5}, &reclosed);
   }
   EXPECT_GT(reopened, 0u) << "no case re-opened an effective obstacle: the extended-mode rule went untested";
   EXPECT_GT(reclosed, 0u) << "no case closed a waiting cell an object entered: that extended-mode rule went untested";
@@ -313,7 +313,7 @@ TEST(Gcm, TheWaveSlipsAroundAStaticObstacle) {
   ps.r = 80;
   GcmPlanner pl(m, ps);
   const std::vector<Object> objs{box_obstacle(Vec2(0.35, -0.05), Vec2(0.02, 0.30), "wall"), falling_ball({5, 5}, -1e9)};
-  const Plan p = pl.plan(JointVec(deg2rad(-70), deg2rad(120), 0), objs, 9.81, 1.0);
+  const Plan p = pl.plan(joints({deg2rad(-70), deg2rad(120), 0}), objs, 9.81, 1.0);
   const Lattice& lat = pl.lattice();
   const GcmData& ws = pl.workspace();
   ASSERT_GT(p.info.n_obstacle, 50u);
@@ -344,7 +344,7 @@ TEST(Gcm, TheWaveSlipsAroundAStaticObstacle) {
   const double v = pl.calibration().v_radial;
   size_t checked = 0, behind = 0, pockets = 0;
   double straight_excess = 0;
-  const Vec2 x0 = forward_kinematics(m, JointVec(deg2rad(-70), deg2rad(120), 0)).wrist;
+  const Vec2 x0 = forward_kinematics(m, joints({deg2rad(-70), deg2rad(120), 0})).wrist;
   for (size_t i = 0; i < lat.size(); ++i) {
     if (!std::isfinite(ws.b[i]) || (ws.flag[i] & (kCellFrozen | kCellSource))) continue;
     if (!std::isfinite(dist[i])) {
@@ -379,7 +379,7 @@ TEST(Gcm, EffectiveObjectsOnlyFormOnTheFront) {
   ps.r = 60;
   ps.time_slack = 0;  // the principle itself, without the speed allowance of fast objects
   GcmPlanner pl(m, ps);
-  const JointVec q0(deg2rad(-90), deg2rad(120), 0);  // wrist at (0.26, −0.45), far from the top
+  const JointVec q0 = joints({deg2rad(-90), deg2rad(120), 0});  // wrist at (0.26, −0.45), far from the top
   // (a) A ball that sweeps through the top of the workspace before the front gets there and leaves.
   Object early = falling_ball({-0.6, 0.55}, -1e9);
   early.name = "early";
@@ -537,7 +537,7 @@ TEST(Gcm, NoTargetIsAResultWithAReason) {
   PlannerSettings ps;
   ps.space = Space::H2;
   GcmPlanner g(m, ps);
-  const Plan p = g.plan(JointVec(deg2rad(-60), deg2rad(100), 0), {falling_ball({2.0, 0.5}, -0.5)}, 9.81, 0.5);
+  const Plan p = g.plan(joints({deg2rad(-60), deg2rad(100), 0}), {falling_ball({2.0, 0.5}, -0.5)}, 9.81, 0.5);
   // Extended mode: without a target the limb holds where it is (nothing threatens it): a refuge of
   // one point. Paper mode: no trajectory at all.
   EXPECT_EQ(p.status, PlanStatus::refuge);
@@ -545,7 +545,7 @@ TEST(Gcm, NoTargetIsAResultWithAReason) {
   EXPECT_NE(p.reason.find("no target"), std::string::npos) << p.reason;
   ps.mode = PlanMode::paper;
   GcmPlanner gp(m, ps);
-  const Plan q = gp.plan(JointVec(deg2rad(-60), deg2rad(100), 0), {falling_ball({2.0, 0.5}, -0.5)}, 9.81, 0.5);
+  const Plan q = gp.plan(joints({deg2rad(-60), deg2rad(100), 0}), {falling_ball({2.0, 0.5}, -0.5)}, 9.81, 0.5);
   EXPECT_EQ(q.status, PlanStatus::no_target);
   EXPECT_TRUE(q.trajectory.points.empty());
   EXPECT_NE(q.reason.find("no target"), std::string::npos) << q.reason;
@@ -633,7 +633,7 @@ TEST(Gcm, PlansFromEveryStartWithinTheJointLimits) {
     for (double sh : {-150.0, -90.0, -40.0, 0.0, 50.0, 120.0})
       for (double el : {5.0, 10.0, 30.0, 90.0, 150.0, 170.0, 175.0, 178.0, 179.5, 180.0})
         for (double wr : {-60.0, 0.0, 60.0}) {
-          const JointVec q(deg2rad(sh), deg2rad(el), deg2rad(wr));
+          const JointVec q = joints({deg2rad(sh), deg2rad(el), deg2rad(wr)});
           const Plan p = g.plan(q, {far}, 9.81, 0.03);
           ++poses;
           EXPECT_NE(p.info.start_cell, Lattice::npos)
@@ -646,7 +646,7 @@ TEST(Gcm, PlansFromEveryStartWithinTheJointLimits) {
                     (ps.start_radius + 0.5) * g.lattice().cell_m());
         }
     EXPECT_EQ(poses, 180);
-    const Plan flat = g.plan(JointVec(0.3, 0.0, 0.0), {far}, 9.81, 0.03);
+    const Plan flat = g.plan(joints({0.3, 0.0, 0.0}), {far}, 9.81, 0.03);
     EXPECT_EQ(flat.status, PlanStatus::start_invalid);
     EXPECT_NE(flat.reason.find("the wrist is on the shoulder"), std::string::npos) << flat.reason;
   }
@@ -665,7 +665,7 @@ TEST(Gcm, TheWristsShareOfTheMotionFallsAsGamma0Grows) {
   double prev_turn = 1e9, travel0 = -1, first_turn = -1, last_turn = -1;
   for (const double g0 : {0.005, 0.05, 0.5}) {
     LimbModel m;
-    m.gamma0 = g0;
+    m.gamma0[2] = g0;
     PlannerSettings ps;
     const Lattice lat(m, {Space::H3, ps.r ? ps.r : 64, ps.K, ps.alpha_star});
     ps.h = std::min(ps.h, 0.98 * max_monotone_h(ps.stencil, ps.d0, lat.gamma(), true));
@@ -715,7 +715,7 @@ TEST(GcmPlanner, RefusesSettingsItCannotPlanWithSayingWhatWasExpected) {
   // Coarseness: a cell is (upper_arm + forearm) / r and may be at most 8 limb radii; the message
   // gives the least r that is fine enough, computed here from the limb independently.
   ps = {};
-  const int r_min = static_cast<int>(std::ceil((m.upper_arm + m.forearm) / (8 * m.radius) - 1e-9));
+  const int r_min = static_cast<int>(std::ceil((m.upper_arm() + m.forearm()) / (8 * m.radius) - 1e-9));
   ps.r = r_min - 1;
   EXPECT_NE(refused(ps).find("(r >= " + std::to_string(r_min) + ")"), std::string::npos) << refused(ps);
   ps.r = r_min;
@@ -732,7 +732,7 @@ TEST(GcmPlanner, RefusesSettingsItCannotPlanWithSayingWhatWasExpected) {
   EXPECT_EQ(check_planner_settings(m, ps), "");
   // A limb that is not one: said first, as the limb's own check says it.
   LimbModel bad = m;
-  bad.forearm = -1;
+  bad.length[1] = -1;
   EXPECT_NE(check_planner_settings(bad, PlannerSettings{}).find("limb: forearm length must be > 0"), std::string::npos);
 }
 
@@ -746,7 +746,7 @@ TEST(GcmPlanner, APathFromPastTheShouldersCutStaysOnTheStartsTurn) {
   GcmPlanner planner(LimbModel{}, ps);
   for (const double past : {0.0, 0.02, -0.02}) {
     const double s0 = past >= 0 ? -kPi - past : kPi - past;  // just past −π, at −π, just past +π
-    const JointVec q0(s0, deg2rad(100), 0.0);
+    const JointVec q0 = joints({s0, deg2rad(100), 0.0});
     // A ball falling in front of the limb, which points left: the plan moves (a path, not holding).
     const std::vector<Object> objects{falling_ball(Vec2(-0.45, 0.35))};
     const Plan p = planner.plan(q0, objects, 9.81, 0.6, -1.0);

@@ -40,9 +40,9 @@ TEST(Lattice, CellPointCellRoundTrip) {
 TEST(Lattice, AlphaLevelsAreCellCentredInJ) {
   const LimbModel m;
   const Lattice lat(m, {Space::H3, 16, 32, 0.0});
-  EXPECT_NEAR(lat.dalpha(), m.wrist.width() / 32, 1e-15);
-  EXPECT_NEAR(lat.alpha_of_level(0), m.wrist.lo + 0.5 * lat.dalpha(), 1e-15);
-  EXPECT_NEAR(lat.alpha_of_level(31), m.wrist.hi - 0.5 * lat.dalpha(), 1e-15);
+  EXPECT_NEAR(lat.dalpha(), m.wrist().width() / 32, 1e-15);
+  EXPECT_NEAR(lat.alpha_of_level(0), m.wrist().lo + 0.5 * lat.dalpha(), 1e-15);
+  EXPECT_NEAR(lat.alpha_of_level(31), m.wrist().hi - 0.5 * lat.dalpha(), 1e-15);
 }
 
 TEST(Lattice, FkOfEveryOpenCellIsItsCentre) {
@@ -67,8 +67,8 @@ TEST(Lattice, FkOfEveryOpenCellIsItsCentre) {
 
 TEST(Lattice, MaskAgreesWithJointLimits) {
   LimbModel m;
-  m.elbow = {deg2rad(40), deg2rad(170)};
-  m.shoulder = {deg2rad(-120), deg2rad(100)};
+  m.limits[1] = {deg2rad(40), deg2rad(170)};
+  m.limits[0] = {deg2rad(-120), deg2rad(100)};
   const Lattice lat(m, {Space::H3, 40, 6, 0.0});
   for (size_t idx = 0; idx < lat.size(); ++idx) {
     if (!lat.in_lattice()[idx]) {
@@ -113,6 +113,6 @@ TEST(Lattice, GammaMatchesEq17Bias) {
   const LimbModel m;
   const Lattice lat(m, {Space::H3, 64, 32, 0.0});
   // γ Δα² / Δx² = 1/γ0: a unit mental step in α covers √(1/γ0) the real distance of one in x.
-  EXPECT_NEAR(lat.gamma() * lat.dalpha() * lat.dalpha() / (lat.cell_m() * lat.cell_m()), 1 / m.gamma0, 1e-9);
+  EXPECT_NEAR(lat.gamma() * lat.dalpha() * lat.dalpha() / (lat.cell_m() * lat.cell_m()), 1 / m.wrist_gamma0(), 1e-9);
   EXPECT_EQ(Lattice(m, {Space::H2, 64, 1, 0.0}).gamma(), 0.0);
 }

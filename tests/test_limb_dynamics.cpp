@@ -4,6 +4,7 @@
 // form of a path along which only the wrist turns.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <Eigen/Cholesky>
 #include <random>
@@ -18,24 +19,29 @@ namespace {
 
 // The segments' centres and absolute angles at q, from forward kinematics alone.
 struct Centres {
-  Vec2 c[3];
-  double ang[3];
+  std::array<Vec2, kMaxSegments> c;
+  std::array<double, kMaxSegments> ang;
 };
 Centres centres(const LimbModel& m, const JointVec& q) {
   const LimbPose p = forward_kinematics(m, q);
-  return {{(p.shoulder + p.elbow) / 2, (p.elbow + p.wrist) / 2, (p.wrist + p.tip) / 2}, {p.upper_angle, p.forearm_angle, p.hand_angle}};
+  Centres out{};
+  for (int k = 0; k < m.segments; ++k) {
+    out.c[k] = (p.point[k] + p.point[k + 1]) / 2;
+    out.ang[k] = p.angle[k];
+  }
+  return out;
 }
 
 // Σ ½ m v² + ½ I ω² with the velocities by central differences of the poses at q ± ε q̇.
 double kinetic_energy(const LimbModel& m, const JointVec& q, const JointVec& qd) {
   constexpr double eps = 1e-6;
   const Centres a = centres(m, q - eps * qd), b = centres(m, q + eps * qd);
-  const double len[3] = {m.upper_arm, m.forearm, m.hand};
   double T = 0;
-  for (int k = 0; k < 3; ++k) {
+  for (int k = 0; k < m.segments; ++k) {
     const Vec2 v = (b.c[k] - a.c[k]) / (2 * eps);
     const double w = (b.ang[k] - a.ang[k]) / (2 * eps);
-    const double I = m.mass[k] * (3 * m.radius * m.radius + len[k] * len[k]) / 12;  // solid cylinder about its centre
+    const double L = m.length[k];
+    const double I = m.mass[k] * (3 * m.radius * m.radius + L * L) / 12;  // solid cylinder about its centre
     T += 0.5 * m.mass[k] * v.squaredNorm() + 0.5 * I * w * w;
   }
   return T;
@@ -43,46 +49,67 @@ double kinetic_energy(const LimbModel& m, const JointVec& q, const JointVec& qd)
 
 double potential_energy(const LimbModel& m, const JointVec& q, double g) {
   const Centres c = centres(m, q);
-  return g * (m.mass[0] * c.c[0].y() + m.mass[1] * c.c[1].y() + m.mass[2] * c.c[2].y());
+  double V = 0;
+  for (int k = 0; k < m.segments; ++k) V += m.mass[k] * c.c[k].y();
+  return g * V;
 }
 
-std::vector<JointVec> random_poses(int n) {
+// Poses of a limb of n segments: shoulder, elbow, then the distal joints in (−1, 1) rad, drawn
+// in that order (for n = 3 the poses these tests always used).
+std::vector<JointVec> random_poses(int count, int n = 3) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> sh(-kPi, kPi), el(0.2, kPi - 0.2), wr(-1, 1);
   std::vector<JointVec> q;
-  for (int i = 0; i < n; ++i) q.emplace_back(sh(rng), el(rng), wr(rng));
+  for (int i = 0; i < count; ++i) {
+    JointVec x(n);
+    x[0] = sh(rng);
+    x[1] = el(rng);
+    for (int k = 2; k < n; ++k) x[k] = wr(rng);
+    q.push_back(x);
+  }
   return q;
 }
+
+// Every limb size: 2 to 5 segments (default_limb: the reference arm, its hand split into fingers).
+constexpr int kSizes[] = {2, 3, 4, 5};
 
 }  // namespace
 
 TEST(LimbDynamics, MassMatrixIsTheKineticEnergyOfTheSegments) {
   // ½ q̇ᵀ M q̇ against the energy of the segments' centre velocities and spins; the central
   // differences (ε = 1e-6) are exact to ~1e-10 relative, 1e-7 leaves room for rounding.
-  const LimbModel m;
-  std::mt19937 rng(3);
-  std::normal_distribution<double> n(0, 5);
-  for (const JointVec& q : random_poses(20)) {
-    const Eigen::Matrix3d M = mass_matrix(m, q);
-    EXPECT_LT((M - M.transpose()).norm(), 1e-15);
-    for (int t = 0; t < 5; ++t) {
-      const JointVec qd(n(rng), n(rng), n(rng));
-      const double T = kinetic_energy(m, q, qd);
-      EXPECT_NEAR(0.5 * qd.dot(M * qd), T, 1e-7 * T) << "q = " << q.transpose();
+  for (const int N : kSizes) {
+    const LimbModel m = default_limb(N);
+    std::mt19937 rng(3);
+    std::normal_distribution<double> n(0, 5);
+    for (const JointVec& q : random_poses(20, N)) {
+      const JointMatrix M = mass_matrix(m, q);
+      ASSERT_EQ(M.rows(), N);
+      EXPECT_LT((M - M.transpose()).norm(), 1e-15);
+      for (int t = 0; t < 5; ++t) {
+        JointVec qd(N);
+        for (int k = 0; k < N; ++k) qd[k] = n(rng);
+        const double T = kinetic_energy(m, q, qd);
+        EXPECT_NEAR(0.5 * qd.dot(M * qd), T, 1e-7 * T) << N << " segments, q = " << q.transpose();
+      }
     }
   }
 }
 
 TEST(LimbDynamics, GravityTorqueIsTheGradientOfThePotential) {
   // ∂V/∂q by central differences of V from forward kinematics (h = 1e-6: error ~1e-10 N·m).
-  const LimbModel m;
-  for (const JointVec& q : random_poses(20)) {
-    const JointVec G = gravity_torque(m, q, 9.81);
-    for (int i = 0; i < 3; ++i) {
-      JointVec a = q, b = q;
-      a[i] += 1e-6;
-      b[i] -= 1e-6;
-      EXPECT_NEAR(G[i], (potential_energy(m, a, 9.81) - potential_energy(m, b, 9.81)) / 2e-6, 1e-7) << "joint " << i;
+  for (const int N : kSizes) {
+    const LimbModel m = default_limb(N);
+    for (const JointVec& q : random_poses(20, N)) {
+      const JointVec G = gravity_torque(m, q, 9.81);
+      ASSERT_EQ(G.size(), N);
+      for (int i = 0; i < N; ++i) {
+        JointVec a = q, b = q;
+        a[i] += 1e-6;
+        b[i] -= 1e-6;
+        EXPECT_NEAR(G[i], (potential_energy(m, a, 9.81) - potential_energy(m, b, 9.81)) / 2e-6, 1e-7)
+            << N << " segments, joint " << i;
+      }
     }
   }
 }
@@ -91,45 +118,52 @@ TEST(LimbDynamics, AFreeSwingKeepsItsEnergy) {
   // M q̈ = −C q̇ − G integrated with RK4 (dt = 0.1 ms, 0.5 s of a fast tumbling swing): without
   // the velocity torques the same integration gains or loses energy by percents, so a wrong C
   // fails; the 1e-6 relative bound is RK4's error at this step (measured ~1e-9) with room.
-  const LimbModel m;
-  const double g = 9.81;
-  const auto energy = [&](const JointVec& q, const JointVec& qd) { return 0.5 * qd.dot(mass_matrix(m, q) * qd) + potential_energy(m, q, g); };
-  const auto run = [&](bool with_c) {
-    JointVec q(0.3, 1.9, -0.4), qd(6, -9, 14);
-    const double e0 = energy(q, qd);
-    const auto acc = [&](const JointVec& x, const JointVec& v) -> JointVec {
-      JointVec rhs = -gravity_torque(m, x, g);
-      if (with_c) rhs -= velocity_torque(m, x, v);
-      return mass_matrix(m, x).ldlt().solve(rhs);
+  for (const int N : kSizes) {
+    const LimbModel m = default_limb(N);
+    const double g = 9.81;
+    const auto energy = [&](const JointVec& q, const JointVec& qd) { return 0.5 * qd.dot(mass_matrix(m, q) * qd) + potential_energy(m, q, g); };
+    const auto run = [&](bool with_c) {
+      JointVec q = joints({0.3, 1.9, -0.4, 0.5, -0.3}).head(N), qd = joints({6, -9, 14, -10, 8}).head(N);
+      const double e0 = energy(q, qd);
+      const auto acc = [&](const JointVec& x, const JointVec& v) -> JointVec {
+        JointVec rhs = -gravity_torque(m, x, g);
+        if (with_c) rhs -= velocity_torque(m, x, v);
+        return mass_matrix(m, x).ldlt().solve(rhs);
+      };
+      const double dt = 1e-4;
+      double worst = 0;
+      for (int k = 0; k < 5000; ++k) {
+        const JointVec k1v = acc(q, qd), k1x = qd;
+        const JointVec k2v = acc(q + dt / 2 * k1x, qd + dt / 2 * k1v), k2x = qd + dt / 2 * k1v;
+        const JointVec k3v = acc(q + dt / 2 * k2x, qd + dt / 2 * k2v), k3x = qd + dt / 2 * k2v;
+        const JointVec k4v = acc(q + dt * k3x, qd + dt * k3v), k4x = qd + dt * k3v;
+        q += dt / 6 * (k1x + 2 * k2x + 2 * k3x + k4x);
+        qd += dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
+        worst = std::max(worst, std::abs(energy(q, qd) - e0) / std::abs(e0));
+      }
+      return worst;
     };
-    const double dt = 1e-4;
-    double worst = 0;
-    for (int k = 0; k < 5000; ++k) {
-      const JointVec k1v = acc(q, qd), k1x = qd;
-      const JointVec k2v = acc(q + dt / 2 * k1x, qd + dt / 2 * k1v), k2x = qd + dt / 2 * k1v;
-      const JointVec k3v = acc(q + dt / 2 * k2x, qd + dt / 2 * k2v), k3x = qd + dt / 2 * k2v;
-      const JointVec k4v = acc(q + dt * k3x, qd + dt * k3v), k4x = qd + dt * k3v;
-      q += dt / 6 * (k1x + 2 * k2x + 2 * k3x + k4x);
-      qd += dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
-      worst = std::max(worst, std::abs(energy(q, qd) - e0) / std::abs(e0));
-    }
-    return worst;
-  };
-  EXPECT_LT(run(true), 1e-6);
-  EXPECT_GT(run(false), 1e-2) << "the swing is too slow for the velocity torques to matter: the test tells nothing";
+    EXPECT_LT(run(true), 1e-6) << N << " segments";
+    EXPECT_GT(run(false), 1e-2) << N << " segments: the swing is too slow for the velocity torques to matter, the test tells nothing";
+  }
 }
 
 TEST(LimbDynamics, BulletsMotorsHoldTheLimbWithTheGravityTorques) {
   // A pose with every joint loaded and none at a limit: after 0.2 s at rest the motors' torques are
   // what holds the limb, G(q). Bullet's elbow turns the other way (π − θ), so its torque is −G_θ;
   // 1% covers the solver residual (tests/test_world.cpp, HoldingTorquesEqualStatics).
-  Scenario s;
-  s.initial = JointVec(deg2rad(-30), deg2rad(70), deg2rad(40));
-  sim::World w(s);
-  for (int n = 0; n < 200; ++n) w.step();
-  const JointVec G = gravity_torque(s.limb, s.initial, s.world.gravity);
-  const JointVec tau = w.applied_torque();
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR(tau[i], G[i], 0.01 * std::abs(G[i])) << "joint " << i;
+  // Every limb size: Bullet builds the n links from the same LimbModel.
+  for (const int N : kSizes) {
+    Scenario s;
+    s.limb = default_limb(N);
+    s.initial = joints({deg2rad(-30), deg2rad(70), deg2rad(40), deg2rad(30), deg2rad(-20)}).head(N);
+    sim::World w(s);
+    for (int n = 0; n < 200; ++n) w.step();
+    const JointVec G = gravity_torque(s.limb, s.initial, s.world.gravity);
+    const JointVec tau = w.applied_torque();
+    ASSERT_EQ(tau.size(), N);
+    for (int i = 0; i < N; ++i) EXPECT_NEAR(tau[i], G[i], 0.01 * std::abs(G[i])) << N << " segments, joint " << i;
+  }
 }
 
 TEST(LimbDynamics, TurningTheWristAloneFollowsTheClosedForm) {
@@ -140,18 +174,18 @@ TEST(LimbDynamics, TurningTheWristAloneFollowsTheClosedForm) {
   // reaction, which at 80 and 50 N·m they can. A weak wrist (0.01 N·m: a ≈ 1.8 m/s², v ≈ 1.15 m/s at
   // the end of the 0.36 m path) keeps v below c everywhere, so the torque decides every point.
   LimbModel m;
-  m.torque_limit = Vec3(80, 50, 0.01);
-  const JointVec q0(deg2rad(-60), deg2rad(100), -0.8);
+  m.torque_limit = {80, 50, 0.01};
+  const JointVec q0 = joints({deg2rad(-60), deg2rad(100), -0.8});
   std::vector<double> s;
   std::vector<JointVec> q;
   for (int k = 0; k <= 400; ++k) {
     JointVec qk = q0;
     qk[2] = -0.8 + 1.6 * k / 400;
     q.push_back(qk);
-    s.push_back(std::sqrt(m.gamma0) * (qk[2] + 0.8));
+    s.push_back(std::sqrt(m.wrist_gamma0()) * (qk[2] + 0.8));
   }
-  const double M22 = m.mass[2] * (3 * m.radius * m.radius + m.hand * m.hand) / 12 + m.mass[2] * m.hand * m.hand / 4;
-  const double a = std::sqrt(m.gamma0) * m.torque_limit[2] / M22;
+  const double M22 = m.mass[2] * (3 * m.radius * m.radius + m.hand() * m.hand()) / 12 + m.mass[2] * m.hand() * m.hand() / 4;
+  const double a = std::sqrt(m.wrist_gamma0()) * m.torque_limit[2] / M22;
   const std::vector<double> v = dynamic_speeds(m, s, q, m.c, 0.0, 0.0, false);
   ASSERT_EQ(v.size(), s.size());
   // From rest at a all the way: the path may end at speed (a contact), so nothing slows it.

@@ -20,7 +20,7 @@ using namespace limbwave::fixtures;
 namespace {
 
 // One oracle cell of travel at the wrist speed bound, s.
-double cell_s(const LimbModel& m, const OracleParams& p) { return (m.upper_arm + m.forearm) / p.r / m.c; }
+double cell_s(const LimbModel& m, const OracleParams& p) { return (m.upper_arm() + m.forearm()) / p.r / m.c; }
 
 void expect_valid_plan(const std::string& name, const LimbModel& m, const OracleResult& r, const std::vector<Object>& objs,
                        const OracleParams& p) {
@@ -83,7 +83,7 @@ TEST(Oracle, PlansPassKinematicValidation) {
     bar.motion.velocity = Vec2(0.4 * U(rng), 0.0);
     bar.motion.angular_velocity = U(rng);
     const std::vector<Object> objs{ball, bar};
-    const JointVec q0(deg2rad(-40), deg2rad(110), 0.2 * U(rng));
+    const JointVec q0 = joints({deg2rad(-40), deg2rad(110), 0.2 * U(rng)});
     const OracleResult r = oracle_search(m, objs, 9.81, q0, p);
     if (!r.feasible) continue;
     ++feasible;
@@ -144,7 +144,7 @@ TEST(Oracle, WaitsForALateBall) {
   OracleParams p;
   p.horizon = 1.0;
   const std::vector<Object> objs{falling_ball({0.58, 2.0}, -0.05)};
-  const JointVec q0(deg2rad(-60), deg2rad(100), 0.0);
+  const JointVec q0 = joints({deg2rad(-60), deg2rad(100), 0.0});
   const OracleResult r = oracle_search(m, objs, 9.81, q0, p);
   expect_valid_plan("fig2 dropped from 2.0 m", m, r, objs, p);
   ASSERT_TRUE(r.feasible);
@@ -160,7 +160,7 @@ TEST(Oracle, WaitsForALateBall) {
 
 TEST(Oracle, InfeasibleIsAQuickAnswer) {
   const LimbModel m;
-  const JointVec q0(deg2rad(-60), deg2rad(100), 0.0);
+  const JointVec q0 = joints({deg2rad(-60), deg2rad(100), 0.0});
   const OracleResult r = oracle_search(m, {falling_ball({2.0, 0.5}, -0.5)}, 9.81, q0, OracleParams{});
   EXPECT_FALSE(r.feasible);
   EXPECT_FALSE(r.reason.empty());
@@ -254,6 +254,11 @@ TEST(Oracle, PluginRunsEveryScenario) {
     if (entry.path().extension() != ".yaml") continue;
     const sim::LoadResult l = load(entry.path().string());
     if (!l.ok()) continue;
+    if (l.scenario->limb.segments != 3) {
+      // The oracle searches H3: another limb is refused before the trial, with the reason.
+      EXPECT_THROW(sim::run_trial(*l.scenario, "oracle"), sim::PluginError) << entry.path();
+      continue;
+    }
     const sim::TrialResult r = sim::run_trial(*l.scenario, "oracle");
     ++n;
     const std::string name = entry.path().filename().string();

@@ -91,8 +91,8 @@ TEST(Rollout, PlaysCommandsExactlyAsTheTrialWould) {
   sim::CommandLog all;
   const double tc = 1.0 / s.world.control_rate;
   for (int k = 0; k < 40; ++k) {
-    all.q.push_back(s.initial + JointVec(3.0 * k * tc, 0, 0));
-    all.qd.push_back(JointVec(3.0, 0, 0));
+    all.q.push_back(s.initial + joints({3.0 * k * tc, 0, 0}));
+    all.qd.push_back(joints({3.0, 0, 0}));
   }
   const lw_rollout_result whole = sim::play_commands(s, false, 0.0, {}, all);
   ASSERT_NE(whole.outcome, LW_ROLLOUT_NONE) << "the sweep meets the ball, or the ball is lost";
@@ -113,7 +113,7 @@ TEST(Rollout, PlaysCommandsExactlyAsTheTrialWould) {
   const sim::TrialResult hold = sim::run_trial(s, "test-hold");
   sim::CommandLog one;
   one.q.push_back(s.initial);
-  one.qd.push_back(JointVec::Zero());
+  one.qd.push_back(JointVec::Zero(3));
   const lw_rollout_result held = sim::play_commands(s, false, 0.0, {}, one);
   EXPECT_EQ(held.outcome, hold.outcome == sim::Outcome::missed ? LW_ROLLOUT_MISSED
                           : hold.outcome == sim::Outcome::caught ? LW_ROLLOUT_CAUGHT

@@ -56,24 +56,27 @@ TEST(ScenarioIo, Fig2ValuesIncludingTheIncludedLimb) {
   EXPECT_EQ(s.name, "fig2_falling_ball");
   EXPECT_NE(s.description.find("3 cm ball"), std::string::npos);
   // From ../limbs/default.yaml, degrees converted to radians.
-  EXPECT_DOUBLE_EQ(s.limb.upper_arm, 0.30);
-  EXPECT_DOUBLE_EQ(s.limb.forearm, 0.30);
-  EXPECT_DOUBLE_EQ(s.limb.hand, 0.12);
+  EXPECT_DOUBLE_EQ(s.limb.upper_arm(), 0.30);
+  EXPECT_DOUBLE_EQ(s.limb.forearm(), 0.30);
+  EXPECT_DOUBLE_EQ(s.limb.hand(), 0.12);
   EXPECT_DOUBLE_EQ(s.limb.radius, 0.015);
-  EXPECT_DOUBLE_EQ(s.limb.shoulder.lo, -kPi);
-  EXPECT_DOUBLE_EQ(s.limb.shoulder.hi, kPi);
-  EXPECT_DOUBLE_EQ(s.limb.elbow.lo, 0.0);
-  EXPECT_DOUBLE_EQ(s.limb.elbow.hi, kPi);
-  EXPECT_DOUBLE_EQ(s.limb.wrist.lo, -kPi / 3);
-  EXPECT_DOUBLE_EQ(s.limb.wrist.hi, kPi / 3);
+  EXPECT_DOUBLE_EQ(s.limb.shoulder().lo, -kPi);
+  EXPECT_DOUBLE_EQ(s.limb.shoulder().hi, kPi);
+  EXPECT_DOUBLE_EQ(s.limb.elbow().lo, 0.0);
+  EXPECT_DOUBLE_EQ(s.limb.elbow().hi, kPi);
+  EXPECT_DOUBLE_EQ(s.limb.wrist().lo, -kPi / 3);
+  EXPECT_DOUBLE_EQ(s.limb.wrist().hi, kPi / 3);
   EXPECT_FALSE(s.limb.shoulder_continuous);
   EXPECT_DOUBLE_EQ(s.initial[0], deg2rad(-60));
   EXPECT_DOUBLE_EQ(s.initial[1], deg2rad(100));
   EXPECT_DOUBLE_EQ(s.initial[2], 0.0);
   EXPECT_DOUBLE_EQ(s.limb.c, 1.5);
-  EXPECT_DOUBLE_EQ(s.limb.gamma0, 0.05);
-  EXPECT_EQ(s.limb.mass, Vec3(1.2, 0.8, 0.25));
-  EXPECT_EQ(s.limb.torque_limit, Vec3(80, 50, 8));
+  EXPECT_DOUBLE_EQ(s.limb.wrist_gamma0(), 0.05);
+  EXPECT_EQ(s.limb.segments, 3);
+  for (size_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(s.limb.mass[k], (std::array{1.2, 0.8, 0.25}[k]));
+    EXPECT_EQ(s.limb.torque_limit[k], (std::array{80.0, 50.0, 8.0}[k]));
+  }
   EXPECT_DOUBLE_EQ(s.physics.kp, 0.3);
   EXPECT_DOUBLE_EQ(s.physics.kd, 1.0);
   // The scenario's own sections.
@@ -99,6 +102,37 @@ TEST(ScenarioIo, Fig2ValuesIncludingTheIncludedLimb) {
   EXPECT_EQ(s.planner.r, 0);  // omitted: the struct default (0 = default_r)
   EXPECT_EQ(s.planner.K, PlannerSettings{}.K);
   EXPECT_EQ(s.noise.position_sigma, 0.0);
+}
+
+TEST(ScenarioIo, LimbFilesOfTwoAndFourSegments) {
+  // assets/limbs: the arm without a hand and the hand split into palm and finger, each with every
+  // per-segment value where the file put it.
+  const std::string limbs = LIMBWAVE_SOURCE_DIR "/assets/limbs/";
+  const std::string ball = "objects:\n  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}\n";
+  const LoadResult four = load_scenario_text("limb: {include: " + limbs + "finger4.yaml}\n" + ball, "case.yaml");
+  ASSERT_TRUE(four.ok()) << four.report();
+  const LimbModel& m = four.scenario->limb;
+  EXPECT_EQ(m.segments, 4);
+  EXPECT_DOUBLE_EQ(m.length[2], 0.07);
+  EXPECT_DOUBLE_EQ(m.length[3], 0.05);
+  EXPECT_DOUBLE_EQ(m.limits[3].lo, deg2rad(-90));
+  EXPECT_DOUBLE_EQ(m.limits[3].hi, deg2rad(90));
+  EXPECT_DOUBLE_EQ(m.mass[2], 0.15);
+  EXPECT_DOUBLE_EQ(m.mass[3], 0.1);
+  EXPECT_DOUBLE_EQ(m.torque_limit[3], 4);
+  EXPECT_DOUBLE_EQ(m.gamma0[3], 0.05);
+  EXPECT_DOUBLE_EQ(m.workspace_radius(), 0.72);
+  ASSERT_EQ(four.scenario->initial.size(), 4);
+  EXPECT_DOUBLE_EQ(four.scenario->initial[3], 0.0);
+  const LoadResult bent = load_scenario_text("limb: {include: " + limbs + "finger4.yaml, initial: {fingers: [-25]}}\n" + ball, "case.yaml");
+  ASSERT_TRUE(bent.ok()) << bent.report();
+  EXPECT_DOUBLE_EQ(bent.scenario->initial[3], deg2rad(-25));
+  const LoadResult two = load_scenario_text("limb: {include: " + limbs + "arm2.yaml}\n" + ball, "case.yaml");
+  ASSERT_TRUE(two.ok()) << two.report();
+  EXPECT_EQ(two.scenario->limb.segments, 2);
+  EXPECT_EQ(two.scenario->limb.hand(), 0.0);
+  EXPECT_EQ(two.scenario->initial.size(), 2);
+  EXPECT_DOUBLE_EQ(two.scenario->limb.workspace_radius(), 0.6);
 }
 
 TEST(ScenarioIo, AnglesEverywhereAreDegreesInTheFile) {
@@ -330,6 +364,64 @@ objects:
 objects:
   - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
 )", 1, "planner.r: expected an integer"},
+    {"three fingers", R"(limb:
+  fingers:
+    - {length: 0.02, mass: 0.01, torque_limit: 1}
+    - {length: 0.02, mass: 0.01, torque_limit: 1}
+    - {length: 0.02, mass: 0.01, torque_limit: 1}
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 3, "limb.fingers: at most 2 fingers (a limb has at most 5 segments), got 3"},
+    {"fingers without a hand", R"(limb:
+  hand: 0
+  mass: [1.2, 0.8]
+  torque_limit: [80, 50]
+  fingers: [{length: 0.05, mass: 0.1, torque_limit: 4}]
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 5, "limb: fingers need a hand (limb.hand is 0: a 2-segment limb)"},
+    {"a finger without its mass", R"(limb:
+  fingers: [{length: 0.05, torque_limit: 4}]
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 2, "limb.fingers.0: missing required key 'mass'"},
+    {"a finger of no length", R"(limb:
+  fingers: [{length: 0, mass: 0.1, torque_limit: 4}]
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 2, "limb.fingers.0.length must be > 0 m (got 0)"},
+    {"initial angles for fingers the limb lacks", R"(limb:
+  fingers: [{length: 0.05, mass: 0.1, torque_limit: 4}]
+  initial: {shoulder: -60, elbow: 100, wrist: 0, fingers: [10, 20]}
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 3, "limb.initial.fingers: expected one angle per finger joint (1), got 2"},
+    {"a finger bent past its limit", R"(limb:
+  fingers: [{length: 0.05, limits: [-30, 30], mass: 0.1, torque_limit: 4}]
+  initial: {shoulder: -60, elbow: 100, wrist: 0, fingers: [45]}
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 3, "limb.initial.fingers.0 = 45 deg is outside limb.fingers.0.limits [-30, 30]"},
+    {"a wrist angle without a hand", R"(limb:
+  hand: 0
+  mass: [1.2, 0.8]
+  torque_limit: [80, 50]
+  initial: {shoulder: -60, elbow: 100, wrist: 10}
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 5, "limb.initial: a limb without a hand has no wrist angle"},
+    {"a hand's mass without a hand", R"(limb:
+  hand: 0
+  mass: [1.2, 0.8, 0.25]
+  torque_limit: [80, 50]
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 3, "limb.mass: 3 entries, but the limb has no hand (limb.hand is 0): give 2"},
+    {"a list of masses one short", R"(limb:
+  mass: [1.2, 0.8]
+objects:
+  - {name: ball, role: target, shape: {type: sphere, radius: 0.03}, motion: {type: dynamic, position: [0.58, 0.6]}}
+)", 2, "limb.mass needs 3 entries: upper arm, forearm, hand"},
 };
 
 void PrintTo(const Broken& b, std::ostream* os) { *os << b.what; }
@@ -367,7 +459,7 @@ objects:
 )", "case.yaml");
   EXPECT_FALSE(r.ok());
   EXPECT_TRUE(has(r, 2, "limb.radius must be > 0")) << r.report();
-  EXPECT_TRUE(has(r, 2, "limb.hand: expected a number in metres, got 'x'")) << r.report();
+  EXPECT_TRUE(has(r, 2, "limb.hand: expected a number in metres (0: no hand, a 2-segment limb), got 'x'")) << r.report();
   EXPECT_TRUE(has(r, 3, "world.duration must be > 0")) << r.report();
   EXPECT_TRUE(has(r, 5, "objects.ball.role: expected one of target, obstacle, got 'goal'")) << r.report();
   // An undecodable role says so once; no echo about the missing target.
@@ -395,7 +487,7 @@ TEST(ScenarioIo, OverridesChangeValues) {
   EXPECT_DOUBLE_EQ(s.initial[2], deg2rad(10));
   EXPECT_DOUBLE_EQ(s.initial[0], deg2rad(-60));
   EXPECT_DOUBLE_EQ(s.initial[1], deg2rad(100));
-  EXPECT_DOUBLE_EQ(s.limb.hand, 0.12);
+  EXPECT_DOUBLE_EQ(s.limb.hand(), 0.12);
   EXPECT_DOUBLE_EQ(s.world.workspace_radius, 2.0);
   EXPECT_DOUBLE_EQ(s.world.duration, 0.6);
 }

@@ -30,23 +30,30 @@ void same(const JointLimits& a, const JointLimits& b, const std::string& what) {
   same(a.lo, b.lo, what + ".lo");
   same(a.hi, b.hi, what + ".hi");
 }
+void same(const JointVec& a, const JointVec& b, const std::string& what) {
+  ASSERT_EQ(a.size(), b.size()) << what;
+  for (Eigen::Index i = 0; i < a.size(); ++i) same(a[i], b[i], what + "[" + std::to_string(i) + "]");
+}
+// The first n entries of a per-segment array (the JSON carries only those).
+template <class T>
+void same(const std::array<T, kMaxSegments>& a, const std::array<T, kMaxSegments>& b, int n, const std::string& what) {
+  for (int i = 0; i < n; ++i) same(a[static_cast<size_t>(i)], b[static_cast<size_t>(i)], what + "[" + std::to_string(i) + "]");
+}
 
 void same(const Scenario& a, const Scenario& b) {
   EXPECT_EQ(a.name, b.name);
   EXPECT_EQ(a.description, b.description);
   const LimbModel &la = a.limb, &lb = b.limb;
-  same(la.upper_arm, lb.upper_arm, "limb.upper_arm");
-  same(la.forearm, lb.forearm, "limb.forearm");
-  same(la.hand, lb.hand, "limb.hand");
+  ASSERT_EQ(la.segments, lb.segments);
+  const int n = la.segments;
+  same(la.length, lb.length, n, "limb.length");
   same(la.radius, lb.radius, "limb.radius");
-  same(la.shoulder, lb.shoulder, "limb.shoulder");
-  same(la.elbow, lb.elbow, "limb.elbow");
-  same(la.wrist, lb.wrist, "limb.wrist");
+  same(la.limits, lb.limits, n, "limb.limits");
   EXPECT_EQ(la.shoulder_continuous, lb.shoulder_continuous);
   same(la.c, lb.c, "limb.c");
-  same(la.gamma0, lb.gamma0, "limb.gamma0");
-  same(a.limb.mass, b.limb.mass, "limb.mass");
-  same(a.limb.torque_limit, b.limb.torque_limit, "limb.torque_limit");
+  for (int k = 2; k < n; ++k) same(la.gamma0[static_cast<size_t>(k)], lb.gamma0[static_cast<size_t>(k)], "limb.gamma0");
+  same(a.limb.mass, b.limb.mass, n, "limb.mass");
+  same(a.limb.torque_limit, b.limb.torque_limit, n, "limb.torque_limit");
   same(a.physics.joint_damping, b.physics.joint_damping, "physics.joint_damping");
   same(a.physics.kp, b.physics.kp, "physics.kp");
   same(a.physics.kd, b.physics.kd, "physics.kd");
@@ -129,14 +136,14 @@ Scenario every_kind() {
   Scenario s;
   s.name = "every kind";
   s.description = "unicode: θ, α — and \"quotes\"";
-  s.limb.upper_arm = 0.1 + 0.2;
-  s.limb.wrist = {deg2rad(-59.9), deg2rad(61.3)};
+  s.limb.length[0] = 0.1 + 0.2;
+  s.limb.limits[2] = {deg2rad(-59.9), deg2rad(61.3)};
   s.limb.shoulder_continuous = true;
-  s.initial = JointVec(-1.0 / 3, 2.0 / 3, -0.0);
+  s.initial = joints({-1.0 / 3, 2.0 / 3, -0.0});
   s.physics.kp = 1e-300;
   s.physics.joint_damping = std::numeric_limits<double>::denorm_min();
-  s.limb.mass = Vec3(1.0 / 3, 1e-3, 7.25);
-  s.limb.torque_limit = Vec3(80, 1.0 / 7, 1e6);
+  s.limb.mass = {1.0 / 3, 1e-3, 7.25};
+  s.limb.torque_limit = {80, 1.0 / 7, 1e6};
   s.world.ground_z = -std::numeric_limits<double>::max();
   s.planner = {Space::H2, 77, 5, deg2rad(12.5), StencilKind::compact, 0.7, 0.123456789012345678, 0.45, 3.25, 1.75,
                TargetPolicy::least_effort, PlanMode::paper, deg2rad(-33), Vec3(0.5, 2, 1e-9), 0.02, 0.003, 0.05, 4};
@@ -214,7 +221,7 @@ TEST(ScenarioJson, RandomDoublesRoundTripBitForBit) {
     s.limb.radius = any();
     s.world.duration = any();
     s.planner.d0 = any();
-    s.initial = JointVec(any(), any(), any());
+    s.initial = joints({any(), any(), any()});
     s.objects[3].shape.vertices[1] = Vec2(any(), any());
     s.objects[3].motion.waypoints[2].t = any();
     round_trips(s);
@@ -224,7 +231,10 @@ TEST(ScenarioJson, RandomDoublesRoundTripBitForBit) {
 TEST(ScenarioJson, FieldNamesAreTheMemberNamesInSiAndRadians) {
   const nlohmann::json j = to_json(every_kind());
   EXPECT_EQ(j["limb"]["c"], 1.5);
-  EXPECT_EQ(j["limb"]["wrist"]["lo"], deg2rad(-59.9));
+  EXPECT_EQ(j["limb"]["segments"], 3);
+  EXPECT_EQ(j["limb"]["limits"][2]["lo"], deg2rad(-59.9));  // one per joint: the wrist is the third
+  EXPECT_EQ(j["limb"]["length"].size(), 3u);
+  EXPECT_EQ(j["limb"]["gamma0"].size(), 1u);  // one per distal joint
   EXPECT_EQ(j["planner"]["space"], "H2");
   EXPECT_EQ(j["planner"]["policy"], "least_effort");
   EXPECT_EQ(j["objects"][1]["motion"]["type"], "static");
@@ -281,4 +291,34 @@ TEST(ScenarioJson, BadInputNamesTheJsonPath) {
   EXPECT_NE(message(R"({"planner": {"r": 18446744073709551615}})").find("/planner/r: integer out of range"), std::string::npos);
   EXPECT_NE(message(R"({"planner": {"r": 2147483648}})").find("/planner/r: integer out of range"), std::string::npos);
   EXPECT_EQ(scenario_from_json_text(R"({"planner": {"r": 2147483647}})").planner.r, 2147483647);
+  // Per-segment arrays: one entry per segment (gamma0: per distal joint), the count first.
+  EXPECT_NE(message(R"({"limb": {"segments": 6}})").find("/limb/segments: expected 2 to 5 segments, got 6"), std::string::npos);
+  EXPECT_NE(message(R"({"limb": {"segments": 1}})").find("/limb/segments: expected 2 to 5 segments, got 1"), std::string::npos);
+  EXPECT_NE(message(R"({"limb": {"length": [0.3, 0.3]}})").find("/limb/length: expected an array of 3 (one per segment), got array of 2"),
+            std::string::npos);
+  EXPECT_NE(message(R"({"limb": {"gamma0": [0.05, 0.05]}})").find("/limb/gamma0: expected an array of 1 (one per distal joint)"),
+            std::string::npos);
+  EXPECT_NE(message(R"({"limb": {"segments": 4, "length": [0.3, 0.3, 0.07, 0.05], "limits": [{}, {}, {}, {}], "gamma0": [0.05, 0.05],
+                                 "mass": [1, 1, 1, 1], "torque_limit": [1, 1, 1, 1]}})")
+                .find("/initial: expected an array of 4 numbers (one per joint of the limb), got 3"),
+            std::string::npos);
+}
+
+TEST(ScenarioJson, LimbsOfTwoToFiveSegmentsRoundTripExactly) {
+  // The JSON a controller gets for any limb: every per-segment value, and nothing past the count.
+  for (int n = 2; n <= kMaxSegments; ++n) {
+    Scenario s = every_kind();
+    s.limb = default_limb(n);
+    for (int k = 0; k < n; ++k) s.limb.length[static_cast<size_t>(k)] += 1e-3 * k / 3.0;  // values that do not print short
+    s.initial = joints({-1.0 / 3, 2.0 / 3, 0.1, -0.2, 0.3}).head(n);
+    round_trips(s);
+    const nlohmann::json j = to_json(s);
+    EXPECT_EQ(j["limb"]["segments"], n);
+    EXPECT_EQ(j["limb"]["length"].size(), static_cast<size_t>(n));
+    EXPECT_EQ(j["limb"]["limits"].size(), static_cast<size_t>(n));
+    EXPECT_EQ(j["limb"]["mass"].size(), static_cast<size_t>(n));
+    EXPECT_EQ(j["limb"]["torque_limit"].size(), static_cast<size_t>(n));
+    EXPECT_EQ(j["limb"]["gamma0"].size(), static_cast<size_t>(n - 2));
+    EXPECT_EQ(j["initial"].size(), static_cast<size_t>(n));
+  }
 }

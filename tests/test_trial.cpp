@@ -78,7 +78,7 @@ TEST(Trial, PluginHostErrorsAreClear) {
   } catch (const PluginError& e) {
     const std::string m = e.what();
     EXPECT_NE(m.find("ABI version 42"), std::string::npos) << m;
-    EXPECT_NE(m.find("speaks versions 1 to 3"), std::string::npos) << m;
+    EXPECT_NE(m.find("speaks versions 1 to 4"), std::string::npos) << m;
   }
   try {
     ControllerPlugin::load("no-such-controller");
@@ -104,6 +104,43 @@ TEST(Trial, PluginHostErrorsAreClear) {
   } catch (const PluginError& e) {
     EXPECT_NE(std::string(e.what()).find("unknown config key 'replan_periood'"), std::string::npos) << e.what();
   }
+}
+
+TEST(Trial, AFourSegmentLimbCatchesWithItsFingerInBullet) {
+  // assets/scenarios/finger4_falling_ball.yaml: the ball falls onto the level finger of the held
+  // limb. Held still (test-hold), Bullet's contact is with the fourth link, and a target on a
+  // finger is a catch like one on the hand. The potential fields drive all four joints
+  // (lw_command::n_joints) and catch it too.
+  const Scenario s = load("finger4_falling_ball.yaml");
+  ASSERT_EQ(s.limb.segments, 4);
+  const TrialResult held = run_trial(s, "test-hold");
+  EXPECT_EQ(held.outcome, Outcome::caught) << held.reason;
+  EXPECT_EQ(held.contact_link, static_cast<int>(Segment::finger)) << held.reason;
+  EXPECT_NE(held.reason.find("the finger touched 'ball'"), std::string::npos) << held.reason;
+  // It falls 0.05 − (−0.133) − 0.015 − 0.015 = 0.153 m: √(2·0.153/9.81) = 0.177 s (to the step).
+  EXPECT_NEAR(held.contact_time, 0.177, 0.0015);
+  EXPECT_EQ(result_json(held, false)["peak_torque"].size(), 4u);
+  for (const char* c : {"pf-khatib", "pf-intercept", "pf-dynamic"}) {
+    const TrialResult r = run_trial(s, c);
+    EXPECT_EQ(r.outcome, Outcome::caught) << c << ": " << r.reason;
+  }
+  // Planners of the 3-segment handspace, and plugins built before limbs of n joints, say why not.
+  for (const auto& [c, why] : std::vector<std::pair<std::string, std::string>>{
+           {"gcm-h3", "gcm-h3 plans in the handspace H3 of a limb of 3 segments"},
+           {"gcm-h2", "gcm-h2 plans in the handspace H2 of a limb of 3 segments"},
+           {"oracle", "the oracle searches the H3 handspace of a limb of 3 segments"},
+           {"test-abi3", "speaks controller ABI version 3, which commands 3-segment limbs only; this limb has 4 segments"}}) {
+    try {
+      run_trial(s, c);
+      ADD_FAILURE() << c << " ran a 4-segment limb";
+    } catch (const PluginError& e) {
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+    }
+  }
+  // A version-3 plugin still drives the 3-segment limb it was built for: it holds its pose.
+  const TrialResult old = run_trial(drop_at(0.49), "test-abi3"), now = run_trial(drop_at(0.49), "test-hold");
+  EXPECT_EQ(old.outcome, Outcome::caught) << old.reason;
+  EXPECT_EQ(old.contact_time, now.contact_time);
 }
 
 TEST(Trial, ControllerFailuresBecomeOutcomes) {
@@ -327,7 +364,7 @@ TEST(Trial, AJointDrivenPastItsLimitIsHeldAtTheLimit) {
   EXPECT_TRUE(r.outcome == Outcome::caught || r.outcome == Outcome::collided || r.outcome == Outcome::missed)
       << outcome_name(r.outcome) << ": " << r.reason;
   sim::World w(s);
-  w.set_joint_targets(JointVec(s.initial[0], deg2rad(150) + 1.0, 0.0), JointVec::Zero());
+  w.set_joint_targets(joints({s.initial[0], deg2rad(150) + 1.0, 0.0}), JointVec::Zero(3));
   double worst = 0;
   for (int n = 0; n < 500; ++n) {
     w.step();
@@ -538,7 +575,7 @@ TEST(Trial, TraceHasARowPerControlTickThatAgreesWithPhysicsAndKinematics) {
     EXPECT_NEAR(v[0], rows / s.world.control_rate, 1e-9);
     last_t = v[0];
     // The columns are the limb's own kinematics: wrist and tip from the measured joints.
-    const LimbPose p = forward_kinematics(s.limb, JointVec(v[1], v[2], v[3]));
+    const LimbPose p = forward_kinematics(s.limb, joints({v[1], v[2], v[3]}));
     EXPECT_NEAR(v[13], p.wrist.x(), 1e-9);
     EXPECT_NEAR(v[16], p.tip.y(), 1e-9);
     // The ball falls from rest under Bullet's semi-implicit Euler (v += g dt, then x += v dt):
@@ -606,7 +643,7 @@ TEST(Trial, TheGcmCutsTheDetoursOfItsDescentAndCatchesInTime) {
   for (double t = 1e-3; t <= cut.contact_time; t += 1e-3) {
     cut.sample(t, q, qd);
     const LimbPose a = forward_kinematics(s.limb, qp), b = forward_kinematics(s.limb, q);
-    const double ds = std::sqrt((b.wrist - a.wrist).squaredNorm() + s.limb.gamma0 * std::pow(q[2] - qp[2], 2));
+    const double ds = std::sqrt((b.wrist - a.wrist).squaredNorm() + s.limb.wrist_gamma0() * std::pow(q[2] - qp[2], 2));
     EXPECT_LE(ds / 1e-3, 1.05 * s.limb.c) << "t = " << t;
     EXPECT_TRUE(within_limits(s.limb, q, 1e-6)) << "t = " << t;
     qp = q;
@@ -783,7 +820,7 @@ TEST(Trial, ThePlanNoteSaysWhereARefusedPathIsHitAndThatItWasWaitingThere) {
   const Object& stone = s.objects[1];
   ASSERT_EQ(stone.name, "stone");
   const Vec2 c(stone.motion.position.x(), stone.motion.position.y() - 0.5 * s.world.gravity * hit * hit);
-  EXPECT_LT(c.norm(), s.limb.upper_arm + s.limb.forearm + stone.shape.radius + 0.05);
+  EXPECT_LT(c.norm(), s.limb.upper_arm() + s.limb.forearm() + stone.shape.radius + 0.05);
   EXPECT_GT(c.y() - stone.shape.radius, s.world.ground_z);
 }
 

@@ -140,12 +140,12 @@ TEST(Wave, H3FrontIsTheEllipsoidOfEq17Within3Percent) {
   auto t_of = [&](int di, int dk) { return run.info.map.t(run.b(i0 + di, j0, k0 + dk)); };
   auto want = [&](int di, int dk) {
     const double dx = di * lat.cell_m(), da = lat.alpha_of_level(k0 + dk) - a0;
-    return std::sqrt(dx * dx + m.gamma0 * da * da) / m.c;
+    return std::sqrt(dx * dx + m.wrist_gamma0() * da * da) / m.c;
   };
   // Each ray's ratio (mental-time arrival / eq. 17) against the x axis at the same distance: the
   // common calibration error cancels and what is left is the shape of the front.
   for (int dk : {8, 11, 14}) {
-    const double metric = std::sqrt(m.gamma0) * (lat.alpha_of_level(k0 + dk) - a0) / lat.cell_m();  // in x cells
+    const double metric = std::sqrt(m.wrist_gamma0()) * (lat.alpha_of_level(k0 + dk) - a0) / lat.cell_m();  // in x cells
     const int di = static_cast<int>(std::lround(metric));
     const double ratio = (t_of(0, dk) / want(0, dk)) / (t_of(di, 0) / want(di, 0));
     EXPECT_NEAR(ratio, 1.0, 0.03) << "dk = " << dk << " (x-equivalent " << metric << " cells)";

@@ -41,7 +41,7 @@ Object ball(const Vec2& at, double radius = 0.03) {
   return o;
 }
 
-Scenario limb_only(const JointVec& initial = JointVec(deg2rad(-60), deg2rad(100), 0)) {
+Scenario limb_only(const JointVec& initial = joints({deg2rad(-60), deg2rad(100), 0})) {
   Scenario s;
   s.initial = initial;
   return s;
@@ -125,12 +125,12 @@ TEST(WorldPrecision, FreeFallMatchesTheSemiImplicitEulerClosedForm) {
 
 TEST(WorldKinematics, BulletLinkTransformsEqualForwardKinematics) {
   const std::vector<JointVec> poses = {
-      {deg2rad(-60), deg2rad(100), 0},           // the default start
-      {0, kPi, 0},                               // straight along +x
-      {deg2rad(90), deg2rad(180), 0},            // straight up: the elbow must be at +z
-      {deg2rad(30), deg2rad(45), deg2rad(-50)},  // elbow θ < 90°, negative wrist
-      {deg2rad(-150), deg2rad(70), deg2rad(55)},
-      {deg2rad(170), deg2rad(10), deg2rad(-60)},
+      joints({deg2rad(-60), deg2rad(100), 0}),           // the default start
+      joints({0, kPi, 0}),                               // straight along +x
+      joints({deg2rad(90), deg2rad(180), 0}),            // straight up: the elbow must be at +z
+      joints({deg2rad(30), deg2rad(45), deg2rad(-50)}),  // elbow θ < 90°, negative wrist
+      joints({deg2rad(-150), deg2rad(70), deg2rad(55)}),
+      joints({deg2rad(170), deg2rad(10), deg2rad(-60)}),
   };
   for (const JointVec& q0 : poses) {
     Scenario s = limb_only(q0);
@@ -162,15 +162,62 @@ TEST(WorldKinematics, BulletLinkTransformsEqualForwardKinematics) {
     }
   }
   // A hand-checked point: straight up, the elbow is at (0, +0.30) and the tip at (0, +0.72).
-  sim::World up(limb_only({kPi / 2, kPi, 0}));
+  sim::World up(limb_only(joints({kPi / 2, kPi, 0})));
   EXPECT_LT((up.link_pose().elbow - Vec2(0, 0.30)).norm(), 1e-12);
   EXPECT_LT((up.link_pose().tip - Vec2(0, 0.72)).norm(), 1e-12);
+}
+
+TEST(WorldKinematics, LimbsOfTwoToFiveLinksAreTheirForwardKinematics) {
+  // The world builds one link per segment: Bullet's link transforms against forward_kinematics,
+  // at rest and while gravity and the motors move the links (tolerance as above), and the fingers
+  // of a curled hand where the joints put them.
+  for (int n = 2; n <= kMaxSegments; ++n) {
+    Scenario s;
+    s.limb = default_limb(n);
+    s.initial = joints({deg2rad(-40), deg2rad(120), deg2rad(35), deg2rad(-50), deg2rad(60)}).head(n);
+    sim::World w(s);
+    for (int step = 0; step <= 50; ++step) {
+      if (step > 0) w.step();
+      const JointVec q = w.q();
+      ASSERT_EQ(q.size(), n);
+      ASSERT_EQ(w.qd().size(), n);
+      ASSERT_EQ(w.applied_torque().size(), n);
+      if (step == 0) {
+        EXPECT_LT((q - s.initial).norm(), 1e-12) << dump(w);
+      }
+      const LimbPose fk = forward_kinematics(s.limb, q), bt = w.link_pose();
+      ASSERT_EQ(bt.segments, n);
+      for (int k = 0; k <= n; ++k) {
+        EXPECT_LT((bt.point[k] - fk.point[k]).norm(), 1e-9) << n << " links, point " << k << "\n" << dump(w);
+      }
+      for (int k = 0; k < n; ++k) {
+        EXPECT_LT(std::abs(angle_diff(bt.angle[k], fk.angle[k])), 1e-9) << n << " links, segment " << k;
+      }
+    }
+    // The motors hold the pose: after 0.05 s no joint is more than 1 mrad from its target (the
+    // holding error of HorizontalArmHoldsAgainstGravity's 3 links is ~1e-4 rad).
+    EXPECT_LT((w.q() - s.initial).cwiseAbs().maxCoeff(), 1e-3) << dump(w);
+  }
+  // Joint targets of the wrong length are refused, naming both counts.
+  Scenario s4;
+  s4.limb = default_limb(4);
+  s4.initial = joints({deg2rad(-60), deg2rad(100), 0, 0});
+  sim::World w4(s4);
+  try {
+    w4.set_joint_targets(joints({0, 1, 0}), joints({0, 0, 0}));
+    ADD_FAILURE() << "3 targets for 4 joints were accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("the limb has 4"), std::string::npos) << e.what();
+  }
+  Scenario bad = s4;
+  bad.initial = joints({0, 1, 0});
+  EXPECT_THROW(sim::World{bad}, std::invalid_argument);
 }
 
 // ---- motors ---------------------------------------------------------------------------------
 
 TEST(WorldMotors, HorizontalArmHoldsAgainstGravity) {
-  const JointVec q0(0, kPi, 0);
+  const JointVec q0 = joints({0, kPi, 0});
   sim::World w(limb_only(q0));
   double worst = 0;
   for (int n = 0; n < 1000; ++n) {
@@ -196,11 +243,11 @@ TEST(WorldMotors, HoldingTorquesEqualStatics) {
   // no joint is at a limit. Gravity turns the forearm and hand counter-clockwise about the
   // shoulder, elbow and wrist, so the motors push clockwise; on θ (the interior angle, θ = π − the
   // Bullet angle) the elbow's sign flips.
-  const JointVec q0(kPi / 2, kPi / 2, 0);
+  const JointVec q0 = joints({kPi / 2, kPi / 2, 0});
   sim::World w(limb_only(q0));
   for (int n = 0; n < 200; ++n) w.step();
   const double g = 9.81, elbow = g * (0.8 * 0.15 + 0.25 * 0.36);
-  const JointVec expect(-elbow, elbow, -g * 0.25 * 0.06);
+  const JointVec expect = joints({-elbow, elbow, -g * 0.25 * 0.06});
   const JointVec tau = w.applied_torque();
   for (int i = 0; i < 3; ++i)  // at rest the motor carries exactly the weight; 1% covers the residual
     EXPECT_NEAR(tau[i], expect[i], 0.01 * std::abs(expect[i])) << "joint " << i << "\n" << dump(w);
@@ -208,8 +255,8 @@ TEST(WorldMotors, HoldingTorquesEqualStatics) {
 }
 
 TEST(WorldMotors, TooWeakMotorsSagAndNeverExceedTheirLimit) {
-  Scenario s = limb_only({0, kPi, 0});
-  s.limb.torque_limit = Vec3(0.1, 0.1, 0.1);  // the shoulder needs 6.9 N·m to hold
+  Scenario s = limb_only(joints({0, kPi, 0}));
+  s.limb.torque_limit = {0.1, 0.1, 0.1};  // the shoulder needs 6.9 N·m to hold
   sim::World w(s);
   double peak = 0;
   for (int n = 0; n < 1000; ++n) {
@@ -224,7 +271,7 @@ TEST(WorldMotors, TooWeakMotorsSagAndNeverExceedTheirLimit) {
 }
 
 TEST(WorldMotors, ConstantVelocityShoulderSweepIsTracked) {
-  const JointVec q0(deg2rad(-60), deg2rad(100), 0);
+  const JointVec q0 = joints({deg2rad(-60), deg2rad(100), 0});
   Scenario s = limb_only(q0);
   sim::World w(s);
   const double omega = 2.0;  // rad/s, a brisk sweep (−60° to −3° in 0.5 s)
@@ -234,7 +281,7 @@ TEST(WorldMotors, ConstantVelocityShoulderSweepIsTracked) {
     if (n % per_control == 0) {
       // What a controller does at 100 Hz: the pose wanted now, and the speed to keep.
       const double t = w.time();
-      w.set_joint_targets(JointVec(q0[0] + omega * t, q0[1], q0[2]), JointVec(omega, 0, 0));
+      w.set_joint_targets(joints({q0[0] + omega * t, q0[1], q0[2]}), joints({omega, 0, 0}));
     }
     w.step();
     const double want = q0[0] + omega * w.time();
@@ -258,9 +305,9 @@ TEST(WorldMotors, ConstantVelocityShoulderSweepIsTracked) {
 }
 
 TEST(WorldMotors, TargetsMoveOnAtTheirVelocityUntilTheNextCommand) {
-  const JointVec q0(deg2rad(-60), deg2rad(100), 0);
+  const JointVec q0 = joints({deg2rad(-60), deg2rad(100), 0});
   sim::World w(limb_only(q0));
-  w.set_joint_targets(q0, JointVec(0, 0, 1.0));  // once: the wrist keeps turning at 1 rad/s
+  w.set_joint_targets(q0, joints({0, 0, 1.0}));  // once: the wrist keeps turning at 1 rad/s
   for (int n = 0; n < 300; ++n) w.step();
   // 0.3 s at 1 rad/s, minus the ~3 ms start-up lag of the 8 N·m wrist: within 0.01 rad.
   EXPECT_NEAR(w.q()[2], 0.3, 0.01) << dump(w);
@@ -272,8 +319,8 @@ TEST(WorldMotors, NoHiddenDampingAFreeShoulderSwingsBackToItsHeight) {
   // horizontal swings through the bottom and up to the other horizontal, θ = −π. Semi-implicit
   // Euler at 1 kHz keeps the energy to ~1e-6 rad of amplitude (measured 2.6e-6); Bullet's default
   // damping of 0.04 falls 0.1 rad short. Tolerance 1e-4 rad: between the two.
-  Scenario s = limb_only({0, kPi, 0});
-  s.limb.torque_limit = Vec3(0, 50, 8);
+  Scenario s = limb_only(joints({0, kPi, 0}));
+  s.limb.torque_limit = {0, 50, 8};
   auto lowest = [](const Scenario& sc) {
     sim::World w(sc);
     double low = 0;
@@ -291,12 +338,12 @@ TEST(WorldMotors, NoHiddenDampingAFreeShoulderSwingsBackToItsHeight) {
 // ---- joint limits ---------------------------------------------------------------------------
 
 TEST(WorldLimits, ElbowCommandedPastItsLimitStopsThere) {
-  Scenario s = limb_only({0, deg2rad(120), 0});
-  s.limb.elbow = {deg2rad(20), deg2rad(160)};
+  Scenario s = limb_only(joints({0, deg2rad(120), 0}));
+  s.limb.limits[1] = {deg2rad(20), deg2rad(160)};
   for (const double target : {deg2rad(200), deg2rad(-40)}) {
     sim::World w(s);
-    w.set_joint_targets(JointVec(0, target, 0), JointVec::Zero());
-    const double bound = target > 1 ? s.limb.elbow.hi : s.limb.elbow.lo;
+    w.set_joint_targets(joints({0, target, 0}), JointVec::Zero(3));
+    const double bound = target > 1 ? s.limb.elbow().hi : s.limb.elbow().lo;
     double worst = 0;
     for (int n = 0; n < 1000; ++n) {
       w.step();
@@ -313,16 +360,16 @@ TEST(WorldLimits, ElbowCommandedPastItsLimitStopsThere) {
 }
 
 TEST(WorldLimits, WristLimitHolds) {
-  Scenario s = limb_only({0, kPi, 0});
+  Scenario s = limb_only(joints({0, kPi, 0}));
   sim::World w(s);
-  w.set_joint_targets(JointVec(0, kPi, deg2rad(120)), JointVec::Zero());
+  w.set_joint_targets(joints({0, kPi, deg2rad(120)}), JointVec::Zero(3));
   double worst = 0;
   for (int n = 0; n < 500; ++n) {
     w.step();
-    worst = std::max(worst, w.q()[2] - s.limb.wrist.hi);
+    worst = std::max(worst, w.q()[2] - s.limb.wrist().hi);
   }
   EXPECT_LT(worst, 1e-6) << dump(w);  // as for the elbow
-  EXPECT_NEAR(w.q()[2], s.limb.wrist.hi, 1e-6) << dump(w);
+  EXPECT_NEAR(w.q()[2], s.limb.wrist().hi, 1e-6) << dump(w);
 }
 
 // ---- contacts -------------------------------------------------------------------------------
@@ -387,7 +434,7 @@ TEST(WorldContacts, BallFallingPastTouchesOnlyTheGround) {
 }
 
 TEST(WorldContacts, LimbOnTheGroundIsAnEventOfTheGround) {
-  Scenario s = limb_only({-kPi / 2, kPi, 0});  // hanging straight down, tip at z = −0.72
+  Scenario s = limb_only(joints({-kPi / 2, kPi, 0}));  // hanging straight down, tip at z = −0.72
   s.world.ground_z = -0.70;                    // the hand is in the ground from the start
   sim::World w(s);
   w.step();
@@ -441,7 +488,7 @@ TEST(WorldKinematic, ObstaclesFollowTheirScript) {
 TEST(WorldKinematic, MovingBarPushesTheLimbAsAnObstacleEvent) {
   // A kinematic bar sweeping into the resting hand: the contact is an event with that object, and
   // the bar, being kinematic, is not deflected by the limb.
-  Scenario s = limb_only({0, kPi, 0});
+  Scenario s = limb_only(joints({0, kPi, 0}));
   Object bar;
   bar.name = "bar";
   bar.shape.type = ShapeType::box;
@@ -543,7 +590,7 @@ TEST(WorldBuild, InvalidScenariosAreRefusedAndWorldsMove) {
 
 TEST(WorldRigidWrist, WristStaysLockedWhileTheArmMovesAndIsHit) {
   const double alpha = 0.4;
-  Scenario s = limb_only(JointVec(deg2rad(-60), deg2rad(100), alpha));
+  Scenario s = limb_only(joints({deg2rad(-60), deg2rad(100), alpha}));
   const LimbPose p = forward_kinematics(s.limb, s.initial);
   s.objects.push_back(ball((p.wrist + p.tip) / 2 + Vec2(0, 0.1), 0.03));
   sim::World w(s, true, alpha);
@@ -551,7 +598,7 @@ TEST(WorldRigidWrist, WristStaysLockedWhileTheArmMovesAndIsHit) {
   for (int n = 0; n < 600; ++n) {
     const double t = w.time();
     // The wrist targets are ignored by a rigid wrist: command something wild to prove it.
-    w.set_joint_targets(JointVec(deg2rad(-60) + 0.5 * t, deg2rad(100) + 0.3 * t, -1.0), JointVec(0.5, 0.3, -5));
+    w.set_joint_targets(joints({deg2rad(-60) + 0.5 * t, deg2rad(100) + 0.3 * t, -1.0}), joints({0.5, 0.3, -5}));
     w.step();
     for (const ContactEvent& c : w.contacts()) hit |= (c.link == 2 && c.object == 0 && c.impulse > 0);
     ASSERT_EQ(w.q()[2], alpha) << dump(w);
@@ -583,7 +630,7 @@ std::vector<uint64_t> fig2_hashes(int* hand_contacts = nullptr) {
   }
   const Scenario& s = *r.scenario;
   JointVec goal = inverse_kinematics(s.limb, Vec2(0.50, 0.0), 0.0).q;  // wrist 8 cm left of the ball
-  goal[2] = std::clamp(wrap_angle(-forward_kinematics(s.limb, goal).forearm_angle), s.limb.wrist.lo, s.limb.wrist.hi);
+  goal[2] = std::clamp(wrap_angle(-forward_kinematics(s.limb, goal).forearm_angle), s.limb.wrist().lo, s.limb.wrist().hi);
   const JointVec speed = (goal - s.initial) / 0.2;
   sim::World w(s);
   std::vector<uint64_t> h;
@@ -591,7 +638,7 @@ std::vector<uint64_t> fig2_hashes(int* hand_contacts = nullptr) {
     if (n % s.steps_per_control() == 0) {
       const double t = w.time();
       if (t < 0.2) w.set_joint_targets(s.initial + speed * t, speed);
-      else w.set_joint_targets(goal, JointVec::Zero());
+      else w.set_joint_targets(goal, JointVec::Zero(3));
     }
     w.step();
     h.push_back(w.state_hash());

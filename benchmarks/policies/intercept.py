@@ -21,9 +21,12 @@ class Intercept:
 
     def reset(self, scene):
         limb = scene["limb"]
-        self.l1, self.l2, self.lh = limb["upper_arm"], limb["forearm"], limb["hand"]
-        self.elbow_lim = (limb["elbow"]["lo"], limb["elbow"]["hi"])
-        self.wrist_lim = (limb["wrist"]["lo"], limb["wrist"]["hi"])
+        # Per-segment lists, base to tip: upper arm, forearm, hand (one joint at each segment's base).
+        if limb["segments"] != 3:
+            raise ValueError("Intercept drives a 3-segment limb (upper arm, forearm, hand), got %d segments" % limb["segments"])
+        self.l1, self.l2, self.lh = limb["length"]
+        self.elbow_lim = (limb["limits"][1]["lo"], limb["limits"][1]["hi"])
+        self.wrist_lim = (limb["limits"][2]["lo"], limb["limits"][2]["hi"])
         self.g = scene["world"]["gravity"]
         self.radius = {i: o["shape"].get("radius", 0.0) for i, o in enumerate(scene["objects"])}
         self.hold = list(scene["initial"])

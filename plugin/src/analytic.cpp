@@ -109,16 +109,16 @@ std::optional<HandspaceSample> make_sample(const LimbModel& m, const Vec2& e, co
   s = std::max(s, 0.0);
   const double theta = kPi - std::atan2(s, u.dot(f));
   const double q0 = wrap_angle(std::atan2(e.y(), e.x()));
-  if (!m.elbow.contains(theta, kSlack) || !m.shoulder.contains(q0, kSlack) ||
-      !m.wrist.contains(alpha, kSlack))
+  if (!m.elbow().contains(theta, kSlack) || !m.shoulder().contains(q0, kSlack) ||
+      !m.wrist().contains(alpha, kSlack))
     return std::nullopt;
   if (w.norm() <= kWristHoleAu) return std::nullopt;
-  return HandspaceSample{w * m.forearm, alpha, seg, param, JointVec(q0, theta, alpha)};
+  return HandspaceSample{w * m.forearm(), alpha, seg, param, joints({q0, theta, alpha})};
 }
 
 // x in a.u. and its norm, or false for a point at the shoulder.
 bool normalise(const LimbModel& m, const Vec2& x_m, Vec2& x, double& r) {
-  x = x_m / m.forearm;
+  x = x_m / m.forearm();
   r = x.norm();
   return std::isfinite(r) && r > kTinyAu;
 }
@@ -141,7 +141,7 @@ std::optional<HandspaceSample> E1_at(const LimbModel& m, const Vec2& x_m, double
 }
 
 double E2_phi_max(const LimbModel& m, const Vec2& x_m) {
-  const double rho = m.rho(), r = x_m.norm() / m.forearm;
+  const double rho = m.rho(), r = x_m.norm() / m.forearm();
   if (!(r > kTinyAu)) return -1.0;
   const double c = (rho * rho + r * r - 1) / (2 * rho * r);  // eq. 11
   if (c > 1 + kSlack) return -1.0;
@@ -166,7 +166,7 @@ std::optional<HandspaceSample> E2_at(const LimbModel& m, const Vec2& x_m, double
 std::vector<std::pair<double, double>> E3_d_intervals(const LimbModel& m, const Vec2& x_m,
                                                       double alpha) {
   std::vector<std::pair<double, double>> out;
-  const double rho = m.rho(), h = m.hand_ratio(), r = x_m.norm() / m.forearm;
+  const double rho = m.rho(), h = m.hand_ratio(), r = x_m.norm() / m.forearm();
   if (!(r > kTinyAu)) return out;
   const double ca = std::cos(alpha), s2 = std::sin(alpha) * std::sin(alpha);
   const double Sm = (r - rho) * (r - rho) - s2, Sp = (r + rho) * (r + rho) - s2;
@@ -183,7 +183,7 @@ std::vector<std::pair<double, double>> E3_d_intervals(const LimbModel& m, const 
   }
   for (const auto& [lo, hi] : ys) {
     const double dlo = std::max(0.0, lo - ca), dhi = std::min(h, hi - ca);
-    if (dlo <= dhi) out.push_back({dlo * m.forearm, dhi * m.forearm});
+    if (dlo <= dhi) out.push_back({dlo * m.forearm(), dhi * m.forearm()});
   }
   return out;
 }
@@ -211,7 +211,7 @@ std::optional<HandspaceSample> e3_branch(const LimbModel& m, const Vec2& x, doub
   const Vec2 v = x - e;
   // f = (I + d R(−α)) (x − e) / β² (eq. 13 without sign(α)); normalised so |w − e| = 1 exactly.
   const Vec2 f = (v + d * rot(-alpha, v)).normalized();
-  return make_sample(m, e, f, e + f, alpha, Segment::hand, d * m.forearm);
+  return make_sample(m, e, f, e + f, alpha, Segment::hand, d * m.forearm());
 }
 
 }  // namespace
@@ -222,7 +222,7 @@ std::vector<HandspaceSample> E3_at(const LimbModel& m, const Vec2& x_m, double d
   double r;
   if (!normalise(m, x_m, x, r)) return out;
   for (int sigma : {-1, 1})
-    if (auto s = e3_branch(m, x, r, d_m / m.forearm, alpha, sigma)) out.push_back(*s);
+    if (auto s = e3_branch(m, x, r, d_m / m.forearm(), alpha, sigma)) out.push_back(*s);
   return out;
 }
 
@@ -230,7 +230,7 @@ std::vector<HandspaceSample> sample_E1(const LimbModel& m, const Vec2& x, int n,
                                        const std::vector<double>& alphas) {
   check_n(n);
   std::vector<HandspaceSample> out;
-  const double lo = m.elbow.lo, hi = m.elbow.hi;
+  const double lo = m.elbow().lo, hi = m.elbow().hi;
   for (double al : alphas)
     for (int k = 0; k < n; ++k) {
       const double theta = k == n - 1 ? hi : lo + (hi - lo) * k / (n - 1);
@@ -258,7 +258,7 @@ std::vector<HandspaceSample> sample_E3(const LimbModel& m, const Vec2& x, int n,
   check_n(n);
   std::vector<HandspaceSample> out;
   for (double al : alphas) {
-    if (!m.wrist.contains(al, kSlack)) continue;
+    if (!m.wrist().contains(al, kSlack)) continue;
     const auto iv = E3_d_intervals(m, x, al);
     double total = 0;
     for (const auto& [lo, hi] : iv) total += hi - lo;
@@ -278,7 +278,7 @@ std::vector<HandspaceSample> sample_E3(const LimbModel& m, const Vec2& x, int n,
     if (!normalise(m, x, xa, r)) return out;
     for (int sigma : {-1, 1})
       for (double d : ds)
-        if (auto s = e3_branch(m, xa, r, d / m.forearm, al, sigma)) out.push_back(*s);
+        if (auto s = e3_branch(m, xa, r, d / m.forearm(), al, sigma)) out.push_back(*s);
   }
   return out;
 }

@@ -83,9 +83,9 @@ struct ExtendedObjects::Posed {
   fcl::Transform3d tf = fcl::Transform3d::Identity();
 };
 
-// FCL capsules of the three segments at the two radii (against obstacles / against targets).
+// FCL capsules of the segments at the two radii (against obstacles / against targets).
 struct ExtendedObjects::FclLimb {
-  std::shared_ptr<fcl::Capsuled> cap[2][kSegments];  // [role: 0 obstacle-radius, 1 target-radius]
+  std::shared_ptr<fcl::Capsuled> cap[2][kMaxSegments];  // [role: 0 obstacle-radius, 1 target-radius]
 };
 
 ExtendedObjects::ExtendedObjects(const LimbModel& model, std::vector<Object> objects, double g,
@@ -117,10 +117,9 @@ ExtendedObjects::ExtendedObjects(const LimbModel& model, std::vector<Object> obj
     }
   }
   fcl_limb_ = std::make_unique<FclLimb>();
-  const double len[3] = {model_.upper_arm, model_.forearm, model_.hand};
-  for (int s = 0; s < kSegments; ++s) {
-    fcl_limb_->cap[0][s] = std::make_shared<fcl::Capsuled>(limb_radius(Segment(s), Role::obstacle), len[s]);
-    fcl_limb_->cap[1][s] = std::make_shared<fcl::Capsuled>(limb_radius(Segment(s), Role::target), len[s]);
+  for (int s = 0; s < model_.segments; ++s) {
+    fcl_limb_->cap[0][s] = std::make_shared<fcl::Capsuled>(limb_radius(Segment(s), Role::obstacle), model_.length[s]);
+    fcl_limb_->cap[1][s] = std::make_shared<fcl::Capsuled>(limb_radius(Segment(s), Role::target), model_.length[s]);
   }
   set_time(0.0);
 }
@@ -128,9 +127,9 @@ ExtendedObjects::ExtendedObjects(const LimbModel& model, std::vector<Object> obj
 ExtendedObjects::~ExtendedObjects() = default;
 
 double ExtendedObjects::limb_radius(Segment s, Role r) const {
-  // The hand reaching for a target may be inflated by target_margin; every other pair keeps the
-  // obstacle margin (a target is an obstacle for the upper arm and forearm).
-  if (r == Role::target && s == Segment::hand) return model_.radius + opt_.target_margin;
+  // The hand (and its fingers) reaching for a target may be inflated by target_margin; every other
+  // pair keeps the obstacle margin (a target is an obstacle for the upper arm and forearm).
+  if (r == Role::target && s >= Segment::hand) return model_.radius + opt_.target_margin;
   return model_.radius + opt_.obstacle_margin;
 }
 
@@ -190,11 +189,11 @@ bool ExtendedObjects::any_present() const {
 bool ExtendedObjects::touching(const Vec2& a, const Vec2& b, Segment s, int obj, double radius) const {
   const Posed& p = posed_[obj];
   if (opt_.narrowphase == Narrowphase::fast) {
-    const bool hand_on_target = s == Segment::hand && objects_[obj].role == Role::target;
+    const bool hand_on_target = s >= Segment::hand && objects_[obj].role == Role::target;
     return segment_shape_distance(a, b, p.shape) <= radius + (hand_on_target ? 0.0 : p.slack);
   }
   // The capsule radius is fixed per (role, segment) and matches limb_radius().
-  const int role = (objects_[obj].role == Role::target && s == Segment::hand) ? 1 : 0;
+  const int role = (objects_[obj].role == Role::target && s >= Segment::hand) ? 1 : 0;
   const fcl::CollisionGeometryd* cap = fcl_limb_->cap[role][static_cast<int>(s)].get();
   fcl::CollisionRequestd req;
   fcl::CollisionResultd res;
@@ -229,7 +228,7 @@ int ExtendedObjects::arm_touch(const Vec2& elbow, const Vec2& wrist) const {
 }
 
 double ExtendedObjects::hand_reach() const {
-  return model_.hand + model_.radius + std::max(opt_.obstacle_margin, opt_.target_margin);
+  return model_.hand() + model_.radius + std::max(opt_.obstacle_margin, opt_.target_margin);
 }
 
 bool ExtendedObjects::hand_may_touch(const Vec2& wrist) const {
@@ -265,11 +264,11 @@ Touch ExtendedObjects::hand_touch(const Vec2& wrist, const Vec2& tip) const {
 }
 
 std::vector<SegmentTouch> ExtendedObjects::touches(const LimbPose& lp) const {
-  const Vec2 pts[4] = {lp.shoulder, lp.elbow, lp.wrist, lp.tip};
+  const auto& pts = lp.point;
   std::vector<SegmentTouch> v;
   for (size_t i = 0; i < posed_.size(); ++i) {
     if (!posed_[i].present) continue;
-    for (int s = 0; s < kSegments; ++s)
+    for (int s = 0; s < lp.segments; ++s)
       if (touching(pts[s], pts[s + 1], Segment(s), static_cast<int>(i), limb_radius(Segment(s), objects_[i].role)))
         v.push_back({static_cast<int>(i), Segment(s)});
   }
@@ -277,13 +276,13 @@ std::vector<SegmentTouch> ExtendedObjects::touches(const LimbPose& lp) const {
 }
 
 double ExtendedObjects::clearance(const LimbPose& lp) const {
-  const Vec2 pts[4] = {lp.shoulder, lp.elbow, lp.wrist, lp.tip};
+  const auto& pts = lp.point;
   double best = std::numeric_limits<double>::infinity();
   for (size_t i = 0; i < posed_.size(); ++i) {
     if (!posed_[i].present) continue;
     const bool target = objects_[i].role == Role::target;
-    for (int s = 0; s < kSegments; ++s) {
-      if (target && s == static_cast<int>(Segment::hand)) continue;
+    for (int s = 0; s < lp.segments; ++s) {
+      if (target && s >= static_cast<int>(Segment::hand)) continue;
       const double d = segment_shape_distance(pts[s], pts[s + 1], posed_[i].shape) - model_.radius - posed_[i].slack;
       best = std::min(best, std::max(0.0, d));
     }

@@ -1051,7 +1051,7 @@ size_t best_neighbour(const Lattice& lat, const GcmData& ws, size_t idx, double 
 
 JointVec ik_clamped(const LimbModel& m, const Vec2& xh, double alpha) {
   Vec2 x = xh;
-  const double d = x.norm(), lo = std::abs(m.upper_arm - m.forearm), hi = m.upper_arm + m.forearm;
+  const double d = x.norm(), lo = std::abs(m.upper_arm() - m.forearm()), hi = m.upper_arm() + m.forearm();
   if (d > hi) x *= hi / d;
   if (d < lo && d > 0) x *= lo / d;
   return inverse_kinematics(m, x, alpha, 1e-9).q;
@@ -1263,7 +1263,7 @@ namespace {
 // The length of the handspace segment a → b in the eq.-17 metric √(‖Δx‖² + γ0 Δα²) (Δα = 0 in H2).
 double eq17_length(const LimbModel& m, const PathPoint& a, const PathPoint& b, bool h3) {
   const double da = h3 ? b.alpha - a.alpha : 0.0;
-  return std::sqrt((b.xh - a.xh).squaredNorm() + m.gamma0 * da * da);
+  return std::sqrt((b.xh - a.xh).squaredNorm() + m.wrist_gamma0() * da * da);
 }
 
 // The limb's speed along the path now (eq.-17 metric), towards the path's first direction: the
@@ -1277,7 +1277,7 @@ double start_speed(const Trajectory& tr, const LimbModel& m, bool h3, const Join
   const double dn = eq17_length(m, p0, tr.points[k], h3);
   if (!(dn > 0)) return 0.0;
   const Vec3 w = jacobian_handspace(m, p0.q) * qd0;  // (ẋ, ż, α̇) now
-  return std::max(0.0, (w[0] * d[0] + w[1] * d[1] + (h3 ? m.gamma0 * w[2] * d[2] : 0.0)) / dn);
+  return std::max(0.0, (w[0] * d[0] + w[1] * d[1] + (h3 ? m.wrist_gamma0() * w[2] * d[2] : 0.0)) / dn);
 }
 
 // The duration of each segment of the path at the fastest speeds the limb's dynamics allow from v0
@@ -1488,9 +1488,9 @@ Trajectory closest_approach(const Lattice& lat, const GcmData& ws, const GcmInfo
 }
 
 void Trajectory::sample(double t, JointVec& q, JointVec& qd) const {
-  qd.setZero();
+  qd = JointVec::Zero(model.segments);  // sized here: the caller's vectors may be empty
   if (points.empty()) {
-    q.setZero();
+    q = JointVec::Zero(model.segments);
     return;
   }
   // Interpolate in handspace, where the path and its speed bound live, then solve the IK: linear
@@ -1526,7 +1526,7 @@ std::pair<double, double> fit_time_map(const Lattice& lat, const WaveConfig& cfg
     if (auto it = cache.find(key.str()); it != cache.end()) return it->second;
   }
   // A reference start in the middle of J, half way out, where the most open cells surround it.
-  const double a0 = lat.h3() ? 0.5 * (m.wrist.lo + m.wrist.hi) : lat.spec().alpha_star;
+  const double a0 = lat.h3() ? 0.5 * (m.wrist().lo + m.wrist().hi) : lat.spec().alpha_star;
   const double rad = 0.5 * (m.reach_min() + m.reach_max());
   Vec2 best(rad, 0.0);
   size_t best_open = 0;
@@ -1605,10 +1605,10 @@ std::string check_planner_settings(const LimbModel& model, const PlannerSettings
   const bool h3 = ps.space == Space::H3;
   if (!(ps.r == 0 || ps.r >= 2)) bad("r", "0 (the default) or >= 2 cells", ps.r);
   if (h3 && ps.K < 2) bad("K", ">= 2 wrist levels in H3", ps.K);
-  if (h3 && !(model.wrist.width() > 0)) bad("space", "H2 for a limb whose wrist range has no width (its width)", model.wrist.width());
-  if (!h3 && !model.wrist.contains(ps.alpha_star, 1e-12))
-    bad("alpha_star", "a rigid-wrist angle within the wrist limits [" + std::to_string(model.wrist.lo) + ", " +
-                          std::to_string(model.wrist.hi) + "] rad",
+  if (h3 && !(model.wrist().width() > 0)) bad("space", "H2 for a limb whose wrist range has no width (its width)", model.wrist().width());
+  if (!h3 && !model.wrist().contains(ps.alpha_star, 1e-12))
+    bad("alpha_star", "a rigid-wrist angle within the wrist limits [" + std::to_string(model.wrist().lo) + ", " +
+                          std::to_string(model.wrist().hi) + "] rad",
         ps.alpha_star);
   if (!(ps.d0 > 0)) bad("d0", "> 0", ps.d0);
   if (!(ps.u_th > 0 && ps.u_th < 1)) bad("u_th", "a threshold in (0, 1)", ps.u_th);
@@ -1619,16 +1619,16 @@ std::string check_planner_settings(const LimbModel& model, const PlannerSettings
   if (!(ps.time_slack >= 0)) bad("time_slack", ">= 0 s", ps.time_slack);
   if (ps.r == 0 || ps.r >= 2) {
     const int r = ps.r ? ps.r : default_r(ps.space);
-    const double cell = (model.upper_arm + model.forearm) / r;
+    const double cell = (model.upper_arm() + model.forearm()) / r;
     if (!(cell <= 8 * model.radius * (1 + 1e-12)))
       bad("r", "a lattice fine enough for the limb, a cell of at most 8 limb radii (r >= " +
-                   std::to_string(static_cast<int>(std::ceil((model.upper_arm + model.forearm) / (8 * model.radius) - 1e-9))) + ")",
+                   std::to_string(static_cast<int>(std::ceil((model.upper_arm() + model.forearm()) / (8 * model.radius) - 1e-9))) + ")",
           ps.r);
     if (!(ps.h > 0)) {
       bad("h", "> 0", ps.h);
-    } else if (ps.d0 > 0 && (!h3 || (ps.K >= 2 && model.wrist.width() > 0))) {
-      const double dalpha = h3 ? model.wrist.width() / ps.K : 0.0;
-      const double gamma = h3 ? cell * cell / (model.gamma0 * dalpha * dalpha) : 0.0;  // Lattice::gamma()
+    } else if (ps.d0 > 0 && (!h3 || (ps.K >= 2 && model.wrist().width() > 0))) {
+      const double dalpha = h3 ? model.wrist().width() / ps.K : 0.0;
+      const double gamma = h3 ? cell * cell / (model.wrist_gamma0() * dalpha * dalpha) : 0.0;  // Lattice::gamma()
       const double h_max = max_monotone_h(ps.stencil, ps.d0, gamma, h3);
       if (!(ps.h <= h_max * (1 + 1e-12)))
         bad("h", "at most the monotone bound " + std::to_string(h_max) + " (above it u leaves [0, 1] and the fronts arrive at the wrong times)",

@@ -6,9 +6,12 @@
 namespace limbwave {
 
 Lattice::Lattice(const LimbModel& model, const LatticeSpec& spec) : model_(model), spec_(spec) {
+  if (model_.segments != 3)
+    throw std::invalid_argument("the H2/H3 lattice is for a limb of 3 segments (upper arm, forearm, hand), got " +
+                                std::to_string(model_.segments));
   if (spec_.r < 2) throw std::invalid_argument("lattice r must be >= 2 (got " + std::to_string(spec_.r) + ")");
   if (h3() && spec_.K < 2) throw std::invalid_argument("H3 lattice K must be >= 2 (got " + std::to_string(spec_.K) + ")");
-  if (h3() && !(model_.wrist.width() > 0))
+  if (h3() && !(model_.wrist().width() > 0))
     throw std::invalid_argument("H3 needs a wrist range of positive width; use H2 for a rigid wrist");
   const int r = spec_.r;
   // Rows are padded to a multiple of 8 cells so the wave solver's 8-cell tiles never straddle two
@@ -16,8 +19,8 @@ Lattice::Lattice(const LimbModel& model, const LatticeSpec& spec) : model_(model
   nx_ = (2 * r + 3 + 7) / 8 * 8;
   ny_ = 2 * r + 3;
   nz_ = h3() ? spec_.K + 2 : 1;
-  cell_m_ = (model_.upper_arm + model_.forearm) / r;
-  dalpha_ = h3() ? model_.wrist.width() / spec_.K : 0.0;
+  cell_m_ = (model_.upper_arm() + model_.forearm()) / r;
+  dalpha_ = h3() ? model_.wrist().width() / spec_.K : 0.0;
 
   const size_t ps = plane_size();
   q0_.assign(ps, 0.0);
@@ -33,7 +36,7 @@ Lattice::Lattice(const LimbModel& model, const LatticeSpec& spec) : model_(model
       disk[p] = 1;
       const Vec2 x(i * cell_m_, j * cell_m_);
       // Rounding may put the rim a hair outside the annulus; the IK tolerance absorbs it.
-      const IkResult ik = inverse_kinematics(model_, x, model_.wrist.lo, 1e-9 * cell_m_);
+      const IkResult ik = inverse_kinematics(model_, x, model_.wrist().lo, 1e-9 * cell_m_);
       if (ik.status == IkStatus::outside_annulus) continue;
       q0_[p] = ik.q[0];
       q1_[p] = ik.q[1];
@@ -85,14 +88,14 @@ Lattice::Lattice(const LimbModel& model, const LatticeSpec& spec) : model_(model
       for (int i = -r; i <= r; ++i) {
         const size_t idx = index(i, j, k), p = idx % ps;
         in_lattice_[idx] = disk[p];
-        reachable_[idx] = reach[p] && model_.wrist.contains(alpha_of_level(k), 1e-12);
+        reachable_[idx] = reach[p] && model_.wrist().contains(alpha_of_level(k), 1e-12);
         open_[idx] = reachable_[idx] && !plane_cut_[p];
       }
 }
 
 double Lattice::alpha_of_level(int k) const {
   if (!h3()) return spec_.alpha_star;
-  return model_.wrist.lo + (k + 0.5) * dalpha_;
+  return model_.wrist().lo + (k + 0.5) * dalpha_;
 }
 
 double Lattice::gamma() const {
@@ -101,7 +104,7 @@ double Lattice::gamma() const {
   // A discrete Laplacian d0(Δx + γΔα) in cell units has diffusion d0·Δx² in x and d0·γ·Δα² in
   // α; the front-speed ratio √(D_α/D_x) must equal 1/√γ0, so γ = Δx²/(γ0·Δα²) (the paper's
   // eq. (20) prints γ0 in the numerator, which would invert the bias of eq. (17)).
-  return (cell_m_ * cell_m_) / (model_.gamma0 * dalpha_ * dalpha_);
+  return (cell_m_ * cell_m_) / (model_.wrist_gamma0() * dalpha_ * dalpha_);
 }
 
 void Lattice::decompose(size_t idx, int& i, int& j, int& k) const {
@@ -126,7 +129,7 @@ double Lattice::alpha(size_t idx) const {
 
 JointVec Lattice::joints(size_t idx) const {
   const size_t p = plane_index(idx);
-  return {q0_[p], q1_[p], alpha(idx)};
+  return limbwave::joints({q0_[p], q1_[p], alpha(idx)});
 }
 
 LimbPose Lattice::pose(size_t idx) const {
@@ -137,26 +140,29 @@ LimbPose Lattice::pose(size_t idx) const {
   lp.wrist = wrist_[p];
   lp.upper_angle = q0_[p];
   lp.forearm_angle = q0_[p] + kPi - q1_[p];
-  lp.hand_angle = lp.forearm_angle + (h3() ? model_.wrist.lo + (static_cast<double>(kp) - kpad() + 0.5) * dalpha_
+  lp.hand_angle = lp.forearm_angle + (h3() ? model_.wrist().lo + (static_cast<double>(kp) - kpad() + 0.5) * dalpha_
                                              : spec_.alpha_star);
   lp.tip = tip_at(p, kp);
+  lp.segments = 3;
+  lp.point = {lp.shoulder, lp.elbow, lp.wrist, lp.tip};
+  lp.angle = {lp.upper_angle, lp.forearm_angle, lp.hand_angle};
   return lp;
 }
 
 Vec2 Lattice::tip_at(size_t p, size_t kp) const {
   const Vec2& f = fdir_[p];
   const Vec2 hd(cos_a_[kp] * f.x() - sin_a_[kp] * f.y(), sin_a_[kp] * f.x() + cos_a_[kp] * f.y());
-  return wrist_[p] + model_.hand * hd;
+  return wrist_[p] + model_.hand() * hd;
 }
 
 Vec3 Lattice::to_grid(const Vec2& x, double a) const {
-  const double gz = h3() ? (a - model_.wrist.lo) / dalpha_ - 0.5 + kpad() : 0.0;
+  const double gz = h3() ? (a - model_.wrist().lo) / dalpha_ - 0.5 + kpad() : 0.0;
   return {x.x() / cell_m_ + spec_.r + 1, x.y() / cell_m_ + spec_.r + 1, gz};
 }
 
 void Lattice::from_grid(const Vec3& g, Vec2& x, double& a) const {
   x = Vec2((g.x() - spec_.r - 1) * cell_m_, (g.y() - spec_.r - 1) * cell_m_);
-  a = h3() ? model_.wrist.lo + (g.z() - kpad() + 0.5) * dalpha_ : spec_.alpha_star;
+  a = h3() ? model_.wrist().lo + (g.z() - kpad() + 0.5) * dalpha_ : spec_.alpha_star;
 }
 
 size_t Lattice::nearest(const Vec2& x, double a) const {

@@ -9,35 +9,36 @@ namespace limbwave {
 
 namespace {
 
-// Derivatives of the absolute segment directions with respect to q (limb.hpp): upper = q0,
-// forearm = q0 + π − q1, hand = q0 + π − q1 + q2; a segment's angular velocity is kDir[k] · q̇.
-constexpr double kDir[3][3] = {{1, 0, 0}, {1, -1, 0}, {1, -1, 1}};
+// The absolute direction of segment k changes with joint j at this rate (limb.hpp: upper = q0,
+// forearm = q0 + π − q1, segment k ≥ 2 = forearm + q2 + … + qk); a segment's angular velocity is
+// Σ_j dir_rate(k, j) q̇_j.
+double dir_rate(int k, int j) { return j > k ? 0.0 : (j == 1 ? -1.0 : 1.0); }
 
-// ∂(centre of segment k)/∂q, 2×3.
-Eigen::Matrix<double, 2, 3> centre_jacobian(const LimbModel& m, const JointVec& q, int k) {
-  const double len[3] = {m.upper_arm, m.forearm, m.hand};
-  return jacobian_point(m, q, static_cast<Segment>(k), len[k] / 2);
+// ∂(centre of segment k)/∂q, 2 × n.
+PointJacobian centre_jacobian(const LimbModel& m, const JointVec& q, int k) {
+  return jacobian_point(m, q, static_cast<Segment>(k), m.length[k] / 2);
 }
 
 }  // namespace
 
-Eigen::Matrix3d mass_matrix(const LimbModel& m, const JointVec& q) {
-  const double len[3] = {m.upper_arm, m.forearm, m.hand};
-  Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
-  for (int k = 0; k < 3; ++k) {
-    const double mk = m.mass[k];
-    const double Ik = mk * (3 * m.radius * m.radius + len[k] * len[k]) / 12;
-    const Eigen::Matrix<double, 2, 3> Jv = centre_jacobian(m, q, k);
-    const Eigen::RowVector3d Jw(kDir[k][0], kDir[k][1], kDir[k][2]);
+JointMatrix mass_matrix(const LimbModel& m, const JointVec& q) {
+  const int n = m.segments;
+  JointMatrix M = JointMatrix::Zero(n, n);
+  for (int k = 0; k < n; ++k) {
+    const double mk = m.mass[k], len = m.length[k];
+    const double Ik = mk * (3 * m.radius * m.radius + len * len) / 12;
+    const PointJacobian Jv = centre_jacobian(m, q, k);
+    Eigen::Matrix<double, 1, Eigen::Dynamic, Eigen::RowMajor, 1, kJointCapacity> Jw(n);
+    for (int j = 0; j < n; ++j) Jw[j] = dir_rate(k, j);
     M += mk * Jv.transpose() * Jv + Ik * Jw.transpose() * Jw;
   }
   return M;
 }
 
 JointVec gravity_torque(const LimbModel& m, const JointVec& q, double g) {
-  JointVec G = JointVec::Zero();
+  JointVec G = JointVec::Zero(m.segments);
   // V = Σ m_k g z_k, so ∂V/∂q = Σ m_k g ∂z_k/∂q (the second row of the centre's Jacobian).
-  for (int k = 0; k < 3; ++k) G += m.mass[k] * g * centre_jacobian(m, q, k).row(1).transpose();
+  for (int k = 0; k < m.segments; ++k) G += m.mass[k] * g * centre_jacobian(m, q, k).row(1).transpose();
   return G;
 }
 
@@ -45,17 +46,18 @@ JointVec velocity_torque(const LimbModel& m, const JointVec& q, const JointVec& 
   // dM[k] = ∂M/∂q_k; M is smooth and its entries are O(1) kg·m², so a step of 1e-6 rad leaves
   // a truncation error of O(1e-12) and a rounding error of O(1e-10).
   constexpr double kStep = 1e-6;
-  Eigen::Matrix3d dM[3];
-  for (int k = 0; k < 3; ++k) {
+  const int n = m.segments;
+  JointMatrix dM[kMaxSegments];
+  for (int k = 0; k < n; ++k) {
     JointVec a = q, b = q;
     a[k] += kStep;
     b[k] -= kStep;
     dM[k] = (mass_matrix(m, a) - mass_matrix(m, b)) / (2 * kStep);
   }
-  JointVec h = JointVec::Zero();
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-      for (int k = 0; k < 3; ++k) h[i] += 0.5 * (dM[k](i, j) + dM[j](i, k) - dM[i](j, k)) * qd[j] * qd[k];
+  JointVec h = JointVec::Zero(n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k) h[i] += 0.5 * (dM[k](i, j) + dM[j](i, k) - dM[i](j, k)) * qd[j] * qd[k];
   return h;
 }
 
@@ -64,8 +66,10 @@ namespace {
 // The constraints at one point of a path: −T ≤ a u + b x + g ≤ T per row (the joint torques and
 // the limb points' accelerations), with x = ṡ² and u = s̈ = x'/2.
 struct PathConstraint {
-  static constexpr int kRows = 9;  // 3 joint torques, then x and z of the elbow, wrist and tip
+  // The joint torques, then x and z of every joint beyond the shoulder and of the tip.
+  static constexpr int kRows = 3 * kMaxSegments;
   Eigen::Matrix<double, kRows, 1> a, b, g, T;  // a row with T = +inf does not count
+  PathConstraint() { T.setConstant(std::numeric_limits<double>::infinity()); }
   // The range of u the rows allow at x (lo > hi: none).
   std::pair<double, double> u_range(double x) const {
     double lo = -std::numeric_limits<double>::infinity(), hi = std::numeric_limits<double>::infinity();
@@ -107,12 +111,11 @@ std::vector<double> dynamic_speeds(const LimbModel& m, const std::vector<double>
                                           double speed_cap, double v0, double g, bool rigid_wrist, double point_acceleration) {
   const size_t n = s.size();
   if (n < 2 || q.size() != n) return std::vector<double>(n, speed_cap);
-  // The elbow, wrist and tip positions along the path, for their accelerations p̈ = p' u + p'' x.
-  std::vector<std::array<Vec2, 3>> pts(n);
-  for (size_t k = 0; k < n; ++k) {
-    const LimbPose lp = forward_kinematics(m, q[k]);
-    pts[k] = {lp.elbow, lp.wrist, lp.tip};
-  }
+  // The positions of the joints beyond the shoulder and of the tip along the path, for their
+  // accelerations p̈ = p' u + p'' x.
+  const int N = m.segments;
+  std::vector<std::array<Vec2, kMaxSegments + 1>> pts(n);  // LimbPose::point
+  for (size_t k = 0; k < n; ++k) pts[k] = forward_kinematics(m, q[k]).point;
   // q' and q'' on the non-uniform grid (one-sided at the ends).
   std::vector<PathConstraint> pc(n);
   for (size_t k = 0; k < n; ++k) {
@@ -128,22 +131,22 @@ std::vector<double> dynamic_speeds(const LimbModel& m, const std::vector<double>
         d1 = ha > 0 ? (fk - fa) / ha : (fb - fk) / hb;
       }
     };
-    JointVec d1, d2;
+    JointVec d1 = JointVec::Zero(N), d2 = JointVec::Zero(N);
     deriv(q[a], q[k], q[b], d1, d2);
     if (rigid_wrist) d1[2] = d2[2] = 0;
-    const Eigen::Matrix3d M = mass_matrix(m, q[k]);
+    const JointMatrix M = mass_matrix(m, q[k]);
     PathConstraint& c = pc[k];
-    c.a.head<3>() = M * d1;
-    c.b.head<3>() = M * d2 + velocity_torque(m, q[k], d1);
-    c.g.head<3>() = gravity_torque(m, q[k], g);
-    c.T.head<3>() = m.torque_limit;
+    c.a.head(N) = multiply(M, d1);
+    c.b.head(N) = multiply(M, d2) + velocity_torque(m, q[k], d1);
+    c.g.head(N) = gravity_torque(m, q[k], g);
+    for (int j = 0; j < N; ++j) c.T[j] = m.torque_limit[j];
     if (rigid_wrist) c.T[2] = std::numeric_limits<double>::infinity();  // locked: the joint holds it
     // Each point's x and z acceleration within ±A/√2: its acceleration within a disc of about A.
-    for (int p = 0; p < 3; ++p) {
+    for (int p = 0; p < N; ++p) {
       Vec2 p1, p2;
-      deriv(pts[a][p], pts[k][p], pts[b][p], p1, p2);
+      deriv(pts[a][p + 1], pts[k][p + 1], pts[b][p + 1], p1, p2);
       for (int xz = 0; xz < 2; ++xz) {
-        const int r = 3 + 2 * p + xz;
+        const int r = N + 2 * p + xz;
         c.a[r] = p1[xz];
         c.b[r] = p2[xz];
         c.g[r] = 0;

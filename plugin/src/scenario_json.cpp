@@ -26,20 +26,31 @@ void fields(V& v, S& x) {
   v("hi", x.hi);
 }
 
+// Entries [offset, offset + count) of a per-segment array (LimbModel): the JSON array has exactly
+// those, one per segment (or per distal joint).
+template <class A>
+struct Part {
+  A& a;
+  int offset, count;
+};
+template <class A>
+Part<A> part(A& a, int offset, int count) {
+  return {a, offset, count};
+}
+
 template <class V, Is<LimbModel> S>
 void fields(V& v, S& x) {
-  v("upper_arm", x.upper_arm);
-  v("forearm", x.forearm);
-  v("hand", x.hand);
+  // "segments" first: the reader knows n before it reads the per-segment arrays.
+  v("segments", x.segments);
+  const int n = x.segments;
+  v("length", part(x.length, 0, n));
   v("radius", x.radius);
-  v("shoulder", x.shoulder);
-  v("elbow", x.elbow);
-  v("wrist", x.wrist);
+  v("limits", part(x.limits, 0, n));
   v("shoulder_continuous", x.shoulder_continuous);
   v("c", x.c);
-  v("gamma0", x.gamma0);
-  v("mass", x.mass);
-  v("torque_limit", x.torque_limit);
+  v("gamma0", part(x.gamma0, 2, n - 2));
+  v("mass", part(x.mass, 0, n));
+  v("torque_limit", part(x.torque_limit, 0, n));
 }
 
 template <class V, Is<LimbPhysics> S>
@@ -173,6 +184,11 @@ template <int R, int O, int MR, int MC>
 constexpr bool kIsVec<Eigen::Matrix<double, R, 1, O, MR, MC>> = R > 0;
 
 template <class T>
+constexpr bool kIsDynVec = false;
+template <int O, int MR, int MC>
+constexpr bool kIsDynVec<Eigen::Matrix<double, Eigen::Dynamic, 1, O, MR, MC>> = true;
+
+template <class T>
 constexpr bool kIsVector = false;
 template <class T, class A>
 constexpr bool kIsVector<std::vector<T, A>> = true;
@@ -196,6 +212,10 @@ struct Writer {
       json a = json::array();
       for (int i = 0; i < T::RowsAtCompileTime; ++i) a.push_back(put_double(x[i]));
       return a;
+    } else if constexpr (kIsDynVec<T>) {
+      json a = json::array();
+      for (Eigen::Index i = 0; i < x.size(); ++i) a.push_back(put_double(x[i]));
+      return a;
     } else if constexpr (kIsVector<T>) {
       json a = json::array();
       for (const auto& e : x) a.push_back(put(e));
@@ -211,6 +231,12 @@ struct Writer {
   template <class T>
   void operator()(const char* key, const T& x) {
     out[key] = put(x);
+  }
+  template <class A>
+  void operator()(const char* key, Part<A> x) {
+    json a = json::array();
+    for (int i = 0; i < x.count; ++i) a.push_back(put(x.a[x.offset + i]));
+    out[key] = a;
   }
 };
 
@@ -271,6 +297,13 @@ struct Reader {
         fail(path, "expected an array of " + std::to_string(n) + " numbers, " + got(j) +
                        (j.is_array() ? " of " + std::to_string(j.size()) : ""));
       for (int i = 0; i < n; ++i) x[i] = get_double(j[i], path + "/" + std::to_string(i));
+    } else if constexpr (kIsDynVec<T>) {
+      constexpr int n = T::MaxRowsAtCompileTime;
+      if (!j.is_array() || j.size() > static_cast<size_t>(n))
+        fail(path, "expected an array of at most " + std::to_string(n) + " numbers, " + got(j) +
+                       (j.is_array() ? " of " + std::to_string(j.size()) : ""));
+      x.resize(static_cast<Eigen::Index>(j.size()));
+      for (size_t i = 0; i < j.size(); ++i) x[static_cast<Eigen::Index>(i)] = get_double(j[i], path + "/" + std::to_string(i));
     } else if constexpr (kIsVector<T>) {
       if (!j.is_array()) fail(path, "expected an array, " + got(j));
       T v(j.size());
@@ -290,6 +323,22 @@ struct Reader {
     known.insert(key);
     if (const auto it = in.find(key); it != in.end()) get(*it, x, path + "/" + key);
   }
+  template <class A>
+  void operator()(const char* key, Part<A> x) {
+    known.insert(key);
+    const std::string at = path + "/" + key;
+    // offset + count is the number of segments (the distal joints' arrays start at 2).
+    if (x.count < 0 || x.offset + x.count > static_cast<int>(x.a.size()))
+      fail(path + "/segments", "expected 2 to " + std::to_string(kMaxSegments) + " segments, got " +
+                                   std::to_string(x.offset + x.count));
+    const auto it = in.find(key);
+    if (it == in.end()) return;  // the defaults (LimbModel::check() says whether they fit the count)
+    if (!it->is_array() || it->size() != static_cast<size_t>(x.count))
+      fail(at, "expected an array of " + std::to_string(x.count) + " (one per " +
+                   (x.offset == 0 ? "segment" : "distal joint") + "), " + got(*it) +
+                   (it->is_array() ? " of " + std::to_string(it->size()) : ""));
+    for (int i = 0; i < x.count; ++i) get((*it)[i], x.a[x.offset + i], at + "/" + std::to_string(i));
+  }
 };
 
 }  // namespace
@@ -299,6 +348,9 @@ nlohmann::json to_json(const Scenario& s) { return Writer::put(s); }
 Scenario scenario_from_json(const nlohmann::json& j) {
   Scenario s;
   Reader::get(j, s, "");
+  if (s.initial.size() != s.limb.segments)
+    fail("/initial", "expected an array of " + std::to_string(s.limb.segments) + " numbers (one per joint of the limb), got " +
+                         std::to_string(s.initial.size()));
   return s;
 }
 

@@ -23,7 +23,7 @@ void touching_levels(const Lattice& lat, const Vec2& w, double fa, const Vec2& c
   k_lo = 0;
   k_hi = K - 1;
   if (!lat.h3()) return;
-  const double h = lat.model().hand;
+  const double h = lat.model().hand();
   const Vec2 v = c - w;
   const double d = v.norm();
   if (d <= rho) return;  // every angle
@@ -39,7 +39,7 @@ void touching_levels(const Lattice& lat, const Vec2& w, double fa, const Vec2& c
     delta = std::acos(std::max(-1.0, ca));
   }
   const double centre = wrap_angle(std::atan2(v.y(), v.x()) - fa);  // α pointing the hand at c
-  const double lo = lat.model().wrist.lo, da = lat.dalpha();
+  const double lo = lat.model().wrist().lo, da = lat.dalpha();
   const double a_lo = centre - delta - da, a_hi = centre + delta + da;
   // J is at most [−π, π]: the interval either lies in it or wraps; clamp the unwrapped one.
   if (a_hi - a_lo >= 2 * kPi) return;
@@ -100,7 +100,7 @@ LateTarget find_late_target(const Lattice& lat, const GcmData& ws, const GcmInfo
       const bool sphere = ps.type == ShapeType::sphere;
       const Vec2 c = sphere ? ps.center : 0.5 * (ps.box.lo + ps.box.hi);
       const double R = sphere ? ps.radius : 0.5 * (ps.box.hi - ps.box.lo).norm();
-      const double reach = m.hand + R + rho_pad;
+      const double reach = m.hand() + R + rho_pad;
       const int i0 = static_cast<int>(std::floor((c.x() - reach) / cell)), i1 = static_cast<int>(std::ceil((c.x() + reach) / cell));
       const int j0 = static_cast<int>(std::floor((c.y() - reach) / cell)), j1 = static_cast<int>(std::ceil((c.y() + reach) / cell));
       for (int j = std::max(j0, -r); j <= std::min(j1, r); ++j)

@@ -112,7 +112,7 @@ class MapWriter {
     eo.target_margin = sc_.planner.target_margin;
     eo.ground_z = sc_.world.ground_z;
     ExtendedObjects painter(sc_.limb, sc_.objects, sc_.world.gravity, eo);
-    const int start_level = lat.h3() ? std::clamp(static_cast<int>((sc_.initial[2] - sc_.limb.wrist.lo) / lat.dalpha()), 0, lat.levels() - 1) : 0;
+    const int start_level = lat.h3() ? std::clamp(static_cast<int>((sc_.initial[2] - sc_.limb.wrist().lo) / lat.dalpha()), 0, lat.levels() - 1) : 0;
 
     // Snapshots of the wave at the requested τ (default: four across the run, found after a dry run).
     std::vector<double> taus = a_.taus;
@@ -282,8 +282,8 @@ class MapWriter {
                                "relative to the shoulder; alpha_k = alpha_min + (k + 0.5) * dalpha"},
                     {"cell_m", lat.cell_m()},
                     {"cell_au", lat.cell_au()},
-                    {"alpha_min", sc_.limb.wrist.lo},
-                    {"alpha_max", sc_.limb.wrist.hi},
+                    {"alpha_min", sc_.limb.wrist().lo},
+                    {"alpha_max", sc_.limb.wrist().hi},
                     {"dalpha", lat.dalpha()},
                     {"alpha_star", lat.h3() ? nlohmann::ordered_json() : nlohmann::ordered_json(lat.spec().alpha_star)},
                     {"origin", {0.0, 0.0}},
@@ -302,7 +302,7 @@ class MapWriter {
                  {"seconds_per_tau", plan.info.map.seconds_per_tau()},
                  {"time_map", "t = max(0, tau - tau_offset) * front_speed * cell_m / c"},
                  {"c", sc_.limb.c},
-                 {"gamma0", sc_.limb.gamma0}};
+                 {"gamma0", sc_.limb.wrist_gamma0()}};
     j["build"] = {{"steps", plan.info.steps},
                   {"tau_end", plan.info.tau_end},
                   {"t_end", plan.info.map.t(plan.info.tau_end)},

@@ -70,12 +70,16 @@ void print_summary(std::ostream& out, const std::string& file, const Scenario& s
   const PlannerSettings& p = s.planner;
   out << file << ": valid scenario '" << s.name << "'\n";
   if (!s.description.empty()) out << "  " << s.description << "\n";
-  out << "  limb:    upper arm " << l.upper_arm << " m, forearm " << l.forearm << " m, hand " << l.hand
-      << " m, radius " << l.radius << " m\n"
-      << "           shoulder " << range(l.shoulder) << (l.shoulder_continuous ? " (continuous)" : "") << ", elbow "
-      << range(l.elbow) << ", wrist " << range(l.wrist) << "\n"
-      << "           start (shoulder " << deg(s.initial[0]) << ", elbow " << deg(s.initial[1]) << ", wrist "
-      << deg(s.initial[2]) << ") deg; wrist speed " << l.c << " m/s\n";
+  out << "  limb:    " << l.segments << " segments:";
+  for (int k = 0; k < l.segments; ++k)
+    out << (k ? ", " : " ") << segment_name(static_cast<Segment>(k)) << " " << l.length[static_cast<size_t>(k)] << " m";
+  out << "; radius " << l.radius << " m\n          ";
+  for (int k = 0; k < l.segments; ++k)
+    out << (k ? ", " : " ") << joint_name(k) << " " << range(l.limits[static_cast<size_t>(k)])
+        << (k == 0 && l.shoulder_continuous ? " (continuous)" : "");
+  out << "\n           start (";
+  for (int k = 0; k < l.segments && k < s.initial.size(); ++k) out << (k ? ", " : "") << joint_name(k) << " " << deg(s.initial[k]);
+  out << ") deg; wrist speed " << l.c << " m/s\n";
   out << "  world:   " << w.duration << " s, physics " << w.physics_rate << " Hz, control " << w.control_rate
       << " Hz (" << s.steps_per_control() << " steps), gravity " << w.gravity << " m/s², ground z = " << w.ground_z
       << " m\n";
@@ -86,7 +90,7 @@ void print_summary(std::ostream& out, const std::string& file, const Scenario& s
   out << "  planner: " << space_name(p.space) << ", r = " << r << (p.r ? "" : " (default)");
   if (p.space == Space::H3) out << ", K = " << p.K;
   else out << ", rigid wrist at " << deg(p.alpha_star) << " deg";
-  out << ", cell " << (l.upper_arm + l.forearm) / r * 1000 << " mm, policy " << policy_name(p.policy) << "\n";
+  out << ", cell " << (l.upper_arm() + l.forearm()) / r * 1000 << " mm, policy " << policy_name(p.policy) << "\n";
 }
 
 // Returns whether the scenario file is valid.

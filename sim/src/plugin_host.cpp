@@ -130,6 +130,15 @@ std::shared_ptr<const ControllerPlugin> ControllerPlugin::load(const std::string
 ControllerInstance::ControllerInstance(std::shared_ptr<const ControllerPlugin> plugin, const Scenario& scene,
                                        const std::string& config)
     : plugin_(std::move(plugin)) {
+  const int n = scene.limb.segments;
+  if (plugin_->abi_version() < 4 && n != 3)
+    throw PluginError("controller '" + plugin_->name() + "' speaks controller ABI version " +
+                      std::to_string(plugin_->abi_version()) + ", which commands 3-segment limbs only; this limb has " +
+                      std::to_string(n) + " segments (rebuild the plugin against controller_abi.h version " +
+                      std::to_string(LW_CONTROLLER_ABI_VERSION) + ")");
+  if (plugin_->api().dof == 2 && n < 3)
+    throw PluginError("controller '" + plugin_->name() + "' locks the wrist (dof 2), but this limb has no hand (" +
+                      std::to_string(n) + " segments)");
   char err[1024] = {0};
   const std::string scene_json = controller_scene_json_text(scene);
   self_ = plugin_->api().create(scene_json.c_str(), config.c_str(), err, sizeof err);

@@ -89,18 +89,18 @@ cv::Mat render_oblique(const Lattice& lat, const GcmData& ws, const Trajectory* 
   // Screen = (x, z) of the wrist plus α pushed up-right; voxels are painted far (high α) to near.
   const int W = 900, H = 760;
   cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
-  const double s = 280.0 / (lat.model().upper_arm + lat.model().forearm);  // px per m of wrist motion
-  const double span = lat.model().wrist.width();
+  const double s = 280.0 / (lat.model().upper_arm() + lat.model().forearm());  // px per m of wrist motion
+  const double span = lat.model().wrist().width();
   const double ax = 0.45 * 280 / std::max(span, 1e-9), ay = -0.30 * 280 / std::max(span, 1e-9);
   auto P = [&](const Vec2& x, double a) {
-    const double da = a - lat.model().wrist.lo;
+    const double da = a - lat.model().wrist().lo;
     return cv::Point2d(W * 0.36 + s * x.x() + ax * da, H * 0.62 - s * x.y() + ay * da);
   };
   // The α = α* plane as a translucent parallelogram over the wrist disk.
   {
     cv::Mat layer = img.clone();
     std::vector<cv::Point> poly;
-    const double R = lat.model().upper_arm + lat.model().forearm;
+    const double R = lat.model().upper_arm() + lat.model().forearm();
     for (int k = 0; k < 64; ++k) {
       const double ang = 2 * kPi * k / 64;
       poly.push_back(P(Vec2(R * std::cos(ang), R * std::sin(ang)), alpha_star));
@@ -136,13 +136,13 @@ cv::Mat render_oblique(const Lattice& lat, const GcmData& ws, const Trajectory* 
     cv::circle(img, P(tr->points.front().xh, tr->points.front().alpha), 8, colour::start, -1, cv::LINE_AA);
   }
   // Axes.
-  const Vec2 o(-lat.model().upper_arm - lat.model().forearm, -lat.model().upper_arm - lat.model().forearm);
-  cv::arrowedLine(img, P(o, lat.model().wrist.lo), P(o + Vec2(0.2, 0), lat.model().wrist.lo), {0, 0, 0}, 1, cv::LINE_AA);
-  cv::arrowedLine(img, P(o, lat.model().wrist.lo), P(o + Vec2(0, 0.2), lat.model().wrist.lo), {0, 0, 0}, 1, cv::LINE_AA);
-  cv::arrowedLine(img, P(o, lat.model().wrist.lo), P(o, lat.model().wrist.hi), {0, 0, 0}, 1, cv::LINE_AA);
-  cv::putText(img, "x1", P(o + Vec2(0.22, 0), lat.model().wrist.lo), cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 0}, 1, cv::LINE_AA);
-  cv::putText(img, "x2", P(o + Vec2(0, 0.22), lat.model().wrist.lo), cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 0}, 1, cv::LINE_AA);
-  cv::putText(img, "alpha", P(o, lat.model().wrist.hi) + cv::Point2d(5, 0), cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 0}, 1, cv::LINE_AA);
+  const Vec2 o(-lat.model().upper_arm() - lat.model().forearm(), -lat.model().upper_arm() - lat.model().forearm());
+  cv::arrowedLine(img, P(o, lat.model().wrist().lo), P(o + Vec2(0.2, 0), lat.model().wrist().lo), {0, 0, 0}, 1, cv::LINE_AA);
+  cv::arrowedLine(img, P(o, lat.model().wrist().lo), P(o + Vec2(0, 0.2), lat.model().wrist().lo), {0, 0, 0}, 1, cv::LINE_AA);
+  cv::arrowedLine(img, P(o, lat.model().wrist().lo), P(o, lat.model().wrist().hi), {0, 0, 0}, 1, cv::LINE_AA);
+  cv::putText(img, "x1", P(o + Vec2(0.22, 0), lat.model().wrist().lo), cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 0}, 1, cv::LINE_AA);
+  cv::putText(img, "x2", P(o + Vec2(0, 0.22), lat.model().wrist().lo), cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 0}, 1, cv::LINE_AA);
+  cv::putText(img, "alpha", P(o, lat.model().wrist().hi) + cv::Point2d(5, 0), cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 0}, 1, cv::LINE_AA);
   return img;
 }
 
@@ -218,7 +218,7 @@ cv::Mat render_workspace(const Scenario& s, const std::vector<ObjectState>& obje
   cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
   const LimbModel& m = s.limb;
   // Reach circles of the segments (the paper's dashed grey circles).
-  for (double r : {m.upper_arm, m.upper_arm + m.forearm, m.workspace_radius()})
+  for (double r : {m.upper_arm(), m.upper_arm() + m.forearm(), m.workspace_radius()})
     cv::circle(img, to_pixel(v, Vec2(0, 0)), static_cast<int>(r * v.px_per_m), {200, 200, 200}, 1, cv::LINE_AA);
   if (s.world.ground_z > v.lo.y())
     cv::rectangle(img, to_pixel(v, Vec2(v.lo.x(), s.world.ground_z)), to_pixel(v, Vec2(v.hi.x(), v.lo.y())),

@@ -24,7 +24,7 @@ StepVerdict judge_step(const Scenario& s, const World& w) {
   for (const ContactEvent& c : w.contacts()) {
     if (c.link < 0) continue;  // target–ground: a loss, judged below
     const bool tgt = c.object >= 0 && s.objects[static_cast<size_t>(c.object)].role == Role::target;
-    if (tgt && c.link == static_cast<int>(Segment::hand)) {
+    if (tgt && c.link >= static_cast<int>(Segment::hand)) {  // the hand, or a finger beyond it
       if (!caught) caught = &c;
     } else if (!forbidden) {
       forbidden = &c;
@@ -59,7 +59,7 @@ lw_rollout_result play_commands(const Scenario& s, bool rigid, double wrist_angl
   }
   for (size_t k = 0; w.steps() < total; ++k) {
     if (k < future.q.size()) w.set_joint_targets(future.q[k], future.qd[k]);
-    else if (k == future.q.size() && k > 0) w.set_joint_targets(future.q.back(), JointVec::Zero());
+    else if (k == future.q.size() && k > 0) w.set_joint_targets(future.q.back(), JointVec::Zero(future.q.back().size()));
     for (int j = 0; j < per_ctrl && w.steps() < total; ++j) {
       w.step();
       if (!w.q().allFinite() || !w.qd().allFinite()) {

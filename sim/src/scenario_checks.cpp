@@ -34,45 +34,66 @@ std::string range_deg(const JointLimits& j) {
   return s;
 }
 
+// The limb file's key for a per-segment value: the three named segments have their own keys (and
+// the masses and torques one list), each finger its entry under limb.fingers.
+std::string finger_key(int k, const char* field) { return "limb.fingers." + std::to_string(k - 3) + "." + field; }
+
 void check_limb(const Scenario& s, Checker& c) {
   const LimbModel& m = s.limb;
+  const int n = m.segments;
   const size_t before = c.count();
   const struct {
     const char* key;
     double value;
-  } lengths[] = {{"upper_arm", m.upper_arm}, {"forearm", m.forearm}, {"hand", m.hand}, {"radius", m.radius}};
+  } lengths[] = {{"upper_arm", m.upper_arm()}, {"forearm", m.forearm()}, {"radius", m.radius}};
   for (const auto& l : lengths)
     c.expect(l.value > 0, {std::string("limb.") + l.key, "limb"},
              std::string("limb.") + l.key + " must be > 0 m (got " + fmt(l.value) + ")");
-  c.expect(m.shoulder.lo >= -kPi - kAngleTol && m.shoulder.hi <= kPi + kAngleTol && m.shoulder.lo < m.shoulder.hi,
+  c.expect(m.length[2] >= 0 && (n == 2 || m.length[2] > 0), {"limb.hand", "limb"},
+           "limb.hand must be > 0 m, or 0 for a limb without a hand (got " + fmt(m.length[2]) + ")");
+  for (int k = 3; k < n; ++k)
+    c.expect(m.length[k] > 0, {finger_key(k, "length"), "limb.fingers", "limb"},
+             finger_key(k, "length") + " must be > 0 m (got " + fmt(m.length[k]) + ")");
+  c.expect(m.shoulder().lo >= -kPi - kAngleTol && m.shoulder().hi <= kPi + kAngleTol && m.shoulder().lo < m.shoulder().hi,
            {"limb.shoulder_limits", "limb"},
-           "limb.shoulder_limits must lie inside [-180, 180] deg with lo < hi (got " + range_deg(m.shoulder) + ")");
+           "limb.shoulder_limits must lie inside [-180, 180] deg with lo < hi (got " + range_deg(m.shoulder()) + ")");
   // Continuity only makes sense when the shoulder can actually go all the way round.
-  c.expect(!m.shoulder_continuous || (m.shoulder.lo <= -kPi + kAngleTol && m.shoulder.hi >= kPi - kAngleTol),
+  c.expect(!m.shoulder_continuous || (m.shoulder().lo <= -kPi + kAngleTol && m.shoulder().hi >= kPi - kAngleTol),
            {"limb.shoulder_continuous", "limb.shoulder_limits", "limb"},
-           "limb.shoulder_continuous needs limb.shoulder_limits [-180, 180] (got " + range_deg(m.shoulder) + ")");
-  c.expect(m.elbow.lo >= -kAngleTol && m.elbow.hi <= kPi + kAngleTol && m.elbow.lo < m.elbow.hi,
+           "limb.shoulder_continuous needs limb.shoulder_limits [-180, 180] (got " + range_deg(m.shoulder()) + ")");
+  c.expect(m.elbow().lo >= -kAngleTol && m.elbow().hi <= kPi + kAngleTol && m.elbow().lo < m.elbow().hi,
            {"limb.elbow_limits", "limb"},
-           "limb.elbow_limits must lie inside [0, 180] deg with lo < hi (got " + range_deg(m.elbow) + ")");
-  c.expect(m.wrist.lo > -kPi && m.wrist.hi < kPi && m.wrist.lo <= m.wrist.hi, {"limb.wrist_limits", "limb"},
-           "limb.wrist_limits must lie inside (-180, 180) deg with lo <= hi (got " + range_deg(m.wrist) + ")");
-  c.expect(m.c > 0, {"limb.wrist_speed", "limb"}, "limb.wrist_speed must be > 0 m/s (got " + fmt(m.c) + ")");
-  c.expect(m.gamma0 > 0, {"limb.gamma0", "limb"}, "limb.gamma0 must be > 0 m²/rad² (got " + fmt(m.gamma0) + ")");
-  const struct {
-    const char* key;
-    const JointLimits& lim;
-    const char* limits_key;
-  } joints[] = {{"shoulder", m.shoulder, "shoulder_limits"}, {"elbow", m.elbow, "elbow_limits"}, {"wrist", m.wrist, "wrist_limits"}};
-  for (int j = 0; j < 3; ++j) {
-    const std::string key = std::string("limb.initial.") + joints[j].key;
-    c.expect(joints[j].lim.contains(s.initial[j], kAngleTol), {key, "limb.initial", "limb"},
-             key + " = " + fmt_deg(s.initial[j]) + " deg is outside limb." + joints[j].limits_key + " " +
-                 range_deg(joints[j].lim));
+           "limb.elbow_limits must lie inside [0, 180] deg with lo < hi (got " + range_deg(m.elbow()) + ")");
+  // The joint at the base of each segment: its limits and initial angle keys.
+  const auto limits_key = [](int k) -> std::string {
+    return k == 0 ? "limb.shoulder_limits" : k == 1 ? "limb.elbow_limits" : k == 2 ? "limb.wrist_limits" : finger_key(k, "limits");
+  };
+  const auto initial_key = [](int k) -> std::string {
+    return k == 0 ? "limb.initial.shoulder" : k == 1 ? "limb.initial.elbow" : k == 2 ? "limb.initial.wrist"
+                                                                             : "limb.initial.fingers." + std::to_string(k - 3);
+  };
+  for (int k = 2; k < n; ++k) {
+    const JointLimits& l = m.limits[k];
+    c.expect(l.lo > -kPi && l.hi < kPi && l.lo <= l.hi, {limits_key(k), "limb"},
+             limits_key(k) + " must lie inside (-180, 180) deg with lo <= hi (got " + range_deg(l) + ")");
+    const std::string gk = k == 2 ? "limb.gamma0" : finger_key(k, "gamma0");
+    c.expect(m.gamma0[k] > 0, {gk, "limb"}, gk + " must be > 0 m²/rad² (got " + fmt(m.gamma0[k]) + ")");
   }
-  for (int i = 0; i < 3; ++i) {
-    c.expect(s.limb.mass[i] > 0, {"limb.mass", "limb"}, "limb.mass must be > 0 kg for every segment (got " + fmt(s.limb.mass[i]) + ")");
-    c.expect(s.limb.torque_limit[i] > 0, {"limb.torque_limit", "limb"},
-             "limb.torque_limit must be > 0 N·m for every joint (got " + fmt(s.limb.torque_limit[i]) + ")");
+  c.expect(m.c > 0, {"limb.wrist_speed", "limb"}, "limb.wrist_speed must be > 0 m/s (got " + fmt(m.c) + ")");
+  for (int k = 0; k < n && k < s.initial.size(); ++k)
+    c.expect(m.limits[k].contains(s.initial[k], kAngleTol), {initial_key(k), "limb.initial", "limb"},
+             initial_key(k) + " = " + fmt_deg(s.initial[k]) + " deg is outside " + limits_key(k) + " " +
+                 range_deg(m.limits[k]));
+  const int base = std::min(n, 3);  // segments whose mass and torque are in the limb.mass / limb.torque_limit lists
+  for (int k = 0; k < n; ++k) {
+    const std::string mk = k < base ? "limb.mass" : finger_key(k, "mass");
+    const std::string tk = k < base ? "limb.torque_limit" : finger_key(k, "torque_limit");
+    const std::string count = std::to_string(base) + " entries: " + (base == 2 ? "upper arm, forearm" : "upper arm, forearm, hand");
+    c.expect(m.mass[k] > 0, {mk, "limb"},
+             std::isnan(m.mass[k]) ? mk + " needs " + count : mk + " must be > 0 kg for every segment (got " + fmt(m.mass[k]) + ")");
+    c.expect(m.torque_limit[k] > 0, {tk, "limb"},
+             std::isnan(m.torque_limit[k]) ? tk + " needs " + count
+                                           : tk + " must be > 0 N·m for every joint (got " + fmt(m.torque_limit[k]) + ")");
   }
   c.expect(s.physics.joint_damping >= 0, {"limb.joint_damping", "limb"}, "limb.joint_damping must be >= 0 (got " + fmt(s.physics.joint_damping) + ")");
   c.expect(s.physics.kp > 0 && s.physics.kp <= 1, {"limb.motor_kp", "limb"},
@@ -85,8 +106,8 @@ void check_limb(const Scenario& s, Checker& c) {
   }
   if (c.count() == before) {
     const LimbPose pose = forward_kinematics(m, s.initial);
-    for (int k = 0; k < kSegments; ++k) {
-      const auto seg = pose.segment(static_cast<Segment>(k));
+    for (int k = 0; k < n; ++k) {
+      const auto seg = pose.segment(k);
       const double low = std::min(seg[0].y(), seg[1].y()) - m.radius;
       c.expect(low >= s.world.ground_z, {"limb.initial", "limb", "world.ground_z"},
                std::string("the limb's ") + segment_name(static_cast<Segment>(k)) + " reaches below world.ground_z = " +
@@ -362,8 +383,8 @@ void check_objects(const Scenario& s, bool limb_ok, Checker& c) {
     if (!limb_ok) continue;
     std::vector<std::string> touching;
     double clearance = std::numeric_limits<double>::infinity();
-    for (int k = 0; k < kSegments; ++k) {
-      const auto seg = pose.segment(static_cast<Segment>(k));
+    for (int k = 0; k < s.limb.segments; ++k) {
+      const auto seg = pose.segment(k);
       const double gap = segment_shape_distance(seg[0], seg[1], placed) - s.limb.radius;
       clearance = std::min(clearance, gap);
       if (gap <= 0) touching.emplace_back(segment_name(static_cast<Segment>(k)));
@@ -386,7 +407,7 @@ constexpr double kMaxLatticeBytes = 4.0 * (1u << 30);  // the planner's memory, 
 void check_lattice(const Scenario& s, Checker& c) {
   const PlannerSettings& p = s.planner;
   const bool h3 = p.space == Space::H3;
-  if (h3 && (p.K < 2 || !(s.limb.wrist.width() > 0))) return;  // said above
+  if (h3 && (p.K < 2 || !(s.limb.wrist().width() > 0))) return;  // said above (or not a 3-segment limb)
   const double r = p.r ? p.r : default_r(p.space);
   const double nx = std::ceil((2 * r + 3) / 8) * 8, ny = 2 * r + 3, nz = h3 ? p.K + 2.0 : 1.0;
   const double plane = nx * ny, cells = plane * nz;
@@ -403,8 +424,8 @@ void check_lattice(const Scenario& s, Checker& c) {
   if (!(p.d0 > 0 && p.h > 0)) return;
   double gamma = 0;
   if (h3) {
-    const double cell = (s.limb.upper_arm + s.limb.forearm) / r, dalpha = s.limb.wrist.width() / p.K;
-    gamma = cell * cell / (s.limb.gamma0 * dalpha * dalpha);  // Lattice::gamma()
+    const double cell = (s.limb.upper_arm() + s.limb.forearm()) / r, dalpha = s.limb.wrist().width() / p.K;
+    gamma = cell * cell / (s.limb.wrist_gamma0() * dalpha * dalpha);  // Lattice::gamma()
   }
   const double h_max = max_monotone_h(p.stencil, p.d0, gamma, h3);
   c.expect(p.h <= h_max * (1 + 1e-12), {"planner.h", "planner"},
@@ -417,15 +438,18 @@ void check_lattice(const Scenario& s, Checker& c) {
 void check_planner(const Scenario& s, bool limb_ok, Checker& c) {
   const PlannerSettings& p = s.planner;
   c.expect(p.r == 0 || p.r >= 2, {"planner.r", "planner"}, "planner.r must be >= 2 (or 0 for the default), got " + std::to_string(p.r));
-  if (p.space == Space::H3) {
+  // The H2/H3 planner's wrist rules are for the 3-segment limb it plans for (the gcm controllers
+  // refuse any other limb at the start of a trial, with the reason).
+  const bool three = s.limb.segments == 3;
+  if (three && p.space == Space::H3) {
     c.expect(p.K >= 2, {"planner.K", "planner"}, "planner.K must be >= 2 in the H3 space (got " + std::to_string(p.K) + ")");
-    c.expect(s.limb.wrist.width() > 0, {"planner.space", "limb.wrist_limits", "planner"},
-             "the H3 space needs a wrist range of positive width, but limb.wrist_limits is " + range_deg(s.limb.wrist) +
+    c.expect(s.limb.wrist().width() > 0, {"planner.space", "limb.wrist_limits", "planner"},
+             "the H3 space needs a wrist range of positive width, but limb.wrist_limits is " + range_deg(s.limb.wrist()) +
                  " (use space H2 for a rigid wrist)");
-  } else {
-    c.expect(s.limb.wrist.contains(p.alpha_star, kAngleTol), {"planner.alpha_star", "planner.space", "planner"},
+  } else if (three) {
+    c.expect(s.limb.wrist().contains(p.alpha_star, kAngleTol), {"planner.alpha_star", "planner.space", "planner"},
              "planner.alpha_star = " + fmt_deg(p.alpha_star) + " deg (the rigid wrist of H2) is outside limb.wrist_limits " +
-                 range_deg(s.limb.wrist));
+                 range_deg(s.limb.wrist()));
   }
   c.expect(p.d0 > 0, {"planner.d0", "planner"}, "planner.d0 must be > 0 (got " + fmt(p.d0) + ")");
   c.expect(p.h > 0, {"planner.h", "planner"}, "planner.h must be > 0 (got " + fmt(p.h) + ")");
@@ -442,7 +466,7 @@ void check_planner(const Scenario& s, bool limb_ok, Checker& c) {
   if (limb_ok && (p.r == 0 || p.r >= 2)) check_lattice(s, c);
   if (limb_ok && (p.r == 0 || p.r >= 2)) {
     const int r = p.r ? p.r : default_r(p.space);
-    const double span = s.limb.upper_arm + s.limb.forearm;
+    const double span = s.limb.upper_arm() + s.limb.forearm();
     const double cell = span / r;
     const int r_min = static_cast<int>(std::ceil(span / (8 * s.limb.radius) - 1e-9));
     c.expect(cell <= 8 * s.limb.radius * (1 + 1e-12), {"planner.r", "limb.radius", "planner"},

@@ -601,37 +601,154 @@ bool read_objects(Decoder& d, const Tree& t, Scenario& s) {
   return true;
 }
 
+// Angles in degrees, one per finger joint: [a, b].
+struct Angles {
+  bool operator()(const Tree& t, JointVec& out) const {
+    if (t.kind != Tree::Kind::seq || t.items.size() > static_cast<size_t>(kMaxSegments - 3)) return false;
+    for (size_t i = 0; i < t.items.size(); ++i)
+      if (!parse_double(t.items[i], false)) return false;
+    const Eigen::Index n = 3 + static_cast<Eigen::Index>(t.items.size());
+    if (out.size() < n) out.conservativeResize(n);
+    for (size_t i = 0; i < t.items.size(); ++i) out[3 + static_cast<Eigen::Index>(i)] = deg2rad(*parse_double(t.items[i], false));
+    return true;
+  }
+};
+
 const Table<Scenario>& initial_fields() {
   static const Table<Scenario> t = {
       field<Scenario>("shoulder", "an angle in degrees", Num{deg2rad}, LW_REF(initial[0])),
       field<Scenario>("elbow", "an angle in degrees", Num{deg2rad}, LW_REF(initial[1])),
       field<Scenario>("wrist", "an angle in degrees", Num{deg2rad}, LW_REF(initial[2])),
+      field<Scenario>("fingers", "a list of angles in degrees, one per finger joint", Angles{}, LW_REF(initial)),
   };
   return t;
 }
+
+// One segment beyond the hand (limb.fingers), read into its place in the LimbModel's arrays.
+struct Finger {
+  double length = std::numeric_limits<double>::quiet_NaN();
+  JointLimits limits{-kPi / 2, kPi / 2};
+  double gamma0 = 0.05;
+  double mass = std::numeric_limits<double>::quiet_NaN();
+  double torque_limit = std::numeric_limits<double>::quiet_NaN();
+};
+
+const Table<Finger>& finger_fields() {
+  static const Table<Finger> t = {
+      field<Finger>("length", in("metres"), Num{}, LW_REF(length)),
+      field<Finger>("limits", "a list [lo, hi] in degrees (relative to the segment before)", Range{}, LW_REF(limits)),
+      field<Finger>("gamma0", in("m²/rad²"), Num{}, LW_REF(gamma0)),
+      field<Finger>("mass", in("kg"), Num{}, LW_REF(mass)),
+      field<Finger>("torque_limit", in("N·m"), Num{}, LW_REF(torque_limit)),
+  };
+  return t;
+}
+
+bool read_fingers(Decoder& d, const Tree& t, Scenario& s) {
+  if (t.kind == Tree::Kind::null) return true;
+  if (t.kind != Tree::Kind::seq) return false;
+  if (t.items.size() > static_cast<size_t>(kMaxSegments - 3)) {
+    d.sink.error(t.at, d.label + ": at most " + std::to_string(kMaxSegments - 3) + " fingers (a limb has at most " +
+                           std::to_string(kMaxSegments) + " segments), got " + std::to_string(t.items.size()));
+    d.failed.insert(d.path);
+    return true;
+  }
+  for (size_t i = 0; i < t.items.size(); ++i) {
+    Scope scope(d, std::to_string(i));
+    Finger f;
+    read_map(d, t.items[i], finger_fields(), f);
+    require(d, t.items[i], {"length", "mass", "torque_limit"});
+    const size_t k = 3 + i;
+    s.limb.length[k] = f.length;
+    s.limb.limits[k] = f.limits;
+    s.limb.gamma0[k] = f.gamma0;
+    s.limb.mass[k] = f.mass;
+    s.limb.torque_limit[k] = f.torque_limit;
+  }
+  s.limb.segments = 3 + static_cast<int>(t.items.size());
+  return true;
+}
+
+// A list of 2 or 3 numbers, one per segment up to the hand: [upper arm, forearm(, hand)].
+struct BaseList {
+  bool operator()(const Tree& t, std::array<double, kMaxSegments>& out) const {
+    if (t.kind != Tree::Kind::seq || t.items.size() < 2 || t.items.size() > 3) return false;
+    std::array<double, 3> v{};
+    for (size_t i = 0; i < t.items.size(); ++i) {
+      const auto x = parse_double(t.items[i], false);
+      if (!x) return false;
+      v[i] = *x;
+    }
+    for (size_t i = 0; i < 3; ++i) out[i] = i < t.items.size() ? v[i] : std::numeric_limits<double>::quiet_NaN();
+    return true;
+  }
+};
 
 const Table<Scenario>& limb_fields() {
   static const Table<Scenario> t = {
       // Resolved (and removed) before decoding; listed so that it counts as a known key.
       {"include", "a path to a limb file", [](Decoder&, const Tree&, Scenario&) { return true; }},
-      field<Scenario>("upper_arm", in("metres"), Num{}, LW_REF(limb.upper_arm)),
-      field<Scenario>("forearm", in("metres"), Num{}, LW_REF(limb.forearm)),
-      field<Scenario>("hand", in("metres"), Num{}, LW_REF(limb.hand)),
+      field<Scenario>("upper_arm", in("metres"), Num{}, LW_REF(limb.length[0])),
+      field<Scenario>("forearm", in("metres"), Num{}, LW_REF(limb.length[1])),
+      field<Scenario>("hand", "a number in metres (0: no hand, a 2-segment limb)", Num{}, LW_REF(limb.length[2])),
+      {"fingers", "a list of {length, limits, gamma0, mass, torque_limit}, the segments beyond the hand", read_fingers},
       field<Scenario>("radius", in("metres"), Num{}, LW_REF(limb.radius)),
-      field<Scenario>("shoulder_limits", "a list [lo, hi] in degrees", Range{}, LW_REF(limb.shoulder)),
+      field<Scenario>("shoulder_limits", "a list [lo, hi] in degrees", Range{}, LW_REF(limb.limits[0])),
       field<Scenario>("shoulder_continuous", "true or false", Bool{}, LW_REF(limb.shoulder_continuous)),
-      field<Scenario>("elbow_limits", "a list [lo, hi] in degrees", Range{}, LW_REF(limb.elbow)),
-      field<Scenario>("wrist_limits", "a list [lo, hi] in degrees", Range{}, LW_REF(limb.wrist)),
+      field<Scenario>("elbow_limits", "a list [lo, hi] in degrees", Range{}, LW_REF(limb.limits[1])),
+      field<Scenario>("wrist_limits", "a list [lo, hi] in degrees", Range{}, LW_REF(limb.limits[2])),
       section<Scenario>("initial", initial_fields, [](Scenario& s) -> Scenario& { return s; }),
       field<Scenario>("wrist_speed", in("m/s"), Num{}, LW_REF(limb.c)),
-      field<Scenario>("gamma0", in("m²/rad²"), Num{}, LW_REF(limb.gamma0)),
-      field<Scenario>("mass", "a list [upper arm, forearm, hand] in kg", Fixed<3>{}, LW_REF(limb.mass)),
-      field<Scenario>("torque_limit", "a list [shoulder, elbow, wrist] in N·m", Fixed<3>{}, LW_REF(limb.torque_limit)),
+      field<Scenario>("gamma0", in("m²/rad²"), Num{}, LW_REF(limb.gamma0[2])),
+      field<Scenario>("mass", "a list [upper arm, forearm, hand] in kg (no hand entry without a hand)", BaseList{},
+                      LW_REF(limb.mass)),
+      field<Scenario>("torque_limit", "a list [shoulder, elbow, wrist] in N·m (no wrist entry without a hand)",
+                      BaseList{}, LW_REF(limb.torque_limit)),
       field<Scenario>("joint_damping", "a number >= 0", Num{}, LW_REF(physics.joint_damping)),
       field<Scenario>("motor_kp", "a number in (0, 1]", Num{}, LW_REF(physics.kp)),
       field<Scenario>("motor_kd", "a number >= 0", Num{}, LW_REF(physics.kd)),
   };
   return t;
+}
+
+// The limb section, and the segment count it implies: a hand of length 0 is no hand (2 segments),
+// each finger adds one. The initial pose gets one angle per joint (missing finger angles are 0).
+bool read_limb(Decoder& d, const Tree& t, Scenario& s) {
+  if (t.kind != Tree::Kind::map && t.kind != Tree::Kind::null) return false;
+  read_map(d, t, limb_fields(), s);
+  if (s.limb.length[2] == 0) {
+    if (s.limb.segments > 3) {
+      const Entry* e = t.find("fingers");
+      d.sink.error(e ? e->at : t.at, d.label + ": fingers need a hand (limb.hand is 0: a 2-segment limb)");
+      d.failed.insert(child(d.path, "fingers"));
+    }
+    s.limb.segments = 2;
+    for (const char* key : {"mass", "torque_limit"})
+      if (const Entry* e = t.find(key); e && e->value.kind == Tree::Kind::seq && e->value.items.size() == 3) {
+        d.sink.error(e->at, d.label + "." + key + ": 3 entries, but the limb has no hand (limb.hand is 0): give 2");
+        d.failed.insert(child(d.path, key));
+      }
+  }
+  const Eigen::Index n = s.limb.segments;
+  const Entry* init = t.kind == Tree::Kind::map ? t.find("initial") : nullptr;
+  if (init && init->value.kind == Tree::Kind::map) {
+    const Entry* wrist = init->value.find("wrist");
+    if (wrist && n == 2) {
+      d.sink.error(wrist->at, d.label + ".initial: a limb without a hand has no wrist angle");
+      d.failed.insert(child(d.path, "initial.wrist"));
+    }
+    const Entry* fingers = init->value.find("fingers");
+    if (fingers && fingers->value.kind == Tree::Kind::seq && fingers->value.items.size() != static_cast<size_t>(std::max<Eigen::Index>(0, n - 3))) {
+      d.sink.error(fingers->at, d.label + ".initial.fingers: expected one angle per finger joint (" +
+                                    std::to_string(std::max<Eigen::Index>(0, n - 3)) + "), got " +
+                                    std::to_string(fingers->value.items.size()));
+      d.failed.insert(child(d.path, "initial.fingers"));
+    }
+  }
+  const Eigen::Index had = s.initial.size();
+  s.initial.conservativeResize(n);
+  for (Eigen::Index k = had; k < n; ++k) s.initial[k] = 0.0;
+  return true;
 }
 
 const Table<World>& world_fields() {
@@ -686,7 +803,7 @@ const Table<Scenario>& scenario_fields() {
   static const Table<Scenario> t = {
       field<Scenario>("name", "a name", Str{}, LW_REF(name)),
       field<Scenario>("description", "a text", Str{}, LW_REF(description)),
-      section<Scenario>("limb", limb_fields, [](Scenario& s) -> Scenario& { return s; }),
+      {"limb", "a map with keys " + join(keys_of(limb_fields())), read_limb},
       section<Scenario>("world", world_fields, LW_REF(world)),
       {"objects", "a list of objects", read_objects},
       section<Scenario>("planner", planner_fields, LW_REF(planner)),

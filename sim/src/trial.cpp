@@ -84,9 +84,9 @@ double clearance(const Scenario& s, const LimbPose& p, const std::vector<ObjectS
   double best = std::numeric_limits<double>::infinity();
   for (size_t i = 0; i < s.objects.size(); ++i) {
     const PlacedShape ps = place(s.objects[i].shape, st[i]);
-    for (int k = 0; k < kSegments; ++k) {
-      if (s.objects[i].role == Role::target && k == static_cast<int>(Segment::hand)) continue;
-      const auto seg = p.segment(Segment(k));
+    for (int k = 0; k < p.segments; ++k) {
+      if (s.objects[i].role == Role::target && k >= static_cast<int>(Segment::hand)) continue;
+      const auto seg = p.segment(k);
       best = std::min(best, std::max(0.0, segment_shape_distance(seg[0], seg[1], ps) - s.limb.radius));
     }
   }
@@ -99,7 +99,7 @@ struct FailureTrace {
   double last_plan_contact = std::nan("");  // the planned contact of the last command, s
   double reach_gap = std::numeric_limits<double>::infinity();  // least (target surface − reach envelope), m
   double hand_gap = std::numeric_limits<double>::infinity();   // least distance hand surface – target, m
-  JointVec qd_at_contact = JointVec::Zero(), cmd_qd_at_contact = JointVec::Zero();
+  JointVec qd_at_contact = JointVec::Zero(3), cmd_qd_at_contact = JointVec::Zero(3);
 
   // Once per control tick, from the true states.
   void observe(const Scenario& s, const LimbPose& p, const std::vector<ObjectState>& st, const lw_command& cmd) {
@@ -213,8 +213,9 @@ struct RolloutCtx {
     const auto& c = *static_cast<const RolloutCtx*>(ctx);
     if (n < 1 || !q || !qd || !out) return LW_BAD_INPUT;
     CommandLog future;
+    const int J = c.s->limb.segments;  // lw_observation::n_joints: the stride of q and qd
     for (int32_t k = 0; k < n; ++k) {
-      const JointVec a(q[3 * k], q[3 * k + 1], q[3 * k + 2]), b(qd[3 * k], qd[3 * k + 1], qd[3 * k + 2]);
+      const JointVec a = Eigen::Map<const JointVec>(q + J * k, J), b = Eigen::Map<const JointVec>(qd + J * k, J);
       if (!finite(a) || !finite(b)) return LW_BAD_INPUT;
       future.q.push_back(a);
       future.qd.push_back(b);
@@ -240,6 +241,7 @@ class TrialRun {
         frame_every_(std::max(1, static_cast<int>(std::lround(opt.video_slowdown / opt.video_fps * s.world.physics_rate)))),
         rollout_ctx_{&s_, rigid_, &log_}, offer_rollout_((plugin_->flags() & LW_FLAG_PHYSICS_ROLLOUT) != 0) {
     r_.scenario = s.name;
+    r_.peak_speed = r_.peak_torque = JointVec::Zero(s.limb.segments);
     r_.config = opt.config;
     r_.overrides = opt.overrides;
     r_.seed = opt.seed;
@@ -250,8 +252,10 @@ class TrialRun {
       r_.video_codec = open_video(video_, opt.video, opt.video_fps, render_workspace(s, {}, world_.q(), {}, {}, view_, "").size());
     }
     if (opt.trace) {
-      trace_ << "t,q0,q1,q2,qd0,qd1,qd2,cmd_q0,cmd_q1,cmd_q2,cmd_qd0,cmd_qd1,cmd_qd2,wrist_x,wrist_z,tip_x,tip_z,clearance,"
-                "plan_id,planned,plan_ok,plan_contact_time";
+      trace_ << "t";
+      for (const char* col : {"q", "qd", "cmd_q", "cmd_qd"})
+        for (int i = 0; i < s.limb.segments; ++i) trace_ << "," << col << i;
+      trace_ << ",wrist_x,wrist_z,tip_x,tip_z,clearance,plan_id,planned,plan_ok,plan_contact_time";
       for (const Object& o : s.objects) trace_ << "," << o.name << "_x," << o.name << "_z," << o.name << "_vx," << o.name << "_vz";
       trace_ << "\n" << std::setprecision(10);
     }
@@ -336,9 +340,14 @@ class TrialRun {
     lw_observation obs{};
     obs.t = world_.time();
     const JointVec q = world_.q(), qd = world_.qd();
-    for (int i = 0; i < 3; ++i) {
+    for (Eigen::Index i = 0; i < q.size() && i < 3; ++i) {
       obs.q[i] = q[i];
       obs.qd[i] = qd[i];
+    }
+    obs.n_joints = static_cast<int32_t>(q.size());
+    for (Eigen::Index i = 0; i < q.size(); ++i) {
+      obs.q_all[i] = q[i];
+      obs.qd_all[i] = qd[i];
     }
     obs.n_objects = static_cast<int32_t>(obs_objects_.size());
     obs.objects = obs_objects_.data();
@@ -375,8 +384,23 @@ class TrialRun {
       return false;
     }
     record_plan(t);
-    cmd_q_ = JointVec(cmd_.q[0], cmd_.q[1], cmd_.q[2]);
-    cmd_qd_ = JointVec(cmd_.qd[0], cmd_.qd[1], cmd_.qd[2]);
+    const int n = s_.limb.segments;
+    if (plugin_->abi_version() >= 4 && cmd_.n_joints != 0) {
+      if (cmd_.n_joints != n) {
+        finish(Outcome::controller_error, "controller commanded " + std::to_string(cmd_.n_joints) + " joints, the limb has " +
+                                              std::to_string(n));
+        return false;
+      }
+      cmd_q_ = Eigen::Map<const JointVec>(cmd_.q_all, n);
+      cmd_qd_ = Eigen::Map<const JointVec>(cmd_.qd_all, n);
+    } else if (n == 3) {
+      cmd_q_ = joints({cmd_.q[0], cmd_.q[1], cmd_.q[2]});
+      cmd_qd_ = joints({cmd_.qd[0], cmd_.qd[1], cmd_.qd[2]});
+    } else {
+      finish(Outcome::controller_error, "controller commanded 3 joints (lw_command::q), the limb has " + std::to_string(n) +
+                                            ": set lw_command::n_joints and q_all");
+      return false;
+    }
     if (!finite(cmd_q_) || !finite(cmd_qd_)) {
       finish(Outcome::controller_error, "controller commanded a non-finite joint target");
       return false;
@@ -411,7 +435,7 @@ class TrialRun {
                  const std::vector<ObjectState>& now) {
     trace_ << t;
     for (const JointVec& v : {q, qd, cmd_q_, cmd_qd_})
-      for (int i = 0; i < 3; ++i) trace_ << "," << v[i];
+      for (Eigen::Index i = 0; i < v.size(); ++i) trace_ << "," << v[i];
     trace_ << "," << pose.wrist.x() << "," << pose.wrist.y() << "," << pose.tip.x() << "," << pose.tip.y() << "," << clear_now;
     trace_ << "," << r_.plans << "," << (cmd_.planned ? 1 : 0) << "," << last_plan_ok_ << ",";
     if (std::isfinite(cmd_.plan_contact_time)) trace_ << cmd_.plan_contact_time;
@@ -453,7 +477,7 @@ class TrialRun {
       if (verdict.kind == StepVerdict::collided)
         finish(Outcome::collided, std::string("the ") + segment_name(Segment(c.link)) + " touched " + object_name(s_, c.object) + at);
       else
-        finish(Outcome::caught, "the hand touched " + object_name(s_, c.object) + at);
+        finish(Outcome::caught, std::string("the ") + segment_name(Segment(c.link)) + " touched " + object_name(s_, c.object) + at);
     } else if (verdict.kind == StepVerdict::missed) {
       finish(Outcome::missed, verdict.lost_why + at);
     }
@@ -472,7 +496,7 @@ class TrialRun {
   std::deque<std::vector<ObjectState>> history_;  // true object states, newest last (latency)
   std::vector<lw_object_obs> obs_objects_;
   lw_command cmd_{};
-  JointVec cmd_q_, cmd_qd_ = JointVec::Zero();
+  JointVec cmd_q_, cmd_qd_ = JointVec::Zero(s_.limb.segments);
   double cmd_t_ = 0;
   bool have_cmd_ = false;
   double track_sq_ = 0;
@@ -520,8 +544,8 @@ nlohmann::ordered_json result_json(const TrialResult& r, bool with_timing) {
   nlohmann::ordered_json notes = nlohmann::ordered_json::array();
   for (const auto& [t, note] : r.plan_notes) notes.push_back({{"t", t}, {"note", note}});
   j["plans"] = {{"count", r.plans}, {"ok", r.plans_ok}, {"times", r.plan_times}, {"notes", notes}};
-  j["peak_joint_speed"] = {r.peak_speed[0], r.peak_speed[1], r.peak_speed[2]};
-  j["peak_torque"] = {r.peak_torque[0], r.peak_torque[1], r.peak_torque[2]};
+  j["peak_joint_speed"] = std::vector<double>(r.peak_speed.data(), r.peak_speed.data() + r.peak_speed.size());
+  j["peak_torque"] = std::vector<double>(r.peak_torque.data(), r.peak_torque.data() + r.peak_torque.size());
   j["tracking"] = {{"max_wrist_error", r.max_tracking_error}, {"rms_wrist_error", r.rms_tracking_error}};
   j["steps"] = r.steps;
   j["sim_time"] = r.sim_time;

@@ -83,8 +83,11 @@ void check_scenario(const Scenario& s) {
   if (const std::string m = s.limb.check(); !m.empty()) throw std::invalid_argument("limb: " + m);
   if (!(s.world.physics_rate > 0) || !std::isfinite(s.world.physics_rate))
     throw std::invalid_argument("world.physics_rate must be > 0");
-  for (int i = 0; i < 3; ++i)
+  for (int i = 0; i < s.limb.segments; ++i)
     if (!(s.limb.mass[i] > 0)) throw std::invalid_argument("limb link masses must be > 0");
+  if (s.initial.size() != s.limb.segments)
+    throw std::invalid_argument("the initial pose has " + std::to_string(s.initial.size()) + " joint angles, the limb " +
+                                std::to_string(s.limb.segments) + " joints");
   for (size_t i = 0; i < s.objects.size(); ++i) {
     const Object& o = s.objects[i];
     const std::string who = "object " + std::to_string(i) + " (" + o.name + "): ";
@@ -163,7 +166,7 @@ struct World::Impl {
   double wrist_angle = 0;
   double dt = 1e-3;
   int steps = 0;
-  std::array<double, 3> length{};
+  int n = 3;  // segments
 
   // Declaration order is destruction order reversed: the Bullet world dies after every body was
   // removed from it (~Impl) and before the dispatcher/broadphase it uses; shapes outlive bodies.
@@ -174,20 +177,21 @@ struct World::Impl {
   std::unique_ptr<btMultiBodyDynamicsWorld> world;
   std::vector<std::unique_ptr<btCollisionShape>> shapes;
   std::unique_ptr<btMultiBody> limb;
-  std::array<std::unique_ptr<btMultiBodyLinkCollider>, 3> colliders;
+  std::array<std::unique_ptr<btMultiBodyLinkCollider>, kMaxSegments> colliders;
   std::vector<std::unique_ptr<btMultiBodyConstraint>> limits;
-  std::array<std::unique_ptr<btMultiBodyJointMotor>, 3> motors;  // [2] empty with a rigid wrist
+  std::array<std::unique_ptr<btMultiBodyJointMotor>, kMaxSegments> motors;  // [2] empty with a rigid wrist
   std::unique_ptr<btRigidBody> ground;
   std::vector<std::unique_ptr<btRigidBody>> bodies;  // one per Scenario::objects entry
   std::vector<ContactEvent> contacts;
-  JointVec target_q = JointVec::Zero(), target_qd = JointVec::Zero();  // planner convention
+  JointVec target_q, target_qd;  // planner convention
   int target_step = 0;  // step count when the targets were set
 
   Impl(const Scenario& sc, bool rigid_wrist, double wrist, bool limb_too = true)
       : s(sc), with_limb(limb_too), rigid(rigid_wrist), wrist_angle(wrist) {
     check_scenario(s);
     dt = 1.0 / s.world.physics_rate;
-    length = {s.limb.upper_arm, s.limb.forearm, s.limb.hand};
+    n = s.limb.segments;
+    if (rigid && n < 3) throw std::invalid_argument("a rigid wrist needs a limb with a hand (this one has 2 segments)");
     try {
       build();
     } catch (...) {
@@ -248,15 +252,15 @@ struct World::Impl {
     const LimbPhysics& ph = s.physics;
     const double r = m.radius;
     // The base is fixed at the shoulder: its mass and inertia never enter the dynamics.
-    limb = std::make_unique<btMultiBody>(3, 1.0, btVector3(1, 1, 1), /*fixedBase=*/true, /*canSleep=*/false);
+    limb = std::make_unique<btMultiBody>(n, 1.0, btVector3(1, 1, 1), /*fixedBase=*/true, /*canSleep=*/false);
     limb->setBaseWorldTransform(btTransform::getIdentity());
-    for (int i = 0; i < 3; ++i) {
-      const double L = length[static_cast<size_t>(i)], mass = m.mass[i];
+    for (int i = 0; i < n; ++i) {
+      const double L = m.length[static_cast<size_t>(i)], mass = m.mass[static_cast<size_t>(i)];
       const double transverse = mass * (3 * r * r + L * L) / 12;
       const btVector3 inertia(mass * r * r / 2, transverse, transverse);
       // Link frames sit at the link centre with x along the link; at joint angle 0 a link continues
       // its parent's direction, so the zero rotation is the identity everywhere.
-      const btVector3 parent_com_to_pivot(i == 0 ? 0.0 : length[static_cast<size_t>(i - 1)] / 2, 0, 0);
+      const btVector3 parent_com_to_pivot(i == 0 ? 0.0 : m.length[static_cast<size_t>(i - 1)] / 2, 0, 0);
       const btVector3 pivot_to_com(L / 2, 0, 0);
       if (i == 2 && rigid) {
         // Bullet's revolute rotParentToThis is q(axis, −angle) · zero rotation; a fixed link takes
@@ -275,15 +279,16 @@ struct World::Impl {
     limb->setUseGyroTerm(false);
 
     const JointVec qb = to_bullet(s.initial);
-    for (int i = 0; i < dofs(); ++i) {
+    for (int i = 0; i < n; ++i) {
+      if (!driven(i)) continue;
       limb->setJointPos(i, qb[i]);
       limb->setJointVel(i, 0.0);
     }
 
     world->addMultiBody(limb.get());
-    for (int i = 0; i < 3; ++i) {
+    for (int i = 0; i < n; ++i) {
       auto col = std::make_unique<btMultiBodyLinkCollider>(limb.get(), i);
-      col->setCollisionShape(keep(new btCapsuleShapeX(r, length[static_cast<size_t>(i)])));
+      col->setCollisionShape(keep(new btCapsuleShapeX(r, m.length[static_cast<size_t>(i)])));
       col->setRestitution(1.0);
       col->setFriction(1.0);
       col->setUserIndex(kLimbUserIndex);
@@ -298,9 +303,9 @@ struct World::Impl {
     limb->updateCollisionObjectWorldTransforms(world_to_local, local_origin);
 
     // Joint limits, in Bullet's angles.
-    const std::array<JointLimits, 3> lim{m.shoulder, m.elbow, m.wrist};
-    for (int i = 0; i < dofs(); ++i) {
-      double lo = lim[static_cast<size_t>(i)].lo, hi = lim[static_cast<size_t>(i)].hi;
+    for (int i = 0; i < n; ++i) {
+      if (!driven(i)) continue;
+      double lo = m.limits[static_cast<size_t>(i)].lo, hi = m.limits[static_cast<size_t>(i)].hi;
       if (i == 0 && lo <= -kPi + 1e-12 && hi >= kPi - 1e-12) continue;  // a full turn: nothing to stop
       if (i == 1) std::tie(lo, hi) = std::pair(kPi - hi, kPi - lo);
       limits.push_back(std::make_unique<SpeculativeJointLimit>(limb.get(), i, lo, hi));
@@ -308,7 +313,8 @@ struct World::Impl {
       world->addMultiBodyConstraint(limits.back().get());
     }
     // Motors; the initial targets hold the initial pose against gravity from the first step.
-    for (int i = 0; i < dofs(); ++i) {
+    for (int i = 0; i < n; ++i) {
+      if (!driven(i)) continue;
       motors[static_cast<size_t>(i)] =
           std::make_unique<btMultiBodyJointMotor>(limb.get(), i, 0, 0.0, s.limb.torque_limit[i] * dt);
       // Now, not lazily at the first solve: getAppliedImpulse() reads an array that only exists
@@ -316,7 +322,7 @@ struct World::Impl {
       motors[static_cast<size_t>(i)]->finalizeMultiDof();
       world->addMultiBodyConstraint(motors[static_cast<size_t>(i)].get());
     }
-    set_targets(s.initial, JointVec::Zero());
+    set_targets(s.initial, JointVec::Zero(n));
   }
 
   void build_ground() {
@@ -391,11 +397,20 @@ struct World::Impl {
     bodies.push_back(std::move(body));
   }
 
-  int dofs() const { return rigid ? 2 : 3; }
+  // Whether link i's joint moves (a rigid wrist's hand is a fixed link).
+  bool driven(int i) const { return !(rigid && i == 2); }
 
-  static JointVec to_bullet(const JointVec& q) { return {q[0], kPi - q[1], q[2]}; }
+  // Planner angles → Bullet's: only the elbow differs (π − θ).
+  static JointVec to_bullet(const JointVec& q) {
+    JointVec b = q;
+    b[1] = kPi - q[1];
+    return b;
+  }
 
   void set_targets(const JointVec& q, const JointVec& qd) {
+    if (q.size() != n || qd.size() != n)
+      throw std::invalid_argument("joint targets for " + std::to_string(q.size()) + " and " + std::to_string(qd.size()) +
+                                  " joints, the limb has " + std::to_string(n));
     target_q = q;
     target_qd = qd;
     target_step = steps;
@@ -409,8 +424,10 @@ struct World::Impl {
   void apply_targets() {
     const double since = (steps - target_step) * dt;
     const JointVec qb = to_bullet(target_q + target_qd * since);
-    const JointVec vb(target_qd[0], -target_qd[1], target_qd[2]);
-    for (int i = 0; i < dofs(); ++i) {
+    JointVec vb = target_qd;
+    vb[1] = -target_qd[1];
+    for (int i = 0; i < n; ++i) {
+      if (!driven(i)) continue;
       motors[static_cast<size_t>(i)]->setPositionTarget(qb[i], s.physics.kp);
       motors[static_cast<size_t>(i)]->setVelocityTarget(vb[i], s.physics.kd);
     }
@@ -528,22 +545,31 @@ double World::time() const { return impl_->steps * impl_->dt; }
 int World::steps() const { return impl_->steps; }
 
 JointVec World::q() const {
-  if (!impl_->with_limb) return impl_->s.initial;
-  const btMultiBody& b = *impl_->limb;
-  return {b.getJointPos(0), kPi - b.getJointPos(1), impl_->rigid ? impl_->wrist_angle : b.getJointPos(2)};
+  const Impl& w = *impl_;
+  if (!w.with_limb) return w.s.initial;
+  const btMultiBody& b = *w.limb;
+  JointVec q = JointVec::Zero(w.n);
+  for (int i = 0; i < w.n; ++i) q[i] = w.driven(i) ? b.getJointPos(i) : w.wrist_angle;
+  q[1] = kPi - q[1];
+  return q;
 }
 
 JointVec World::qd() const {
-  if (!impl_->with_limb) return JointVec::Zero();
-  const btMultiBody& b = *impl_->limb;
-  return {b.getJointVel(0), -b.getJointVel(1), impl_->rigid ? 0.0 : b.getJointVel(2)};
+  const Impl& w = *impl_;
+  if (!w.with_limb) return JointVec::Zero(w.n);
+  const btMultiBody& b = *w.limb;
+  JointVec v = JointVec::Zero(w.n);
+  for (int i = 0; i < w.n; ++i) v[i] = w.driven(i) ? b.getJointVel(i) : 0.0;
+  v[1] = -v[1];
+  return v;
 }
 
 JointVec World::applied_torque() const {
   const Impl& w = *impl_;
-  JointVec t = JointVec::Zero();
+  JointVec t = JointVec::Zero(w.n);
   if (!w.with_limb) return t;
-  for (int i = 0; i < w.dofs(); ++i) t[i] = w.motors[static_cast<size_t>(i)]->getAppliedImpulse(0) / w.dt;
+  for (int i = 0; i < w.n; ++i)
+    if (w.driven(i)) t[i] = w.motors[static_cast<size_t>(i)]->getAppliedImpulse(0) / w.dt;
   t[1] = -t[1];
   return t;
 }
@@ -551,23 +577,24 @@ JointVec World::applied_torque() const {
 LimbPose World::link_pose() const {
   const Impl& w = *impl_;
   if (!w.with_limb) return forward_kinematics(w.s.limb, w.s.initial);
-  std::array<Vec2, 3> start, end;
-  std::array<double, 3> angle{};
-  for (size_t i = 0; i < 3; ++i) {
-    const btTransform& tr = w.colliders[i]->getWorldTransform();
-    const btVector3 u = tr.getBasis().getColumn(0);  // the link's direction (capsule axis)
-    start[i] = v2(tr.getOrigin() - u * (w.length[i] / 2));
-    end[i] = v2(tr.getOrigin() + u * (w.length[i] / 2));
-    angle[i] = angle_of(tr.getBasis());
-  }
+  // Each joint is where its link starts; the tip is where the last link ends.
   LimbPose p;
-  p.shoulder = start[0];
-  p.elbow = start[1];
-  p.wrist = start[2];
-  p.tip = end[2];
-  p.upper_angle = angle[0];
-  p.forearm_angle = angle[1];
-  p.hand_angle = angle[2];
+  p.segments = w.n;
+  for (int i = 0; i < w.n; ++i) {
+    const btTransform& tr = w.colliders[static_cast<size_t>(i)]->getWorldTransform();
+    const btVector3 u = tr.getBasis().getColumn(0);  // the link's direction (capsule axis)
+    const double half = w.s.limb.length[static_cast<size_t>(i)] / 2;
+    p.point[static_cast<size_t>(i)] = v2(tr.getOrigin() - u * half);
+    if (i + 1 == w.n) p.point[static_cast<size_t>(w.n)] = v2(tr.getOrigin() + u * half);
+    p.angle[static_cast<size_t>(i)] = angle_of(tr.getBasis());
+  }
+  p.shoulder = p.point[0];
+  p.elbow = p.point[1];
+  p.wrist = p.point[2];
+  p.tip = p.point[static_cast<size_t>(w.n)];
+  p.upper_angle = p.angle[0];
+  p.forearm_angle = p.angle[1];
+  p.hand_angle = w.n >= 3 ? p.angle[2] : p.angle[1];
   return p;
 }
 
@@ -587,8 +614,8 @@ uint64_t World::state_hash() const {
   };
   mix(time());
   const JointVec a = q(), b = qd();
-  for (int i = 0; i < 3; ++i) mix(a[i]);
-  for (int i = 0; i < 3; ++i) mix(b[i]);
+  for (Eigen::Index i = 0; i < a.size(); ++i) mix(a[i]);
+  for (Eigen::Index i = 0; i < b.size(); ++i) mix(b[i]);
   for (size_t i = 0; i < impl_->bodies.size(); ++i) {
     const ObjectState st = impl_->object(static_cast<int>(i));
     mix(st.position.x());

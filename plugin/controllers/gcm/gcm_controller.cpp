@@ -30,6 +30,10 @@ const char* const kConfigKeys[] = {"replan_period", "retry_period", "replan_tole
 class GcmController : public sdk::Controller {
  public:
   GcmController(const Scenario& s, const char* config) : scene_(s), tracker_(s) {
+    if (s.limb.segments != 3)
+      throw sdk::BadInput(std::string(kH3 ? "gcm-h3" : "gcm-h2") + " plans in the handspace " + (kH3 ? "H3" : "H2") +
+                          " of a limb of 3 segments (upper arm, forearm, hand); this limb has " +
+                          std::to_string(s.limb.segments) + " (the planner for H_n of other limbs is not built yet)");
     const nlohmann::json cfg = sdk::parse_config(config, kConfigKeys);
     PlannerSettings ps = s.planner;
     ps.space = kH3 ? Space::H3 : Space::H2;
@@ -109,7 +113,7 @@ class GcmController : public sdk::Controller {
   void step(const lw_observation& obs, lw_command& cmd) override {
     tracker_.observe(obs);
     const double t = obs.t;
-    const JointVec q(obs.q[0], obs.q[1], obs.q[2]);
+    const JointVec q = joints({obs.q[0], obs.q[1], obs.q[2]});
     if (pending_ && t + 1e-9 >= pending_->t0) adopt();
     const bool chasing = has_plan_ && !refuge_;  // following a plan to a target
     bool want = !chasing ? t + 1e-9 >= next_try_ : false;
@@ -213,7 +217,7 @@ class GcmController : public sdk::Controller {
     // speed the limb already has along it); with a latency, from where the plan being followed
     // will have them then.
     JointVec q0 = q;
-    JointVec qd0(obs.qd[0], obs.qd[1], obs.qd[2]);
+    JointVec qd0 = joints({obs.qd[0], obs.qd[1], obs.qd[2]});
     if (latency_ > 0) {
       if (has_plan_) {
         plan_.trajectory.sample(t0 - plan_t0_, q0, qd0);

@@ -92,6 +92,9 @@ int config_int(const nlohmann::json& cfg, const char* key, int def) {
 class OracleController : public sdk::Controller {
  public:
   OracleController(const Scenario& s, const char* config) : scene_(s) {
+    if (s.limb.segments != 3)
+      throw sdk::BadInput("the oracle searches the H3 handspace of a limb of 3 segments (upper arm, forearm, hand); "
+                          "this limb has " + std::to_string(s.limb.segments));
     const nlohmann::json cfg = sdk::parse_config(config, kConfigKeys);
     params_.r = config_int(cfg, "r", params_.r);
     params_.K = config_int(cfg, "K", params_.K);
@@ -131,7 +134,7 @@ class OracleController : public sdk::Controller {
 
   void step(const lw_observation& obs, lw_command& cmd) override {
     const double t = obs.t;
-    const JointVec q(obs.q[0], obs.q[1], obs.q[2]);
+    const JointVec q = joints({obs.q[0], obs.q[1], obs.q[2]});
     if (!tried_) {
       plan(obs, q, cmd);
     } else if (verified_) {

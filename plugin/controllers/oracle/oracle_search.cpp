@@ -193,7 +193,7 @@ class Search {
   }
 
   double metric(double dx, double dy, double da) const {
-    return std::sqrt(dx * dx + dy * dy + model_.gamma0 * da * da);
+    return std::sqrt(dx * dx + dy * dy + model_.wrist_gamma0() * da * da);
   }
   int ticks_for(double d) const { return std::max(1, static_cast<int>(std::ceil(d / (model_.c * p_.dt) - 1e-9))); }
   // Ticks a move A → B needs so that no joint turns faster than max_joint_speed (the ends' joint
@@ -207,7 +207,7 @@ class Search {
 
   void build_stencil() {
     const double cm = lat_.cell_m(), da = lat_.dalpha();
-    const int ri = static_cast<int>(std::floor(p_.move_radius / cm)), rk = static_cast<int>(std::floor(p_.move_radius / (std::sqrt(model_.gamma0) * da)));
+    const int ri = static_cast<int>(std::floor(p_.move_radius / cm)), rk = static_cast<int>(std::floor(p_.move_radius / (std::sqrt(model_.wrist_gamma0()) * da)));
     for (int dk = -rk; dk <= rk; ++dk)
       for (int dj = -ri; dj <= ri; ++dj)
         for (int di = -ri; di <= ri; ++di) {
@@ -250,7 +250,7 @@ class Search {
         if (any) {
           if (U.overlaps(box(Vec2::Zero(), col.elbow)) || U.overlaps(box(col.elbow, col.wrist)))
             arm = E.arm_touch(col.elbow, col.wrist);
-          hand_near = U.overlaps(Aabb2{col.wrist, col.wrist}.inflated(model_.hand));
+          hand_near = U.overlaps(Aabb2{col.wrist, col.wrist}.inflated(model_.hand()));
         }
         for (int c = col.first; c < col.first + col.n; ++c) {
           CellClass cls = CellClass::free;
@@ -334,7 +334,7 @@ class Search {
           boxes_.push_back(dyn_[j]->placed(static_cast<int>(i)).box);
       box_begin_[j + 1] = static_cast<int>(boxes_.size());
     }
-    reach_ = model_.hand + model_.radius + eo_.target_margin;
+    reach_ = model_.hand() + model_.radius + eo_.target_margin;
     bound_a_.assign(columns_.size(), -1);
     bound_t_.assign(columns_.size(), 0);
   }
@@ -464,7 +464,7 @@ class Search {
     // Moves from the start: every cell within the move radius (the start need not be a cell centre).
     const Vec3 g = lat_.to_grid(p0.wrist, q0_[2]);
     const int ri = static_cast<int>(std::ceil(p_.move_radius / lat_.cell_m())) + 1;
-    const int rk = static_cast<int>(std::ceil(p_.move_radius / (std::sqrt(model_.gamma0) * lat_.dalpha()))) + 1;
+    const int rk = static_cast<int>(std::ceil(p_.move_radius / (std::sqrt(model_.wrist_gamma0()) * lat_.dalpha()))) + 1;
     const int gi = static_cast<int>(std::lround(g.x())) - lat_.r() - 1, gj = static_cast<int>(std::lround(g.y())) - lat_.r() - 1;
     const int gk = static_cast<int>(std::lround(g.z())) - 1;
     for (int k = gk - rk; k <= gk + rk; ++k)
@@ -704,7 +704,7 @@ class Search {
       const Vec2 xh = b.xh + s * ux;
       const double al = b.alpha + s * ua;
       const IkResult ik = inverse_kinematics(model_, xh, al, 1e-9);
-      if (!ik.ok() || !model_.wrist.contains(al)) break;
+      if (!ik.ok() || !model_.wrist().contains(al)) break;
       const size_t c = lat_.nearest(xh, al);
       if (c == Lattice::npos || !lat_.is_open(c)) break;
       PathPoint p = point((n0 + k) * p_.dt, xh, al, &tr.points.back());
@@ -777,8 +777,8 @@ OracleResult oracle_search(const LimbModel& model, const std::vector<Object>& ob
   if (!(params.obstacle_margin >= 0) || !(params.target_margin >= 0))
     throw std::invalid_argument("oracle: margins must be >= 0");
   if (!(params.lag >= 0) || !(params.lag <= 1)) throw std::invalid_argument("oracle: lag must be in [0, 1] s, got " + std::to_string(params.lag));
-  const double cell = (model.upper_arm + model.forearm) / params.r;
-  const double level = std::sqrt(model.gamma0) * model.wrist.width() / params.K;
+  const double cell = (model.upper_arm() + model.forearm()) / params.r;
+  const double level = std::sqrt(model.wrist_gamma0()) * model.wrist().width() / params.K;
   if (!(params.move_radius >= std::max(cell, level)))
     throw std::invalid_argument("oracle: move_radius must be at least one cell (" + std::to_string(cell) +
                                 " m) and one wrist level (" + std::to_string(level) + " m in the eq.-17 metric)");

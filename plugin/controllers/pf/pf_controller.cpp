@@ -112,7 +112,7 @@ class PfController : public sdk::Controller {
   void step(const lw_observation& obs, lw_command& cmd) override {
     const auto w0 = std::chrono::steady_clock::now();
     const double g = scene_.world.gravity;
-    const JointVec q(obs.q[0], obs.q[1], obs.q[2]), qd(obs.qd[0], obs.qd[1], obs.qd[2]);
+    const JointVec q = sdk::observed_q(obs), qd = sdk::observed_qd(obs);
     tracker_.observe(obs);
     const std::vector<Object> objs = tracker_.objects(obs.t);
 
@@ -175,10 +175,7 @@ class PfController : public sdk::Controller {
     pf::FieldOutput f;
     const pf::JointCommand c = pf::integrate_tick(scene_.limb, p_, kKind, in, ref, dt_, &f);
     q_next_ = c.q + c.qd * dt_;
-    for (int i = 0; i < 3; ++i) {
-      cmd.q[i] = c.q[i];
-      cmd.qd[i] = c.qd[i];
-    }
+    sdk::set_targets(cmd, c.q, c.qd);
     cmd.planned = 1;
     cmd.plan_ok = 1;
     cmd.plan_contact_time = contact_t;
@@ -204,7 +201,7 @@ class PfController : public sdk::Controller {
   double contacts_ = 1;      ///< pf-intercept: predict the objects' contacts with each other (0/1)
   bool have_prev_ = false;
   sdk::ObservationTracker tracker_;
-  JointVec q_next_ = JointVec::Zero();
+  JointVec q_next_ = JointVec::Zero(3);
   std::vector<double> path_;
 };
 

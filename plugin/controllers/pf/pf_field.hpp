@@ -315,12 +315,12 @@ inline Vec2 ge_cui_force(double rho_s, const Vec2& away, const Vec2& v_rel, doub
 /// Joint-space force of the joint-limit potentials ½η(1/d − 1/d0)² on both stops of every joint,
 /// N·m (a continuous shoulder has no stops).
 inline JointVec joint_limit_torque(const LimbModel& m, const JointVec& q, const Params& p) {
-  const JointLimits lim[3] = {m.shoulder, m.elbow, m.wrist};
-  JointVec tau = JointVec::Zero();
-  for (int i = 0; i < 3; ++i) {
+  JointVec tau = JointVec::Zero(m.segments);
+  for (int i = 0; i < m.segments; ++i) {
     if (i == 0 && m.shoulder_continuous) continue;
-    tau[i] += firas_force(q[i] - lim[i].lo, p.rho0_limit, p.eta_limit, 1e-3);
-    tau[i] -= firas_force(lim[i].hi - q[i], p.rho0_limit, p.eta_limit, 1e-3);
+    const JointLimits& lim = m.limits[i];
+    tau[i] += firas_force(q[i] - lim.lo, p.rho0_limit, p.eta_limit, 1e-3);
+    tau[i] -= firas_force(lim.hi - q[i], p.rho0_limit, p.eta_limit, 1e-3);
   }
   return tau;
 }
@@ -336,8 +336,8 @@ struct FieldObject {
 };
 
 struct FieldInput {
-  JointVec q = JointVec::Zero();   ///< observed joint angles, rad
-  JointVec qd = JointVec::Zero();  ///< joint speeds, rad/s (pf-dynamic only: the velocity state, see integrate_tick)
+  JointVec q = JointVec::Zero(3);   ///< observed joint angles, rad
+  JointVec qd = JointVec::Zero(3);  ///< joint speeds, rad/s (pf-dynamic only: the velocity state, see integrate_tick)
   bool has_goal = false;
   Vec2 goal{0, 0};                 ///< attractor x_d, m
   Vec2 goal_velocity{0, 0};        ///< its velocity, m/s (pf-dynamic)
@@ -346,22 +346,23 @@ struct FieldInput {
 };
 
 struct FieldOutput {
-  JointVec tau_att = JointVec::Zero(), tau_rep = JointVec::Zero(), tau_lim = JointVec::Zero();  ///< N·m
-  JointVec tau = JointVec::Zero();  ///< their sum, N·m
-  JointVec qd = JointVec::Zero();   ///< joint_gain · tau, before any cap, rad/s
+  JointVec tau_att = JointVec::Zero(3), tau_rep = JointVec::Zero(3), tau_lim = JointVec::Zero(3);  ///< N·m
+  JointVec tau = JointVec::Zero(3);  ///< their sum, N·m
+  JointVec qd = JointVec::Zero(3);   ///< joint_gain · tau, before any cap, rad/s
   Vec2 hand{0, 0};                  ///< the attracted hand point, m
   double min_clearance = std::numeric_limits<double>::infinity();  ///< limb surface to any obstacle, m
 };
 
 /// The hand point the attraction acts on, and its distance from the wrist (m).
-inline double hand_point_s(const LimbModel& m, const Params& p) { return std::clamp(p.hand_point, 0.0, 1.0) * m.hand; }
+inline double hand_point_s(const LimbModel& m, const Params& p) { return std::clamp(p.hand_point, 0.0, 1.0) * m.hand(); }
 
 /// Evaluates the field of `kind` at the input's configuration.
 inline FieldOutput evaluate(const LimbModel& m, const Params& p, Kind kind, const FieldInput& in) {
   FieldOutput out;
+  out.tau_att = out.tau_rep = JointVec::Zero(m.segments);
   const LimbPose pose = forward_kinematics(m, in.q);
   const double sh = hand_point_s(m, p);
-  const Eigen::Matrix<double, 2, 3> Jh = jacobian_point(m, in.q, Segment::hand, sh);
+  const PointJacobian Jh = jacobian_point(m, in.q, Segment::hand, sh);
   out.hand = pose.wrist + sh * Vec2(std::cos(pose.hand_angle), std::sin(pose.hand_angle));
   if (in.has_goal) {
     Vec2 f = p.k_p * (in.goal - out.hand);
@@ -374,7 +375,7 @@ inline FieldOutput evaluate(const LimbModel& m, const Params& p, Kind kind, cons
     if (!target) out.min_clearance = std::min(out.min_clearance, rho);
     const double rho0 = target ? p.rho0_target : p.rho0, eta = target ? p.eta_target : p.eta;
     if (kind != Kind::dynamic && rho >= rho0) return;  // FIRAS is 0 there (Ge & Cui's reach grows by ρm)
-    const Eigen::Matrix<double, 2, 3> J = jacobian_point(m, in.q, seg, c.s);
+    const PointJacobian J = jacobian_point(m, in.q, seg, c.s);
     Vec2 f;
     if (kind == Kind::dynamic)
       f = ge_cui_force(rho, c.normal, J * in.qd - obj_velocity, rho0, eta, p.a_max, p.rho_min, p.static_repulsion != 0);
@@ -382,11 +383,11 @@ inline FieldOutput evaluate(const LimbModel& m, const Params& p, Kind kind, cons
       f = firas_force(rho, rho0, eta, p.rho_min) * c.normal;
     out.tau_rep += J.transpose() * f;
   };
-  for (int k = 0; k < kSegments; ++k) {
+  for (int k = 0; k < m.segments; ++k) {
     const Segment seg = static_cast<Segment>(k);
     const auto [a, b] = pose.segment(seg);
     for (const FieldObject& o : in.objects) {
-      if (o.target && seg == Segment::hand) continue;
+      if (o.target && seg >= Segment::hand) continue;  // the hand and its fingers may touch a target
       repel(seg, segment_shape_closest(a, b, o.shape), o.velocity, o.target);
     }
     if (p.ground != 0 && std::isfinite(in.ground_z)) repel(seg, segment_ground_closest(a, b, in.ground_z), Vec2::Zero(), false);
@@ -400,24 +401,26 @@ inline FieldOutput evaluate(const LimbModel& m, const Params& p, Kind kind, cons
 // ---------------------------------------------------------------------------------------------
 // From a joint velocity to a command.
 
-/// Compound speed of eq. (17) of the joint velocity qd at q: √(‖ẋ_wrist‖² + γ0 α̇²), m/s — the
-/// metric in which the GCM bounds its paths by c.
+/// Compound speed of eq. (17) of the joint velocity qd at q: √(‖ẋ_wrist‖² + Σ_k γ0_k q̇_k²) over
+/// the distal joints k, m/s — the metric in which the GCM bounds its paths by c.
 inline double compound_speed(const LimbModel& m, const JointVec& q, const JointVec& qd) {
-  const Vec3 v = jacobian_handspace(m, q) * qd;
-  return std::sqrt(v.x() * v.x() + v.y() * v.y() + m.gamma0 * v.z() * v.z());
+  const Vec2 v = jacobian_point(m, q, Segment::forearm, m.forearm()) * qd;
+  double s2 = v.x() * v.x() + v.y() * v.y();
+  for (int k = 2; k < m.segments; ++k) s2 += m.gamma0[k] * qd[k] * qd[k];
+  return std::sqrt(s2);
 }
 
 /// The speed cap of a limb under these parameters, m/s.
 inline double speed_cap(const LimbModel& m, const Params& p) { return p.speed > 0 ? p.speed : m.c; }
 
 struct JointCommand {
-  JointVec q = JointVec::Zero();   ///< position target at the start of the tick, rad
-  JointVec qd = JointVec::Zero();  ///< velocity target over the tick, rad/s
+  JointVec q = JointVec::Zero(3);   ///< position target at the start of the tick, rad
+  JointVec qd = JointVec::Zero(3);  ///< velocity target over the tick, rad/s
 };
 
 /// Joint limits narrowed by the margin (never inverted).
 inline void inner_limits(const LimbModel& m, const Params& p, int i, double& lo, double& hi) {
-  const JointLimits l = i == 0 ? m.shoulder : (i == 1 ? m.elbow : m.wrist);
+  const JointLimits& l = m.limits[i];
   const double mg = std::min(p.limit_margin, 0.25 * l.width());
   lo = l.lo + mg;
   hi = l.hi - mg;
@@ -436,7 +439,8 @@ inline void inner_limits(const LimbModel& m, const Params& p, int i, double& lo,
 inline JointCommand shape_command(const LimbModel& m, const Params& p, const JointVec& q_obs, const JointVec& q_ref,
                                   const JointVec& qd, double dt) {
   JointCommand c;
-  for (int i = 0; i < 3; ++i) {
+  c.q = c.qd = JointVec::Zero(m.segments);
+  for (int i = 0; i < m.segments; ++i) {
     double lo, hi;
     inner_limits(m, p, i, lo, hi);
     c.q[i] = std::clamp(q_ref[i], lo, hi);

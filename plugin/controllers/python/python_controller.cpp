@@ -7,12 +7,13 @@
 // relative to the working directory, or a list of them) put first on sys.path; "args" (an object)
 // its keyword arguments. The object gets
 //   reset(scene: dict)          once, the scenario as JSON (SI units, radians), before the first step
-//   step(obs: dict) -> command  every control tick: obs = {"t", "q": [3], "qd": [3], "objects": [{"id",
+//   step(obs: dict) -> command  every control tick: obs = {"t", "q": [n], "qd": [n], "objects": [{"id",
 //                               "name", "role", "visible", "position": [x, z], "velocity": [vx, vz],
-//                               "angle", "angular_velocity"}]}; the command is {"q": [3]} (joint
-//                               targets, rad) with optional "qd": [3] (rad/s) and "tau": [3] (N·m,
-//                               feed-forward), or just the 3 joint targets as a sequence.
-// A Python exception, or a command that is not 3 finite numbers, ends the trial as controller-error
+//                               "angle", "angular_velocity"}]} with n the limb's joints (3 for the
+//                               default limb: shoulder, elbow, wrist); the command is {"q": [n]}
+//                               (joint targets, rad) with optional "qd": [n] (rad/s), or just the n
+//                               joint targets as a sequence.
+// A Python exception, or a command that is not n finite numbers, ends the trial as controller-error
 // with the message (and the traceback's last line). The interpreter starts once per process, with
 // Debian's python3 and its site packages (NumPy included); `limbwave bench` runs each trial in its
 // own process, so trials never share Python state.
@@ -51,15 +52,15 @@ void ensure_python() {
 
 std::string python_error(const py::error_already_set& e) { return std::string("Python: ") + e.what(); }
 
-std::vector<double> three(const py::handle& v, const char* what) {
+std::vector<double> per_joint(const py::handle& v, const char* what, size_t n) {
   std::vector<double> out;
+  const std::string want = std::string("the command's ") + what + " must be " + std::to_string(n) + " numbers (one per joint), got ";
   try {
     out = v.cast<std::vector<double>>();
   } catch (const py::cast_error&) {
-    throw std::runtime_error(std::string("the command's ") + what + " must be 3 numbers, got " +
-                             std::string(py::str(py::repr(v))));
+    throw std::runtime_error(want + std::string(py::str(py::repr(v))));
   }
-  if (out.size() != 3) throw std::runtime_error(std::string("the command's ") + what + " must be 3 numbers, got " + std::to_string(out.size()));
+  if (out.size() != n) throw std::runtime_error(want + std::to_string(out.size()));
   for (double x : out)
     if (!std::isfinite(x)) throw std::runtime_error(std::string("the command's ") + what + " is not finite");
   return out;
@@ -67,7 +68,7 @@ std::vector<double> three(const py::handle& v, const char* what) {
 
 class PythonController : public limbwave::sdk::Controller {
  public:
-  PythonController(const limbwave::Scenario& s, const char* config) {
+  PythonController(const limbwave::Scenario& s, const char* config) : n_(static_cast<size_t>(s.limb.segments)) {
     const nlohmann::json cfg = limbwave::sdk::parse_config(config, kKeys);
     if (!cfg.contains("class") || !cfg["class"].is_string())
       throw limbwave::sdk::BadInput("config needs \"class\": the Python class as module.Class, e.g. {\"class\": \"policies.intercept.Intercept\", \"path\": \"benchmarks\"}");
@@ -121,8 +122,9 @@ class PythonController : public limbwave::sdk::Controller {
     try {
       py::dict o;
       o["t"] = obs.t;
-      o["q"] = std::vector<double>(obs.q, obs.q + 3);
-      o["qd"] = std::vector<double>(obs.qd, obs.qd + 3);
+      const limbwave::JointVec q_obs = limbwave::sdk::observed_q(obs), qd_obs = limbwave::sdk::observed_qd(obs);
+      o["q"] = std::vector<double>(q_obs.data(), q_obs.data() + q_obs.size());
+      o["qd"] = std::vector<double>(qd_obs.data(), qd_obs.data() + qd_obs.size());
       py::list objects;
       for (int i = 0; i < obs.n_objects; ++i) {
         const lw_object_obs& b = obs.objects[i];
@@ -141,21 +143,20 @@ class PythonController : public limbwave::sdk::Controller {
       const py::object r = (*step_)(o);
       if (py::isinstance<py::dict>(r)) {
         const py::dict d = r.cast<py::dict>();
-        if (!d.contains("q")) throw std::runtime_error("the command dict needs \"q\" (3 joint targets, rad)");
-        const auto q = three(d["q"], "q");
-        for (int k = 0; k < 3; ++k) cmd.q[k] = q[k];
-        if (d.contains("qd")) {
-          const auto qd = three(d["qd"], "qd");
-          for (int k = 0; k < 3; ++k) cmd.qd[k] = qd[k];
+        for (const auto& [key, value] : d) {
+          const std::string k = py::str(key);
+          if (k != "q" && k != "qd")
+            throw std::runtime_error("the command dict has key \"" + k + "\"; it takes \"q\" and \"qd\" only" +
+                                     (k == "tau" ? " (the joint motors are position/velocity servos: no feed-forward torque)" : ""));
         }
-        if (d.contains("tau")) {
-          const auto tau = three(d["tau"], "tau");
-          for (int k = 0; k < 3; ++k) cmd.tau[k] = tau[k];
-          cmd.use_tau = 1;
-        }
+        if (!d.contains("q")) throw std::runtime_error("the command dict needs \"q\" (" + std::to_string(n_) + " joint targets, rad)");
+        const auto q = per_joint(d["q"], "q", n_);
+        const auto qd = d.contains("qd") ? per_joint(d["qd"], "qd", n_) : std::vector<double>(n_, 0.0);
+        limbwave::sdk::set_targets(cmd, Eigen::Map<const limbwave::JointVec>(q.data(), static_cast<Eigen::Index>(n_)),
+                                   Eigen::Map<const limbwave::JointVec>(qd.data(), static_cast<Eigen::Index>(n_)));
       } else {
-        const auto q = three(r, "q");
-        for (int k = 0; k < 3; ++k) cmd.q[k] = q[k];
+        const auto q = per_joint(r, "q", n_);
+        limbwave::sdk::set_targets(cmd, Eigen::Map<const limbwave::JointVec>(q.data(), static_cast<Eigen::Index>(n_)));
       }
     } catch (const py::error_already_set& e) {
       throw std::runtime_error(python_error(e));
@@ -164,6 +165,7 @@ class PythonController : public limbwave::sdk::Controller {
 
  private:
   std::vector<std::string> names_;
+  size_t n_ = 3;  // the limb's joints
   std::unique_ptr<py::object> obj_, step_;
 };
 

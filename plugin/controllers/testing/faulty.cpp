@@ -11,7 +11,7 @@ const char* const kKeys[] = {"mode", "at", nullptr};
 
 class Faulty : public limbwave::sdk::Controller {
  public:
-  Faulty(const limbwave::Scenario& s, const char* config) : q_(s.initial), lim_(s.limb.elbow.hi) {
+  Faulty(const limbwave::Scenario& s, const char* config) : q_(s.initial), lim_(s.limb.elbow().hi) {
     const nlohmann::json cfg = limbwave::sdk::parse_config(config, kKeys);
     mode_ = cfg.value("mode", std::string("error"));
     at_ = limbwave::sdk::config_number(cfg, "at", 0.05);
@@ -19,14 +19,16 @@ class Faulty : public limbwave::sdk::Controller {
       throw limbwave::sdk::BadInput("config 'mode' must be error, nan, crash, hang or limit (got '" + mode_ + "')");
   }
   void step(const lw_observation& obs, lw_command& cmd) override {
-    for (int i = 0; i < 3; ++i) cmd.q[i] = q_[i];
-    if (obs.t < at_) return;
-    if (mode_ == "error") throw std::runtime_error("test-faulty: failing on purpose at t = " + std::to_string(obs.t));
-    if (mode_ == "nan") cmd.q[0] = std::nan("");
-    if (mode_ == "crash") std::raise(SIGSEGV);
-    if (mode_ == "hang")
-      for (;;) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    if (mode_ == "limit") cmd.q[1] = lim_ + 1.0;  // far past the elbow limit
+    limbwave::JointVec q = q_;
+    if (obs.t >= at_) {
+      if (mode_ == "error") throw std::runtime_error("test-faulty: failing on purpose at t = " + std::to_string(obs.t));
+      if (mode_ == "nan") q[0] = std::nan("");
+      if (mode_ == "crash") std::raise(SIGSEGV);
+      if (mode_ == "hang")
+        for (;;) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      if (mode_ == "limit") q[1] = lim_ + 1.0;  // far past the elbow limit
+    }
+    limbwave::sdk::set_targets(cmd, q);
   }
 
  private:

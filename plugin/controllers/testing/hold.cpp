@@ -11,12 +11,15 @@ class Hold : public limbwave::sdk::Controller {
   Hold(const limbwave::Scenario& s, const char* config) : q_(s.initial) {
     const nlohmann::json cfg = limbwave::sdk::parse_config(config, kKeys);
     if (cfg.contains("q")) {
-      if (!cfg["q"].is_array() || cfg["q"].size() != 3) throw limbwave::sdk::BadInput("config 'q' must be [shoulder, elbow, wrist] in degrees");
-      for (int i = 0; i < 3; ++i) q_[i] = limbwave::deg2rad(cfg["q"][i].get<double>());
+      const size_t n = static_cast<size_t>(q_.size());
+      if (!cfg["q"].is_array() || cfg["q"].size() != n)
+        throw limbwave::sdk::BadInput("config 'q' must be a list of " + std::to_string(n) +
+                                      " angles in degrees, one per joint [shoulder, elbow, wrist, ...]");
+      for (size_t i = 0; i < n; ++i) q_[static_cast<Eigen::Index>(i)] = limbwave::deg2rad(cfg["q"][i].get<double>());
     }
   }
   void step(const lw_observation&, lw_command& cmd) override {
-    for (int i = 0; i < 3; ++i) cmd.q[i] = q_[i];
+    limbwave::sdk::set_targets(cmd, q_);
   }
 
  private:

@@ -35,7 +35,7 @@ struct HandspaceSample {
   Segment segment = Segment::hand;
   double param = 0;  ///< curve parameter: θ (E1, rad), φ (E2, rad), d (E3, distance wrist→point, m)
   /// The same configuration as joint angles (shoulder in (−π, π]), rad.
-  JointVec q = JointVec::Zero();
+  JointVec q = JointVec::Zero(3);
 };
 
 /// E1 (eqs. 5–7): the upper arm through x (m). n ≥ 2 samples of θ evenly over the elbow limits

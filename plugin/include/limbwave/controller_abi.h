@@ -11,7 +11,8 @@
  *
  * Conventions (README.md, "Conventions and outcomes"): angles counter-clockwise in the x–z plane, x right, z up; joints are
  * (shoulder = angle of the upper arm from +x, elbow θ = interior angle in [0, π], wrist α relative
- * to the forearm). The command's targets are applied by the joint motors every physics step until
+ * to the forearm, then each finger joint relative to the segment before it; a limb has 2 to
+ * LW_MAX_JOINTS joints, as many as segments). The command's targets are applied by the joint motors every physics step until
  * the next control tick (position target advanced by the velocity target in between).
  */
 #ifndef LIMBWAVE_CONTROLLER_ABI_H
@@ -25,9 +26,13 @@ extern "C" {
 #endif
 
 /* Version 2 appended lw_controller_api::flags and lw_command::plan_note; version 3 appended
- * lw_observation::rollout and rollout_ctx (LW_FLAG_PHYSICS_ROLLOUT). The host still loads
- * version-1 and -2 plugins (flags 0 and no notes for version 1; neither reads the new fields). */
-#define LW_CONTROLLER_ABI_VERSION 3u
+ * lw_observation::rollout and rollout_ctx (LW_FLAG_PHYSICS_ROLLOUT); version 4 appended the
+ * n-joint fields (n_joints, q_all, qd_all of lw_observation and lw_command) for limbs of other
+ * than 3 segments. The host still loads version-2 and -3 plugins, for 3-segment limbs only
+ * (neither reads the new fields). */
+#define LW_CONTROLLER_ABI_VERSION 4u
+/* The most joints a limb has (limbwave::kMaxSegments). */
+#define LW_MAX_JOINTS 5
 #define LW_CONTROLLER_ENTRY "limbwave_controller_api"
 
 /* Status codes of create/step. */
@@ -68,12 +73,12 @@ extern "C" {
 typedef struct lw_rollout_result {
   int32_t outcome; /* LW_ROLLOUT_* */
   double time;     /* s since the trial started, when it was decided (the duration for NONE) */
-  int32_t link;    /* 0 upper arm, 1 forearm, 2 hand: the decisive contact's link; -1 if none */
+  int32_t link;    /* 0 upper arm, 1 forearm, 2 hand, 3… fingers: the decisive contact's link; -1 if none */
   int32_t object;  /* index into the scene's objects (-2 the ground); -1 if none */
 } lw_rollout_result;
 
-/* Plays n commands, command k (q[3k..3k+2], qd[3k..3k+2], as in lw_command) applied at control
- * tick k from the observation's instant on, then holds the last position (velocity target 0), and
+/* Plays n commands, command k (q[Jk..Jk+J−1], qd[Jk..Jk+J−1] with J = lw_observation::n_joints,
+ * 3 before version 4; as in lw_command) applied at control tick k from the observation's instant on, then holds the last position (velocity target 0), and
  * fills out. LW_OK, or LW_BAD_INPUT (n < 1, a non-finite value); valid during the step call only. */
 typedef int32_t (*lw_rollout_fn)(void* ctx, int32_t n, const double* q, const double* qd, lw_rollout_result* out);
 
@@ -100,6 +105,11 @@ typedef struct lw_observation {
    * call it as rollout(rollout_ctx, ...) during this step only. */
   lw_rollout_fn rollout;
   void* rollout_ctx;
+  /* Since version 4: the limb's number of joints (= segments, 2 … LW_MAX_JOINTS) and every joint's
+   * angle and speed; q and qd above repeat the first three (0 where the limb has no such joint). */
+  int32_t n_joints;
+  double q_all[LW_MAX_JOINTS];  /* rad; entries from n_joints on are 0 */
+  double qd_all[LW_MAX_JOINTS]; /* rad/s */
 } lw_observation;
 
 typedef struct lw_command {
@@ -120,13 +130,20 @@ typedef struct lw_command {
    * no way to a target, or what is doubtful about the one it found (one sentence, NUL-terminated,
    * owned by the plugin, valid until the next call); NULL or "" when there is nothing to say. */
   const char* plan_note;
+  /* Since version 4: targets for every joint. When n_joints > 0 (it must then equal the
+   * observation's), q_all and qd_all are the command and q, qd are ignored; when 0, q and qd
+   * command a 3-joint limb as before (the host refuses that for a limb of other than 3 joints). */
+  int32_t n_joints;
+  double q_all[LW_MAX_JOINTS];  /* rad */
+  double qd_all[LW_MAX_JOINTS]; /* rad/s */
 } lw_command;
 
 typedef struct lw_controller_api {
   uint32_t abi_version;    /* LW_CONTROLLER_ABI_VERSION the plugin was built with */
   const char* name;        /* e.g. "gcm-h3" */
   const char* description; /* one line */
-  int32_t dof;             /* 3, or 2 for a rigid wrist: the host locks the wrist at planner.alpha_star */
+  int32_t dof;             /* 3: every joint of the limb moves; 2: a rigid wrist, the host locks the
+                              wrist at planner.alpha_star (limbs with a hand only) */
   /* Returns a new instance, or NULL with a message in err (err_len bytes, NUL-terminated). */
   void* (*create)(const char* scene_json, const char* config_json, char* err, size_t err_len);
   /* Fills cmd from obs; LW_OK or a negative status. */

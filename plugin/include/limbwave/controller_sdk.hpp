@@ -4,6 +4,7 @@
 // exception is caught at the boundary and becomes a status code plus last_error().
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <exception>
@@ -60,6 +61,31 @@ inline nlohmann::json parse_config(const char* text, const char* const* allowed)
   }
   return cfg;
 }
+
+/// The observed joint angles, one per joint of the limb (rad).
+inline JointVec observed_q(const lw_observation& o) {
+  return o.n_joints > 0 ? JointVec(Eigen::Map<const JointVec>(o.q_all, o.n_joints)) : joints({o.q[0], o.q[1], o.q[2]});
+}
+/// The observed joint speeds (rad/s).
+inline JointVec observed_qd(const lw_observation& o) {
+  return o.n_joints > 0 ? JointVec(Eigen::Map<const JointVec>(o.qd_all, o.n_joints)) : joints({o.qd[0], o.qd[1], o.qd[2]});
+}
+/// Writes position and velocity targets for every joint into the command (n_joints, q_all,
+/// qd_all; q and qd get the first three, for hosts and tools that read those).
+inline void set_targets(lw_command& c, const JointVec& q, const JointVec& qd) {
+  const Eigen::Index n = std::min<Eigen::Index>(q.size(), LW_MAX_JOINTS);
+  c.n_joints = static_cast<int32_t>(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    c.q_all[i] = q[i];
+    c.qd_all[i] = i < qd.size() ? qd[i] : 0.0;
+    if (i < 3) {
+      c.q[i] = c.q_all[i];
+      c.qd[i] = c.qd_all[i];
+    }
+  }
+}
+/// A position target held still.
+inline void set_targets(lw_command& c, const JointVec& q) { set_targets(c, q, JointVec::Zero(q.size())); }
 
 /// The core's ObjectTracker (prediction.hpp) fed from the ABI's observations: what every
 /// controller knows of the objects, with the same filter, latency and dropped-observation rules.

@@ -98,7 +98,7 @@ WaveKernel wave_kernel_chosen(WaveKernel k);
 /// dynamic_timing). A limb that cannot hold the path's start against gravity is timed by eq. 17.
 struct PathTiming {
   bool dynamic = false;
-  JointVec qd0 = JointVec::Zero();  ///< the limb's joint speeds at the start, rad/s
+  JointVec qd0 = JointVec::Zero(3);  ///< the limb's joint speeds at the start, rad/s
   double gravity = 9.81;            ///< m/s²
   double point_acceleration = std::numeric_limits<double>::infinity();  ///< m/s²
 };
@@ -148,7 +148,7 @@ struct PathPoint {
   double t = 0;        ///< plan-relative time, s
   Vec2 xh{0, 0};       ///< wrist, m
   double alpha = 0;    ///< rad
-  JointVec q = JointVec::Zero();
+  JointVec q = JointVec::Zero(3);
 };
 
 struct Trajectory {

@@ -41,7 +41,7 @@ class Lattice {
   size_t stride_z() const { return plane_size(); }
 
   double cell_m() const { return cell_m_; }  ///< cell size in x_h, m
-  double cell_au() const { return cell_m_ / model_.forearm; }  ///< cell size in a.u. (forearm = 1)
+  double cell_au() const { return cell_m_ / model_.forearm(); }  ///< cell size in a.u. (forearm = 1)
   double dalpha() const { return dalpha_; }  ///< level spacing in α, rad (0 in H2)
   double alpha_of_level(int k) const;        ///< α at level k (cell centre), rad
   /// γ of eq. (20) for this lattice, in the corrected form γ = Δx² / (γ0 Δα²) (see README).

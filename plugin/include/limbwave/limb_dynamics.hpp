@@ -14,9 +14,9 @@
 
 namespace limbwave {
 
-/// M(q), kg·m²: the limb's kinetic energy is ½ q̇ᵀ M(q) q̇ (joints as in limb.hpp: shoulder,
-/// elbow θ, wrist α). Symmetric positive definite.
-Eigen::Matrix3d mass_matrix(const LimbModel& m, const JointVec& q);
+/// M(q), n × n, kg·m²: the limb's kinetic energy is ½ q̇ᵀ M(q) q̇ (joints as in limb.hpp: shoulder,
+/// elbow θ, then the distal joints). Symmetric positive definite.
+JointMatrix mass_matrix(const LimbModel& m, const JointVec& q);
 
 /// The torques that hold the limb still at q against gravity g (m/s²), N·m: ∂V/∂q of the
 /// segments' potential energy.
@@ -34,7 +34,7 @@ JointVec velocity_torque(const LimbModel& m, const JointVec& q, const JointVec& 
 /// on that grid, so a sharp corner counts as a bend of about one grid step. With x = ṡ² and u = s̈,
 /// every point must keep
 ///   - each joint torque τ = M q' u + (M q'' + C(q, q') q') x + G within ±torque_limit, and
-///   - each component of the elbow's, the wrist's and the tip's acceleration p' u + p'' x within
+///   - each component of the acceleration of every joint beyond the shoulder and of the tip p' u + p'' x within
 ///     ±point_acceleration/√2 (so the acceleration stays within a disc of about that radius).
 /// Returns the speed at every point, m/s: at most `speed_cap` (eq. 17's c), from `v0` at s[0],
 /// speeding up as fast as allowed and slowing down in time for every point where the constraints

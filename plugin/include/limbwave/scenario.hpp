@@ -126,7 +126,7 @@ struct Scenario {
   std::string description;
   LimbModel limb;
   LimbPhysics physics;
-  JointVec initial{deg2rad(-60), deg2rad(100), 0.0};  ///< shoulder, elbow θ, wrist α (rad)
+  JointVec initial = joints({deg2rad(-60), deg2rad(100), 0.0});  ///< one angle per joint: shoulder, elbow θ, wrist α … (rad)
   World world;
   std::vector<Object> objects;
   PlannerSettings planner;

@@ -9,7 +9,7 @@ class ConsumerHold : public limbwave::sdk::Controller {
  public:
   ConsumerHold(const limbwave::Scenario& s, const char* config) : q_(s.initial) { limbwave::sdk::parse_config(config, kKeys); }
   void step(const lw_observation&, lw_command& cmd) override {
-    for (int i = 0; i < 3; ++i) cmd.q[i] = q_[i];
+    limbwave::sdk::set_targets(cmd, q_);
   }
 
  private:

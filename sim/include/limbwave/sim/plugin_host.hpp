@@ -32,6 +32,8 @@ class ControllerPlugin {
   const lw_controller_api& api() const { return *api_; }
   const std::string& path() const { return path_; }
   std::string name() const { return api_->name ? api_->name : "?"; }
+  /// LW_CONTROLLER_ABI_VERSION the plugin was built with.
+  uint32_t abi_version() const { return api_->abi_version; }
   /// LW_FLAG_* of the plugin (0 for a version-1 plugin).
   uint32_t flags() const { return flags_; }
 
@@ -45,7 +47,9 @@ class ControllerPlugin {
 /// One controller instance (RAII over create/destroy).
 class ControllerInstance {
  public:
-  /// Throws PluginError with the plugin's own message if create() fails.
+  /// Throws PluginError with the plugin's own message if create() fails, and before create() when
+  /// the plugin cannot command this limb (an ABI older than 4 and other than 3 segments; a rigid
+  /// wrist without a hand).
   ControllerInstance(std::shared_ptr<const ControllerPlugin> plugin, const Scenario& scene, const std::string& config);
   ~ControllerInstance();
   ControllerInstance(const ControllerInstance&) = delete;

@@ -41,7 +41,7 @@ struct TrialResult {
   std::string failure, failure_detail;
   double contact_time = std::nan(""); ///< s, the deciding contact
   double hand_angle = std::nan("");   ///< absolute hand direction at that contact, rad
-  int contact_link = -1;              ///< 0 upper arm, 1 forearm, 2 hand
+  int contact_link = -1;              ///< the segment (limbwave::Segment): 0 upper arm, 1 forearm, 2 hand, 3… fingers
   int contact_object = -1;            ///< object index or kGroundObject
   double min_clearance = std::numeric_limits<double>::infinity();  ///< limb surface to obstacles, m
   int plans = 0, plans_ok = 0;
@@ -49,8 +49,8 @@ struct TrialResult {
   /// What the plans said (lw_command::plan_note): (sim time, note) whenever it changed, s.
   std::vector<std::pair<double, std::string>> plan_notes;
   std::vector<double> plan_ms;        ///< wall time of each plan, ms (timing, not compared)
-  JointVec peak_speed = JointVec::Zero();   ///< max |q̇| per joint, rad/s
-  JointVec peak_torque = JointVec::Zero();  ///< max |τ| per joint, N·m
+  JointVec peak_speed = JointVec::Zero(3);   ///< max |q̇| per joint, rad/s
+  JointVec peak_torque = JointVec::Zero(3);  ///< max |τ| per joint, N·m
   double max_tracking_error = 0;      ///< max distance of the wrist from its commanded position, m
   double rms_tracking_error = 0;
   int steps = 0;

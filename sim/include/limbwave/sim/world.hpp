@@ -67,7 +67,7 @@ inline constexpr double kShapeMargin = 1e-3;
 
 /// One touching pair found in the last step, reduced to its strongest manifold point.
 struct ContactEvent {
-  int link = -1;       ///< 0 upper arm, 1 forearm, 2 hand; −1 when the limb is not involved (target–ground)
+  int link = -1;       ///< the limb segment (limbwave::Segment: 0 upper arm, 1 forearm, 2 hand, …); −1 when the limb is not involved (target–ground)
   int object = -1;     ///< index into Scenario::objects, or kGroundObject for the ground
   double impulse = 0;  ///< applied impulse of the strongest point, N·s
   double distance = 0; ///< signed distance of the closest point, m (negative = penetration)
@@ -77,7 +77,8 @@ struct ContactEvent {
 
 class World {
  public:
-  /// Builds the world of `s`; rigid_wrist: the wrist is locked at `wrist_angle` (rad), a 2-DoF limb.
+  /// Builds the world of `s` (a limb of s.limb.segments links); rigid_wrist: the wrist is locked at
+  /// `wrist_angle` (rad), one DoF fewer (needs a hand).
   /// Throws std::invalid_argument when the scenario cannot be simulated (rates, limb, shapes).
   explicit World(const Scenario& s, bool rigid_wrist = false, double wrist_angle = 0.0);
   /// The objects and the ground of `s` without the limb (a physics rollout of what the objects do
@@ -92,7 +93,8 @@ class World {
 
   /// Motor position (rad) and velocity (rad/s) targets, planner convention, for the coming step;
   /// until the next call the position target moves on at qd. Before the first call: the initial
-  /// pose at rest. Rigid wrist: q[2] and qd[2] are ignored.
+  /// pose at rest. One entry per joint (std::invalid_argument otherwise). Rigid wrist: q[2] and
+  /// qd[2] are ignored.
   void set_joint_targets(const JointVec& q, const JointVec& qd);
   /// One physics step of 1/world.physics_rate s: kinematic objects to their scripted pose at the
   /// step's end, stepSimulation(dt, 0), then the contacts of the new state.
