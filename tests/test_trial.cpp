@@ -313,6 +313,12 @@ TEST(Trial, RunCommandExitCodes) {
   EXPECT_EQ(rc(bin + " run --scenario " + sc + " --controller test-hold --expect caught"), 1);
   EXPECT_EQ(rc(bin + " run --scenario " + sc + " --controller nope"), 2);
   EXPECT_EQ(rc(bin + " run --scenario " + sc + " --controller gcm-h2 --set planner.r=1"), 2);
+  // A limb the GCM has no map for is bad input with the reason, not an uncaught exception.
+  const std::string f4 = std::string(LIMBWAVE_SOURCE_DIR) + "/assets/scenarios/finger4_falling_ball.yaml";
+  const std::string out = std::filesystem::temp_directory_path() / "limbwave_map_f4";
+  EXPECT_EQ(rc(bin + " map --scenario " + f4 + " --out " + out), 2);
+  EXPECT_EQ(rc(bin + " run --scenario " + f4 + " --controller gcm-h3"), 2);
+  EXPECT_EQ(rc(bin + " run --scenario " + f4 + " --controller pf-intercept --expect caught"), 0);
 }
 
 TEST(Trial, PlannerPredictionMatchesBulletsFreeFall) {

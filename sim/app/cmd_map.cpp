@@ -384,6 +384,12 @@ int run_map(const MapArgs& a) {
     return 2;
   }
   Scenario sc = *lr.scenario;
+  if (sc.limb.segments != 3) {
+    std::cerr << "limbwave map: the GCM's maps are of H2 and H3, the handspaces of a limb of 3 segments (upper arm, "
+                 "forearm, hand); '"
+              << a.scenario << "' has a limb of " << sc.limb.segments << " segments\n";
+    return 2;
+  }
   if (a.out.empty()) {
     std::cerr << "limbwave map: --out needs a folder name (got an empty one)\n";
     return 2;

@@ -200,11 +200,10 @@ void draw_limb(cv::Mat& img, const WorkspaceView& v, const LimbModel& m, const J
   const LimbPose p = forward_kinematics(m, q);
   const int th = std::max(2, static_cast<int>(2 * m.radius * v.px_per_m));
   cv::Mat layer = img.clone();
-  cv::line(layer, to_pixel(v, p.shoulder), to_pixel(v, p.elbow), c, th, cv::LINE_AA);
-  cv::line(layer, to_pixel(v, p.elbow), to_pixel(v, p.wrist), c, th, cv::LINE_AA);
-  cv::line(layer, to_pixel(v, p.wrist), to_pixel(v, p.tip), c * 0.6, th, cv::LINE_AA);
-  for (const Vec2& j : {p.shoulder, p.elbow, p.wrist})
-    cv::circle(layer, to_pixel(v, j), th / 3 + 1, {0, 0, 230}, -1, cv::LINE_AA);
+  // Every segment, the hand and its fingers lighter; a dot at every joint.
+  for (int k = 0; k < p.segments; ++k)
+    cv::line(layer, to_pixel(v, p.point[k]), to_pixel(v, p.point[k + 1]), k >= 2 ? c * 0.6 : c, th, cv::LINE_AA);
+  for (int k = 0; k < p.segments; ++k) cv::circle(layer, to_pixel(v, p.point[k]), th / 3 + 1, {0, 0, 230}, -1, cv::LINE_AA);
   cv::addWeighted(layer, alpha, img, 1 - alpha, 0, img);
 }
 
