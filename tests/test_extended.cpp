@@ -1405,3 +1405,89 @@ TEST(ExtendedClearUntil, NothingComesNearBeforeThePromisedTime) {
   EXPECT_GT(promised, cases / 100) << "the bound should clear the arms far from every object";
   EXPECT_GT(checked, 1000u);
 }
+
+// ---- limbs of 2 to 5 segments ----
+
+TEST(ExtendedN, ClassifyOfAnyLimbIsTheRuleAppliedToItsSegmentTouches) {
+  // classify() of a limb of n segments against the outcome rule applied to touches(), the list of
+  // every (object, segment) pair in contact: an obstacle on any segment or a target on the upper
+  // arm or forearm makes the pose an obstacle; else a target on the hand or a finger makes it a
+  // target; else it is free. Objects are random shapes placed near random points of the limb so
+  // that every class occurs often; both narrowphases; margins on, so the inflated radii count. The
+  // rule and classify() use the same capsule tests, so they must agree on every case.
+  for (int n = 2; n <= kMaxSegments; ++n) {
+    const LimbModel m = default_limb(n);
+    Rng rng(700 + static_cast<uint64_t>(n));
+    int counts[3] = {0, 0, 0};
+    for (int it = 0; it < 1500; ++it) {
+      JointVec q = JointVec::Zero(n);
+      for (int k = 0; k < n; ++k) q[k] = rng.u(m.limits[static_cast<size_t>(k)].lo, m.limits[static_cast<size_t>(k)].hi);
+      const LimbPose p = forward_kinematics(m, q);
+      std::vector<Object> objs;
+      const int count = rng.i(1, 3);
+      for (int o = 0; o < count; ++o) {
+        const int seg = rng.i(0, n - 1);
+        const Vec2 near = p.point[static_cast<size_t>(seg)] + rng.u(0, 1) * (p.point[static_cast<size_t>(seg + 1)] - p.point[static_cast<size_t>(seg)]) +
+                          Vec2(rng.u(-0.06, 0.06), rng.u(-0.06, 0.06));
+        const ShapeType t = static_cast<ShapeType>(rng.i(0, 3));
+        objs.push_back(fixed_object(rng.coin(0.5) ? Role::target : Role::obstacle, random_shape(rng, t), near, rng.u(-kPi, kPi)));
+      }
+      ExtendedOptions opt;
+      opt.obstacle_margin = 0.004;
+      opt.target_margin = 0.002;
+      for (const Narrowphase np : {Narrowphase::fast, Narrowphase::fcl}) {
+        opt.narrowphase = np;
+        ExtendedObjects ext(m, objs, kG, opt);
+        bool obstacle = false, target = false;
+        for (const SegmentTouch& st : ext.touches(p)) {
+          const bool on_target = objs[static_cast<size_t>(st.object)].role == Role::target;
+          if (!on_target || st.segment < Segment::hand) obstacle = true;
+          else target = true;
+        }
+        const CellClass want = obstacle ? CellClass::obstacle : (target ? CellClass::target : CellClass::free);
+        const Touch got = ext.classify(p);
+        ASSERT_EQ(got.cls, want) << n << " segments, case " << it << (np == Narrowphase::fcl ? " (fcl)" : " (fast)");
+        if (want != CellClass::free) {
+          ASSERT_GE(got.object, 0);
+        }
+        ++counts[static_cast<int>(want)];
+      }
+    }
+    // Every class is exercised (so the test can fail in each direction; about 100 free, a few
+    // hundred target and the rest obstacle poses of the 3000), except that a limb without a hand
+    // has nothing that may touch a target.
+    EXPECT_GT(counts[0], 50) << n << " segments";
+    EXPECT_GT(counts[2], 50) << n << " segments";
+    if (n == 2) {
+      EXPECT_EQ(counts[1], 0);
+    } else {
+      EXPECT_GT(counts[1], 50) << n << " segments";
+    }
+  }
+}
+
+TEST(ExtendedN, TheGroundUnderAFingerAndTheReachOfTheFingers) {
+  // A finger dipped below world.ground_z is an obstacle pose even when the hand is above it; and
+  // the reach that hand_may_touch() promises covers the fingers: an object the fingertip reaches
+  // is never ruled out at that wrist.
+  const LimbModel m = default_limb(4);
+  ExtendedOptions opt;
+  // Straight down from the shoulder with the finger bent further down: the wrist is at z = −0.6.
+  JointVec q = joints({-kPi / 2 + 0.6, kPi, 0.0, -1.2});
+  LimbPose p = forward_kinematics(m, q);
+  opt.ground_z = std::min(p.wrist.y(), p.point[3].y()) - m.radius - 0.001;  // the palm clears it
+  ExtendedObjects e2(m, {}, kG, opt);
+  ASSERT_GT(p.point[3].y(), p.tip.y()) << "the finger must point down past the palm";
+  ASSERT_LE(p.tip.y() - m.radius, opt.ground_z) << "the fingertip must dip below the ground";
+  EXPECT_EQ(e2.classify(p).cls, CellClass::obstacle);
+  EXPECT_EQ(e2.classify(p).object, kGroundObject);
+  opt.ground_z = p.tip.y() - m.radius - 0.001;  // below everything
+  ExtendedObjects e3(m, {}, kG, opt);
+  EXPECT_EQ(e3.classify(p).cls, CellClass::free);
+  // The straight hand's tip is 0.12 m from the wrist: a small ball there is within reach.
+  q = joints({0.0, kPi, 0.0, 0.0});
+  p = forward_kinematics(m, q);
+  ExtendedObjects ball(m, {fixed_object(Role::target, sphere(0.005), p.tip + Vec2(0.01, 0))}, kG, {});
+  EXPECT_TRUE(ball.hand_may_touch(p.wrist));
+  EXPECT_EQ(ball.classify(p).cls, CellClass::target);
+}

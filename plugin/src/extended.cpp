@@ -207,7 +207,35 @@ Touch ExtendedObjects::classify(const LimbPose& lp) const {
   // part per wrist position because it does not depend on α.
   const int arm = arm_touch(lp.elbow, lp.wrist);
   if (arm != -1) return {CellClass::obstacle, arm};
-  return hand_touch(lp.wrist, lp.tip);
+  return lp.segments == 3 ? hand_touch(lp.wrist, lp.tip) : distal_touch(lp);
+}
+
+Touch ExtendedObjects::distal_touch(const LimbPose& lp) const {
+  // hand_touch() for every segment beyond the wrist: an obstacle on any of them (or the ground
+  // under any) decides, else the first target that one of them touches.
+  const int n = lp.segments;
+  if (n <= 2) return {};
+  if (opt_.ground_z > -std::numeric_limits<double>::infinity()) {
+    double low = lp.point[2].y();
+    for (int k = 3; k <= n; ++k) low = std::min(low, lp.point[static_cast<size_t>(k)].y());
+    if (low - model_.radius - opt_.obstacle_margin <= opt_.ground_z) return {CellClass::obstacle, kGroundObject};
+  }
+  Touch out;
+  for (size_t i = 0; i < posed_.size(); ++i) {
+    const Posed& p = posed_[i];
+    if (!p.present) continue;
+    const Role role = objects_[i].role;
+    for (int k = 2; k < n; ++k) {
+      const Segment seg = static_cast<Segment>(k);
+      const Vec2 &a = lp.point[static_cast<size_t>(k)], &b = lp.point[static_cast<size_t>(k + 1)];
+      const double rad = limb_radius(seg, role);
+      if (!p.shape.box.inflated(rad + (role == Role::target ? 0.0 : p.slack)).overlaps(segment_box(a, b))) continue;
+      if (!touching(a, b, seg, static_cast<int>(i), rad)) continue;
+      if (role == Role::obstacle) return {CellClass::obstacle, static_cast<int>(i)};
+      if (out.cls == CellClass::free) out = {CellClass::target, static_cast<int>(i)};
+    }
+  }
+  return out;
 }
 
 int ExtendedObjects::arm_touch(const Vec2& elbow, const Vec2& wrist) const {
@@ -228,7 +256,8 @@ int ExtendedObjects::arm_touch(const Vec2& elbow, const Vec2& wrist) const {
 }
 
 double ExtendedObjects::hand_reach() const {
-  return model_.hand() + model_.radius + std::max(opt_.obstacle_margin, opt_.target_margin);
+  // Everything beyond the wrist (the hand, and its fingers) reaches at most its length from it.
+  return model_.distal_length() + model_.radius + std::max(opt_.obstacle_margin, opt_.target_margin);
 }
 
 bool ExtendedObjects::hand_may_touch(const Vec2& wrist) const {

@@ -1,7 +1,8 @@
 // Extended objects (paper §III-B): which limb configurations touch which objects at time t.
 // Limb segments are capsules of the limb radius; objects are FCL shapes (sphere, box, capsule,
 // convex polygon extruded along y) posed by the motion prediction. A configuration is *target*
-// when only the hand touches a target, *obstacle* when anything else touches, *free* otherwise.
+// when only the hand (or a finger beyond it) touches a target, *obstacle* when anything else
+// touches, *free* otherwise. Limbs of any number of segments.
 #pragma once
 
 #include <cstdint>
@@ -73,8 +74,13 @@ class ExtendedObjects {
   int arm_touch(const Vec2& elbow, const Vec2& wrist) const;
   /// The hand (wrist–tip) part: obstacle touch (object id) wins over target touch.
   Touch hand_touch(const Vec2& wrist, const Vec2& tip) const;
+  /// The same for every segment beyond the wrist of a limb of any size (the hand and its fingers):
+  /// an obstacle touching any of them, or the ground under any, wins over a target touching one.
+  /// For 3 segments it is hand_touch(wrist, tip).
+  Touch distal_touch(const LimbPose& p) const;
   /// False when no present object (nor the ground) can touch a hand of any angle at this wrist:
-  /// every object is farther than hand length + its bounding radius + the inflated limb radius.
+  /// every object is farther than the length beyond the wrist (hand and fingers) + its bounding
+  /// radius + the inflated limb radius.
   bool hand_may_touch(const Vec2& wrist) const;
   /// How long the arm and hand stay clear, for the wave's front queries: a time until which a limb
   /// whose shoulder, elbow and wrist lie in `arm_box` has arm_touch() = −1 and hand_may_touch()
