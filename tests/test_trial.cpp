@@ -153,6 +153,12 @@ TEST(Trial, ControllerFailuresBecomeOutcomes) {
   const TrialResult b = run_trial(load("fig2_falling_ball.yaml"), "test-faulty", o);
   EXPECT_EQ(b.outcome, Outcome::controller_error);
   EXPECT_NE(b.reason.find("non-finite"), std::string::npos) << b.reason;
+  // Feed-forward torques were once documented as applied and silently dropped.
+  o.config = R"({"mode": "tau", "at": 0.05})";
+  const TrialResult c = run_trial(load("fig2_falling_ball.yaml"), "test-faulty", o);
+  EXPECT_EQ(c.outcome, Outcome::controller_error);
+  EXPECT_NE(c.reason.find("feed-forward torques (lw_command::use_tau), which this host does not apply"), std::string::npos)
+      << c.reason;
 }
 
 TEST(Trial, DeterministicResultAndGoldenStateHash) {

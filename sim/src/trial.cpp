@@ -384,6 +384,12 @@ class TrialRun {
       return false;
     }
     record_plan(t);
+    if (cmd_.use_tau != 0) {
+      finish(Outcome::controller_error,
+             "controller asked for feed-forward torques (lw_command::use_tau), which this host does not apply: its joint "
+             "motors are position/velocity servos");
+      return false;
+    }
     const int n = s_.limb.segments;
     if (plugin_->abi_version() >= 4 && cmd_.n_joints != 0) {
       if (cmd_.n_joints != n) {

@@ -1,5 +1,5 @@
 // test-faulty: a controller that misbehaves on purpose from a given time (config "mode": error |
-// nan | crash | hang | limit, "at": s). Campaigns must record the fault and go on.
+// nan | crash | hang | limit | tau, "at": s). Campaigns must record the fault and go on.
 #include <csignal>
 #include <thread>
 
@@ -15,8 +15,8 @@ class Faulty : public limbwave::sdk::Controller {
     const nlohmann::json cfg = limbwave::sdk::parse_config(config, kKeys);
     mode_ = cfg.value("mode", std::string("error"));
     at_ = limbwave::sdk::config_number(cfg, "at", 0.05);
-    if (mode_ != "error" && mode_ != "nan" && mode_ != "crash" && mode_ != "hang" && mode_ != "limit")
-      throw limbwave::sdk::BadInput("config 'mode' must be error, nan, crash, hang or limit (got '" + mode_ + "')");
+    if (mode_ != "error" && mode_ != "nan" && mode_ != "crash" && mode_ != "hang" && mode_ != "limit" && mode_ != "tau")
+      throw limbwave::sdk::BadInput("config 'mode' must be error, nan, crash, hang, limit or tau (got '" + mode_ + "')");
   }
   void step(const lw_observation& obs, lw_command& cmd) override {
     limbwave::JointVec q = q_;
@@ -29,6 +29,7 @@ class Faulty : public limbwave::sdk::Controller {
       if (mode_ == "limit") q[1] = lim_ + 1.0;  // far past the elbow limit
     }
     limbwave::sdk::set_targets(cmd, q);
+    if (obs.t >= at_ && mode_ == "tau") cmd.use_tau = 1;  // torques the host does not apply
   }
 
  private:

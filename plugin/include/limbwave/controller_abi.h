@@ -115,8 +115,9 @@ typedef struct lw_observation {
 typedef struct lw_command {
   double q[3];      /* joint position targets, rad */
   double qd[3];     /* joint velocity targets, rad/s */
-  double tau[3];    /* feed-forward torques, N·m (applied only when use_tau != 0) */
-  int32_t use_tau;
+  double tau[3];    /* reserved: feed-forward torques, N·m. The joint motors are position/velocity */
+  int32_t use_tau;  /* servos and this host applies no torques: a command with use_tau != 0 ends the
+                       trial as controller-error rather than being followed without them */
   /* Planning report, so the trial records every plan (zero when nothing was planned). */
   int32_t planned;         /* 1 if a plan was computed during this call */
   double plan_ms;          /* its wall time, ms */
