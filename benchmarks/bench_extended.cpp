@@ -100,6 +100,34 @@ void rasterise_all(benchmark::State& st, Narrowphase np, LatticeSpec spec) {
   st.counters["open_cells"] = static_cast<double>(lat.count_open());
 }
 
+// One configuration of a limb of n segments (default_limb) near both objects, classified: what a
+// handspace cell of H_n costs to query, per DoF. The pose reaches up to the ball with the distal
+// joints curled a little, so every segment's bounds meet the ball's and the narrowphase runs.
+void classify_dof(benchmark::State& st, Narrowphase np) {
+  const int n = static_cast<int>(st.range(0));
+  const LimbModel m = default_limb(n);
+  ExtendedObjects ext(m, {ball(), bar()}, kG, options(np));
+  JointVec q = JointVec::Zero(n);
+  q[0] = std::atan2(0.55, 0.485) - 0.05;
+  q[1] = kPi - 0.1;
+  for (int k = 2; k < n; ++k) q[k] = 0.05;
+  const LimbPose lp = forward_kinematics(m, q);
+  for (auto _ : st) benchmark::DoNotOptimize(ext.classify(lp));
+  st.SetLabel(cell_class_name(ext.classify(lp).cls));
+}
+
+// Forward kinematics, the tip Jacobian and the mass matrix of a limb of n segments, per call.
+void kinematics_dof(benchmark::State& st) {
+  const int n = static_cast<int>(st.range(0));
+  const LimbModel m = default_limb(n);
+  JointVec q = JointVec::Zero(n);
+  for (int k = 0; k < n; ++k) q[k] = 0.3 + 0.1 * k;
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(forward_kinematics(m, q));
+    benchmark::DoNotOptimize(jacobian_tip(m, q));
+  }
+}
+
 const LatticeSpec kH2{Space::H2, 100, 1, 0.0};
 const LatticeSpec kH3{Space::H3, 64, 32, 0.0};
 
@@ -130,6 +158,11 @@ BENCHMARK_CAPTURE(rasterise_all, fcl/H2_r100, Narrowphase::fcl, kH2)->Unit(bench
 BENCHMARK_CAPTURE(rasterise_all, fast/H2_r100, Narrowphase::fast, kH2)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(rasterise_all, fcl/H3_r64_K32, Narrowphase::fcl, kH3)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(rasterise_all, fast/H3_r64_K32, Narrowphase::fast, kH3)->Unit(benchmark::kMillisecond);
+
+// Per DoF: n = 2 … 5 segments.
+BENCHMARK_CAPTURE(classify_dof, fcl, Narrowphase::fcl)->ArgName("segments")->DenseRange(2, 5);
+BENCHMARK_CAPTURE(classify_dof, fast, Narrowphase::fast)->ArgName("segments")->DenseRange(2, 5);
+BENCHMARK(kinematics_dof)->ArgName("segments")->DenseRange(2, 5);
 // clang-format on
 
 BENCHMARK_MAIN();

@@ -123,6 +123,28 @@ void BM_BulletStep(benchmark::State& st) {
 }
 BENCHMARK(BM_BulletStep)->Unit(benchmark::kMicrosecond)->ComputeStatistics("min", min_of);
 
+// The same step with a limb of n segments (default_limb: one Bullet link, motor and joint limit
+// per segment), the ball in flight: what the physics costs per DoF.
+void BM_BulletStepDof(benchmark::State& st) {
+  const int n = static_cast<int>(st.range(0));
+  Scenario s = *fig("fig2_falling_ball.yaml").scenario;
+  s.limb = default_limb(n);
+  s.initial = joints({deg2rad(-60), deg2rad(100), 0.0, 0.0, 0.0}).head(n);
+  sim::World w(s);
+  int k = 0;
+  for (auto _ : st) {
+    w.step();
+    if (++k == 500) {
+      st.PauseTiming();
+      w = sim::World(s);
+      k = 0;
+      st.ResumeTiming();
+    }
+  }
+  st.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_BulletStepDof)->ArgName("segments")->DenseRange(2, 5)->Unit(benchmark::kMicrosecond)->ComputeStatistics("min", min_of);
+
 void BM_Trial(benchmark::State& st, const char* scenario, const char* controller) {
   const sim::LoadResult r = fig(scenario);
   std::string outcome;
