@@ -16,7 +16,7 @@
 //
 // Parameters (JSON config keys, unknown keys are errors; units, reasons: pf_field.hpp `Params` and
 // plugin/README.md "Potential-field baselines"). Common to all three:
-//   k_p 200 N/m (pf-dynamic 100) · hand_point 1 (fraction of the hand from the wrist: the tip) · eta 1e-3 N·m³
+//   k_p 200 N/m (pf-dynamic 100) · hand_point 1 (fraction of the hand, and of its fingers, from the wrist: the tip) · eta 1e-3 N·m³
 //   (pf-dynamic 0.02 N·m²) · rho0 0.05 m · eta_target 1e-3 N·m³ (pf-dynamic 0.002 N·m²) ·
 //   rho0_target 0.03 m · rho_min 0.002 m · ground 1 (0/1) · eta_limit 4e-4 N·m·rad³ ·
 //   rho0_limit 0.15 rad · limit_margin 0.02 rad · joint_gain 10 rad/(N·m·s) · speed 0 m/s (= the
@@ -91,7 +91,7 @@ class PfController : public sdk::Controller {
       if (!ok) throw sdk::BadInput(std::string("config: ") + what);
     };
     require(p_.k_p >= 0 && p_.k_v >= 0, "k_p and k_v must be >= 0");
-    require(p_.hand_point >= 0 && p_.hand_point <= 1, "hand_point must be in [0, 1] (fraction of the hand from the wrist)");
+    require(p_.hand_point >= 0 && p_.hand_point <= 1, "hand_point must be in [0, 1] (fraction of the hand, and its fingers, from the wrist)");
     require(p_.eta >= 0 && p_.eta_target >= 0 && p_.eta_limit >= 0, "eta, eta_target and eta_limit must be >= 0");
     require(p_.rho0 > 0 && p_.rho0_target > 0 && p_.rho0_limit > 0, "rho0, rho0_target and rho0_limit must be > 0");
     require(p_.rho_min > 0 && p_.rho_min < std::min(p_.rho0, p_.rho0_target), "rho_min must be > 0 and below rho0 and rho0_target");
@@ -131,8 +131,7 @@ class PfController : public sdk::Controller {
     // The attractor: among the targets still in play, the nearest to the hand point (pf-khatib,
     // pf-dynamic) or the one with the earliest interception (pf-intercept).
     const LimbPose pose = forward_kinematics(scene_.limb, q);
-    const double sh = pf::hand_point_s(scene_.limb, p_);
-    const Vec2 hand = pose.wrist + sh * Vec2(std::cos(pose.hand_angle), std::sin(pose.hand_angle));
+    const Vec2 hand = pf::hand_point(scene_.limb, p_, pose).x;
     double best = std::numeric_limits<double>::infinity();
     double contact_t = std::nan("");
     // pf-intercept looks ahead along the predicted paths, with the objects' contacts with each other

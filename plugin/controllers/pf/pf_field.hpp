@@ -354,16 +354,34 @@ struct FieldOutput {
 };
 
 /// The hand point the attraction acts on, and its distance from the wrist (m).
-inline double hand_point_s(const LimbModel& m, const Params& p) { return std::clamp(p.hand_point, 0.0, 1.0) * m.hand(); }
+inline double hand_point_s(const LimbModel& m, const Params& p) { return std::clamp(p.hand_point, 0.0, 1.0) * m.distal_length(); }
+
+/// The point the attraction pulls: hand_point of the way along everything beyond the wrist (the
+/// hand; for a limb with fingers, palm and fingers end to end, so 1 is the fingertip), as its
+/// segment, its distance from that segment's start (m) and its position. A limb without a hand
+/// is pulled at its tip.
+struct HandPoint {
+  Segment segment;
+  double s;
+  Vec2 x;
+};
+inline HandPoint hand_point(const LimbModel& m, const Params& p, const LimbPose& pose) {
+  if (m.segments < 3) return {Segment::forearm, m.forearm(), pose.tip};
+  double s = hand_point_s(m, p);
+  int k = 2;
+  while (k + 1 < m.segments && s > m.length[static_cast<size_t>(k)]) s -= m.length[static_cast<size_t>(k++)];
+  const double a = pose.angle[static_cast<size_t>(k)];
+  return {static_cast<Segment>(k), s, pose.point[static_cast<size_t>(k)] + s * Vec2(std::cos(a), std::sin(a))};
+}
 
 /// Evaluates the field of `kind` at the input's configuration.
 inline FieldOutput evaluate(const LimbModel& m, const Params& p, Kind kind, const FieldInput& in) {
   FieldOutput out;
   out.tau_att = out.tau_rep = JointVec::Zero(m.segments);
   const LimbPose pose = forward_kinematics(m, in.q);
-  const double sh = hand_point_s(m, p);
-  const PointJacobian Jh = jacobian_point(m, in.q, Segment::hand, sh);
-  out.hand = pose.wrist + sh * Vec2(std::cos(pose.hand_angle), std::sin(pose.hand_angle));
+  const HandPoint hp = hand_point(m, p, pose);
+  const PointJacobian Jh = jacobian_point(m, in.q, hp.segment, hp.s);
+  out.hand = hp.x;
   if (in.has_goal) {
     Vec2 f = p.k_p * (in.goal - out.hand);
     // Ge & Cui's relative-velocity attraction; in.qd is the limb's velocity state (integrate_tick).
