@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <random>
+#include <tuple>
 
 #include "../plugin/controllers/pf/pf_field.hpp"
 #include "limbwave/sim/scenario_io.hpp"
@@ -106,6 +107,37 @@ TEST(PfField, JacobianTransposeAttractionDescends) {
     }
   }
   EXPECT_GT(checked, 1100);
+}
+
+TEST(PfField, TheHandPointRunsAlongTheHandAndItsFingers) {
+  // hand_point is a fraction of everything beyond the wrist: for the 4-segment limb (palm 0.07 m,
+  // finger 0.05 m) 1 is the fingertip, 0.5 (0.06 m) lies on the palm, 0.75 (0.09 m) 0.02 m along
+  // the finger; for 3 segments it is wrist + h·hand_point along the hand; without a hand, the tip.
+  // Tolerance: a few ulps of a 0.72 m arm.
+  pf::Params p = pf::default_params(pf::Kind::khatib);
+  const LimbModel m4 = default_limb(4);
+  const LimbPose pose4 = forward_kinematics(m4, joints({-0.9, 2.0, 0.4, -0.7}));
+  const auto along = [&](int k, double s) {
+    const auto ab = pose4.segment(k);
+    return Vec2(ab[0] + s / m4.length[static_cast<size_t>(k)] * (ab[1] - ab[0]));
+  };
+  const std::vector<std::tuple<double, int, double>> cases = {{1.0, 3, 0.05}, {0.5, 2, 0.06}, {0.75, 3, 0.02}, {0.0, 2, 0.0}};
+  for (const auto& [frac, seg, s] : cases) {
+    p.hand_point = frac;
+    const pf::HandPoint hp = pf::hand_point(m4, p, pose4);
+    EXPECT_EQ(hp.segment, static_cast<Segment>(seg)) << frac;
+    EXPECT_NEAR(hp.s, s, 1e-15) << frac;
+    EXPECT_LT((hp.x - along(seg, s)).norm(), 1e-15) << frac;
+  }
+  const LimbModel m3;
+  const LimbPose pose3 = forward_kinematics(m3, joints({-0.9, 2.0, 0.4}));
+  p.hand_point = 0.5;
+  const pf::HandPoint h3 = pf::hand_point(m3, p, pose3);
+  EXPECT_EQ(h3.segment, Segment::hand);
+  EXPECT_EQ(h3.x, Vec2(pose3.wrist + 0.06 * Vec2(std::cos(pose3.hand_angle), std::sin(pose3.hand_angle))));
+  const LimbModel m2 = default_limb(2);
+  const LimbPose pose2 = forward_kinematics(m2, joints({-0.9, 2.0}));
+  EXPECT_EQ(pf::hand_point(m2, p, pose2).x, pose2.tip);
 }
 
 TEST(PfField, FirasRepulsionIsZeroBeyondRho0AndGrowsTowardsContact) {
