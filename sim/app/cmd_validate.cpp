@@ -87,6 +87,12 @@ void print_summary(std::ostream& out, const std::string& file, const Scenario& s
     out << "  object:  " << o.name << ": " << role_name(o.role) << ", " << shape_text(o.shape) << ", "
         << motion_text(o, w.gravity) << "\n";
   const int r = p.r ? p.r : default_r(p.space);
+  if (l.segments != 3) {
+    // The planner section is for gcm-h2/gcm-h3 and the oracle, which plan for 3 segments.
+    out << "  planner: none for a limb of " << l.segments
+        << " segments yet (gcm-h2, gcm-h3 and the oracle plan for 3; the potential fields and Python controllers drive any limb)\n";
+    return;
+  }
   out << "  planner: " << space_name(p.space) << ", r = " << r << (p.r ? "" : " (default)");
   if (p.space == Space::H3) out << ", K = " << p.K;
   else out << ", rigid wrist at " << deg(p.alpha_star) << " deg";
