@@ -135,18 +135,9 @@ JointVec Lattice::joints(size_t idx) const {
 LimbPose Lattice::pose(size_t idx) const {
   // Same numbers as forward_kinematics(joints(idx)) without the trigonometry per call.
   const size_t p = plane_index(idx), kp = idx / plane_size();
-  LimbPose lp;
-  lp.elbow = elbow_[p];
-  lp.wrist = wrist_[p];
-  lp.upper_angle = q0_[p];
-  lp.forearm_angle = q0_[p] + kPi - q1_[p];
-  lp.hand_angle = lp.forearm_angle + (h3() ? model_.wrist().lo + (static_cast<double>(kp) - kpad() + 0.5) * dalpha_
-                                             : spec_.alpha_star);
-  lp.tip = tip_at(p, kp);
-  lp.segments = 3;
-  lp.point = {lp.shoulder, lp.elbow, lp.wrist, lp.tip};
-  lp.angle = {lp.upper_angle, lp.forearm_angle, lp.hand_angle};
-  return lp;
+  const double forearm = q0_[p] + kPi - q1_[p];
+  const double hand = forearm + (h3() ? model_.wrist().lo + (static_cast<double>(kp) - kpad() + 0.5) * dalpha_ : spec_.alpha_star);
+  return LimbPose::chain(3, {Vec2::Zero(), elbow_[p], wrist_[p], tip_at(p, kp)}, {q0_[p], forearm, hand});
 }
 
 Vec2 Lattice::tip_at(size_t p, size_t kp) const {

@@ -102,6 +102,21 @@ LimbModel default_limb(int n) {
   return m;
 }
 
+LimbPose LimbPose::chain(int n, const std::array<Vec2, kMaxSegments + 1>& point, const std::array<double, kMaxSegments>& angle) {
+  LimbPose p;
+  p.segments = n;
+  p.point = point;
+  p.angle = angle;
+  p.shoulder = point[0];
+  p.elbow = point[1];
+  p.wrist = point[2];
+  p.tip = point[static_cast<size_t>(n)];
+  p.upper_angle = angle[0];
+  p.forearm_angle = angle[1];
+  p.hand_angle = n >= 3 ? angle[2] : angle[1];
+  return p;
+}
+
 std::array<Vec2, 2> LimbPose::segment(Segment s) const {
   const int k = static_cast<int>(s);
   if (k >= segments) return {tip, tip};
@@ -111,22 +126,16 @@ std::array<Vec2, 2> LimbPose::segment(Segment s) const {
 static Vec2 dir(double a) { return {std::cos(a), std::sin(a)}; }
 
 LimbPose forward_kinematics(const LimbModel& m, const JointVec& q) {
-  LimbPose p;
   const int n = m.segments;
-  p.segments = n;
-  p.angle[0] = q[0];
-  p.angle[1] = q[0] + kPi - q[1];
-  for (int k = 2; k < n; ++k) p.angle[k] = p.angle[k - 1] + q[k];
-  p.point[0] = Vec2::Zero();
-  p.point[1] = m.length[0] * dir(p.angle[0]);
-  for (int k = 1; k < n; ++k) p.point[k + 1] = p.point[k] + m.length[k] * dir(p.angle[k]);
-  p.upper_angle = p.angle[0];
-  p.forearm_angle = p.angle[1];
-  p.hand_angle = n >= 3 ? p.angle[2] : p.angle[1];
-  p.elbow = p.point[1];
-  p.wrist = p.point[2];
-  p.tip = p.point[n];
-  return p;
+  std::array<double, kMaxSegments> angle{};
+  std::array<Vec2, kMaxSegments + 1> point{};
+  angle[0] = q[0];
+  angle[1] = q[0] + kPi - q[1];
+  for (int k = 2; k < n; ++k) angle[k] = angle[k - 1] + q[k];
+  point[0] = Vec2::Zero();
+  point[1] = m.length[0] * dir(angle[0]);
+  for (int k = 1; k < n; ++k) point[k + 1] = point[k] + m.length[k] * dir(angle[k]);
+  return LimbPose::chain(n, point, angle);
 }
 
 IkResult inverse_kinematics(const LimbModel& m, const Vec2& xh, double alpha, double tol) {

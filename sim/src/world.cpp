@@ -578,24 +578,17 @@ LimbPose World::link_pose() const {
   const Impl& w = *impl_;
   if (!w.with_limb) return forward_kinematics(w.s.limb, w.s.initial);
   // Each joint is where its link starts; the tip is where the last link ends.
-  LimbPose p;
-  p.segments = w.n;
+  std::array<Vec2, kMaxSegments + 1> point{};
+  std::array<double, kMaxSegments> angle{};
   for (int i = 0; i < w.n; ++i) {
     const btTransform& tr = w.colliders[static_cast<size_t>(i)]->getWorldTransform();
     const btVector3 u = tr.getBasis().getColumn(0);  // the link's direction (capsule axis)
     const double half = w.s.limb.length[static_cast<size_t>(i)] / 2;
-    p.point[static_cast<size_t>(i)] = v2(tr.getOrigin() - u * half);
-    if (i + 1 == w.n) p.point[static_cast<size_t>(w.n)] = v2(tr.getOrigin() + u * half);
-    p.angle[static_cast<size_t>(i)] = angle_of(tr.getBasis());
+    point[static_cast<size_t>(i)] = v2(tr.getOrigin() - u * half);
+    if (i + 1 == w.n) point[static_cast<size_t>(w.n)] = v2(tr.getOrigin() + u * half);
+    angle[static_cast<size_t>(i)] = angle_of(tr.getBasis());
   }
-  p.shoulder = p.point[0];
-  p.elbow = p.point[1];
-  p.wrist = p.point[2];
-  p.tip = p.point[static_cast<size_t>(w.n)];
-  p.upper_angle = p.angle[0];
-  p.forearm_angle = p.angle[1];
-  p.hand_angle = w.n >= 3 ? p.angle[2] : p.angle[1];
-  return p;
+  return LimbPose::chain(w.n, point, angle);
 }
 
 ObjectState World::object(int i) const { return impl_->object(i); }

@@ -160,6 +160,9 @@ struct LimbPose {
   // limb's wrist is its tip and its hand_angle the forearm's.
   Vec2 shoulder{0, 0}, elbow, wrist, tip;
   double upper_angle = 0, forearm_angle = 0, hand_angle = 0;  ///< absolute segment directions
+  /// The pose of a chain of n segments: its points and angles, and the named joints set from them
+  /// (every LimbPose is made here, so the two views cannot disagree).
+  static LimbPose chain(int n, const std::array<Vec2, kMaxSegments + 1>& point, const std::array<double, kMaxSegments>& angle);
   /// Start and end point of a segment.
   std::array<Vec2, 2> segment(Segment s) const;
   std::array<Vec2, 2> segment(int k) const { return {point[k], point[k + 1]}; }
