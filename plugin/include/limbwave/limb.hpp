@@ -112,10 +112,6 @@ struct LimbModel {
   /// Largest motor torque of the joint at each segment's base, N·m.
   std::array<double, kMaxSegments> torque_limit{80.0, 50.0, 8.0, 4.0, 2.0};
 
-  int n() const { return segments; }
-  /// Number of distal joints (the handspace's angles): n − 2.
-  int distal() const { return segments - 2; }
-  bool has_hand() const { return segments >= 3; }
   double upper_arm() const { return length[0]; }
   double forearm() const { return length[1]; }
   /// The hand's length, m (0 for a 2-segment limb).
