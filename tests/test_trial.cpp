@@ -802,6 +802,41 @@ TEST(Trial, TheGcmTriesASecondMapFasterThanCWhenTheFirstMeetsNoTarget) {
   EXPECT_TRUE(fast) << r.plan_notes.front().second;
 }
 
+TEST(Trial, AFasterMapTriedAfterTheOthersCatchesTheThrowOverTheRestingShoulder) {
+  // Thrown trial 17 of seed 1: the ball flies 4 cm over the shoulder at 0.17 s, when no pose of
+  // the limb is clear of it (the oracle: "every configuration touches an object at t = 0.170 s").
+  // Only a catch before then avoids the hit. The maps at c and at 2c offer none the check passes,
+  // so the default holds still and the ball hits the upper arm. With a third map at 4c = 6 m/s,
+  // the plans beyond c timed by the limb's dynamics, the limb catches it first (the oracle catches
+  // at 0.167 s).
+  const Scenario s = load("fig2_falling_ball.yaml", {"objects.ball.motion.position=[-0.688732325, 0.246569473]",
+                                                     "objects.ball.motion.velocity=[3.90411826, -0.324729638]",
+                                                     "objects.ball.lost_below=-0.10", "limb.initial.shoulder=-62.2378527",
+                                                     "limb.initial.elbow=117.094153", "world.duration=1.2"});
+  const TrialResult d = run_trial(s, "gcm-h3");
+  EXPECT_EQ(d.outcome, Outcome::collided) << d.reason;
+  EXPECT_NE(d.reason.find("the upper_arm touched 'ball'"), std::string::npos) << d.reason;
+  TrialOptions o;
+  o.config = R"({"fast_wrist_speed": [3, 6], "dynamic_timing": "second-map"})";
+  const TrialResult r = run_trial(s, "gcm-h3", o);
+  EXPECT_EQ(r.outcome, Outcome::caught) << r.reason;
+  EXPECT_LT(r.contact_time, 0.17) << "the catch comes before the ball reaches the shoulder";
+  bool at6 = false;
+  for (const auto& [t, note] : r.plan_notes) at6 |= note.find("faster than the wrist speed c, at 6 m/s") != std::string::npos;
+  EXPECT_TRUE(at6);
+  // The speeds must rise above c (1.5 m/s) and each above the one before; the error says so.
+  for (const char* bad : {R"({"fast_wrist_speed": [6, 3]})", R"({"fast_wrist_speed": [1.5]})", R"({"fast_wrist_speed": "fast"})",
+                          R"({"fast_wrist_speed": [3, "6"]})", R"({"fast_wrist_speed": -1})"}) {
+    o.config = bad;
+    try {
+      run_trial(s, "gcm-h3", o);
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const PluginError& e) {
+      EXPECT_NE(std::string(e.what()).find("a list of increasing speeds above the wrist speed c = 1.5"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(Trial, ThePlanNoteSaysWhereARefusedPathIsHitAndThatItWasWaitingThere) {
   // Dodge trial 162 of seed 1, the map at its start: the wave meets hundreds of target cells, but
   // every path from them is refused. The descent is timed by the front (b of eq. 21); the front

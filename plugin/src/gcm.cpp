@@ -1717,9 +1717,18 @@ struct PlanStages {
 
   // The targets the front met, best first; a descent can fail from one (a local minimum of G next
   // to Ω), so the next ones are tried. `rejected`: descents whose path the check refused.
+  // A path timed by the limb's dynamics is slower than the front that found it and may reach its
+  // cell after the target has left: the first safe one that does not meet the target is kept, and
+  // the next targets are tried for one that does; the kept one is taken when none does (it still
+  // goes towards the ball, and is re-planned on the way).
   Trajectory descend_targets(bool extended, int& rejected) {
-    Trajectory tr;
+    Trajectory tr, late;
     std::vector<double> front_t;
+    const auto take = [&](Trajectory& t, const PathCheck& c) {  // a safe path: whether to stop looking
+      if (!timing.dynamic || c.catches()) return true;
+      if (late.points.empty()) late = std::move(t);
+      return false;
+    };
     for (const size_t c : rank_targets(lat, ws, ps, q0, extended ? kTargetTries : 1)) {
       tr = descend(lat, ws, p.info, c, pose0.wrist, alpha0, extended ? &front_t : nullptr, timing);
       if (tr.points.empty()) continue;
@@ -1733,16 +1742,24 @@ struct PlanStages {
       Trajectory cut = shortcut(lat, ws, tr, front_t, free_at);
       // shortcut() times the cut path by eq. 17 alone; the dynamics apply to it too.
       if (timing.dynamic) retime(cut, model, lat.h3(), timing);
-      if (cut.contact_time < tr.contact_time - 1e-9 && catches(cut)) {
-        tr = std::move(cut);
-        break;
+      if (cut.contact_time < tr.contact_time - 1e-9) {
+        const PathCheck cc = check_path(model, cut, vext, 0.0, cut.contact_time + kContactSlack, WaitOptions{}.dt);
+        if (!(cc.forbidden < cc.target) && take(cut, cc)) {
+          tr = std::move(cut);
+          break;
+        }
       }
       const PathCheck pc = check_path(model, tr, vext, 0.0, tr.contact_time + kContactSlack, WaitOptions{}.dt);
-      if (!(pc.forbidden < pc.target)) break;
+      if (!(pc.forbidden < pc.target)) {
+        if (take(tr, pc)) break;
+        tr = Trajectory{};
+        continue;
+      }
       if (rejected == 0) first_rejection = describe_rejection(tr, pc);
       tr = Trajectory{};
       ++rejected;
     }
+    if (tr.points.empty() && !late.points.empty()) tr = std::move(late);
     return tr;
   }
 

@@ -10,6 +10,7 @@
 #include <optional>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "limbwave/controller_sdk.hpp"
 #include "limbwave/gcm.hpp"
@@ -26,6 +27,35 @@ constexpr bool kH3 = LIMBWAVE_GCM_SPACE == 3;
 const char* const kConfigKeys[] = {"replan_period", "retry_period", "replan_tolerance", "commit_time", "plan_latency",
                                    "mode",          "threat_horizon", "object_contacts", "fast_wrist_speed",
                                    "dynamic_timing", nullptr};
+
+// The wrist speeds of the maps tried, in order, when the map at c meets no target: config
+// "fast_wrist_speed", one speed or a list of them, each above c and above the one before (m/s);
+// 0 or [] = none. Default: one map at 2c.
+std::vector<double> fast_speeds(const nlohmann::json& cfg, double c) {
+  if (!cfg.contains("fast_wrist_speed")) return {2 * c};
+  const nlohmann::json& v = cfg["fast_wrist_speed"];
+  std::vector<double> out;
+  const auto bad = [&](const std::string& why) {
+    char cs[32];
+    std::snprintf(cs, sizeof cs, "%g", c);
+    return sdk::BadInput(std::string("config key 'fast_wrist_speed' must be a speed or a list of increasing speeds above the wrist speed c = ") +
+                         cs + " m/s (0 = no second map); " + why);
+  };
+  if (v.is_number()) {
+    if (v.get<double>() == 0) return out;
+    out.push_back(v.get<double>());
+  } else if (v.is_array()) {
+    for (const auto& e : v) {
+      if (!e.is_number()) throw bad("got a list with " + e.dump());
+      out.push_back(e.get<double>());
+    }
+  } else {
+    throw bad("got " + v.dump());
+  }
+  for (size_t k = 0; k < out.size(); ++k)
+    if (!(out[k] > (k ? out[k - 1] : c))) throw bad("got " + v.dump());
+  return out;
+}
 
 class GcmController : public sdk::Controller {
  public:
@@ -72,20 +102,21 @@ class GcmController : public sdk::Controller {
       if (!cfg["object_contacts"].is_boolean()) throw sdk::BadInput("config key 'object_contacts' must be true or false");
       contacts_ = cfg["object_contacts"].get<bool>();
     }
-    // Extended mode: when the map at the wrist speed c (eq. 17) meets no target, a second map at
-    // this speed is tried, and its catch taken: c is the planner's bound, the motors are bounded
-    // by torque only and follow a 3 m/s plan within 5–20 mm (the oracle's stage 4 shows the same
-    // catches exist). 0: never; default 2c.
-    fast_c_ = sdk::config_number(cfg, "fast_wrist_speed", 2 * s.limb.c);
+    // Extended mode: when the map at the wrist speed c (eq. 17) meets no target, maps at these
+    // speeds are tried in turn, and the first catch taken: c is the planner's bound, the motors
+    // are bounded by torque only and follow a 3 m/s plan within 5–20 mm (the oracle's stage 4
+    // shows the same catches exist). 0 or []: never; default one map at 2c.
+    fast_cs_ = fast_speeds(cfg, s.limb.c);
     const std::pair<const char*, double> nonneg[] = {
         {"replan_period", replan_period_}, {"commit_time", commit_}, {"plan_latency", latency_}, {"threat_horizon", threat_horizon_}};
     for (const auto& [k, v] : nonneg)
       if (!(v >= 0)) throw sdk::BadInput(std::string(k) + " must be >= 0 (s), got " + std::to_string(v));
-    // How plans are timed (gcm.hpp, PathTiming): "off" by eq. 17 alone; "second-map" the second
-    // map's plans also by the limb's dynamics — the first map's speed c is the bound the paper
-    // plans with, the second map's is beyond it and its plans are what the motors failed to follow
-    // (plugin/README.md, "Timing by the limb's dynamics"); "all" every plan. Off by default: on
-    // the evaluation suites it trades catches for collisions (the same README section).
+    // How plans are timed (gcm.hpp, PathTiming): "off" by eq. 17 alone; "second-map" the plans of
+    // the maps beyond c also by the limb's dynamics — the first map's speed c is the bound the
+    // paper plans with, the others' are beyond it and their plans are what the motors failed to follow
+    // (plugin/README.md, "Timing by the limb's dynamics"); "all" every plan. Off by default: with
+    // `fast_wrist_speed` [2c, 4c] it collides in 5 evaluation trials instead of 12 and catches as
+    // many, but it changes which (the same README section).
     if (cfg.contains("dynamic_timing")) {
       const std::string v = cfg["dynamic_timing"].is_string() ? cfg["dynamic_timing"].get<std::string>() : "";
       if (v == "off") dyn_first_ = dyn_second_ = false;
@@ -99,7 +130,6 @@ class GcmController : public sdk::Controller {
     // a ≤ 2 m / Δt² (200 m/s² for the default 1 cm at 100 Hz). A margin of 0 would forbid every
     // move; 1 mm is the floor (a path then deviates by at most that between two ticks).
     point_acceleration_ = 2 * std::max(ps.obstacle_margin, 1e-3) * s.world.control_rate * s.world.control_rate;
-    if (!(fast_c_ >= 0)) throw sdk::BadInput("fast_wrist_speed must be >= 0 (m/s; 0 = no second map), got " + std::to_string(fast_c_));
     const std::pair<const char*, double> pos[] = {{"replan_tolerance", replan_tol_}, {"retry_period", retry_}};
     for (const auto& [k, v] : pos)
       if (!(v > 0)) throw sdk::BadInput(std::string(k) + " must be > 0, got " + std::to_string(v));
@@ -230,7 +260,7 @@ class GcmController : public sdk::Controller {
       q0[2] = scene_.planner.alpha_star;
       qd0[2] = 0;
     }
-    GcmOptions go, gf;  // the first and the second map's
+    GcmOptions go, gf;  // the first map's, and those of the maps beyond c
     for (GcmOptions* o : {&go, &gf}) {
       o->timing.dynamic = o == &go ? dyn_first_ : dyn_second_;
       o->timing.qd0 = qd0;
@@ -238,21 +268,22 @@ class GcmController : public sdk::Controller {
     }
     const auto w0 = std::chrono::steady_clock::now();
     Plan p = planner_->plan(q0, objs, scene_.world.gravity, horizon, scene_.world.ground_z, go);
-    if (extended_ && fast_c_ > scene_.limb.c && !p.ok()) {
-      if (!fast_planner_) {
+    const std::string at_c = p.reason;
+    for (size_t k = 0; extended_ && !p.ok() && k < fast_cs_.size(); ++k) {
+      if (fast_planners_.size() <= k) {
         LimbModel m = scene_.limb;
-        m.c = fast_c_;
-        fast_planner_ = std::make_unique<GcmPlanner>(m, planner_->settings());
+        m.c = fast_cs_[k];
+        fast_planners_.push_back(std::make_unique<GcmPlanner>(m, planner_->settings()));
       }
-      Plan f = fast_planner_->plan(q0, objs, scene_.world.gravity, horizon, scene_.world.ground_z, gf);
-      // Its catch; or, when the refuge at c is hit before the horizon, its refuge if that one stays
-      // clear longer (a stone about to land on the arm: the faster limb gets out of the way).
+      Plan f = fast_planners_[k]->plan(q0, objs, scene_.world.gravity, horizon, scene_.world.ground_z, gf);
+      // Its catch; or, when the refuge found so far is hit before the horizon, its refuge if that
+      // one stays clear longer (a stone about to land on the arm: the faster limb gets out of the way).
       const bool hit = p.status == PlanStatus::refuge && p.clear_until < horizon - 1e-9;
       if (f.ok() || (hit && f.status == PlanStatus::refuge && f.clear_until > p.clear_until + 1e-9)) {
         char at[48];
-        std::snprintf(at, sizeof at, "%.2g m/s", fast_c_);
+        std::snprintf(at, sizeof at, "%.2g m/s", fast_cs_[k]);
         f.reason = std::string(f.ok() ? "a catch" : "a refuge clear for longer") + " found only faster than the wrist speed c, at " + at +
-                   " (" + p.reason + ")" + (f.reason.empty() ? "" : ": " + f.reason);
+                   " (" + at_c + ")" + (f.reason.empty() ? "" : ": " + f.reason);
         p = std::move(f);
       }
     }
@@ -334,10 +365,10 @@ class GcmController : public sdk::Controller {
   bool extended_ = true;
   double threat_horizon_ = 0.3;
   bool contacts_ = false;  // predict the objects' contacts with each other
-  double fast_c_ = 0;      // wrist speed of the second map, m/s (0: none)
-  bool dyn_first_ = false, dyn_second_ = false;  // dynamic_timing of the first and the second map
+  std::vector<double> fast_cs_;  // wrist speeds of the maps tried after the one at c, m/s
+  bool dyn_first_ = false, dyn_second_ = false;  // dynamic_timing of the map at c and those beyond
   double point_acceleration_ = 0;                // PathTiming::point_acceleration, m/s²
-  std::unique_ptr<GcmPlanner> fast_planner_;  // built at the first plan that needs it
+  std::vector<std::unique_ptr<GcmPlanner>> fast_planners_;  // each built at the first plan that needs it
   mutable std::vector<Object> cache_;
   mutable double cache_t_ = std::numeric_limits<double>::quiet_NaN();
   bool refuge_ = false;     // the plan being followed leads to a refuge, not to a target
