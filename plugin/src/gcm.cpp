@@ -1685,11 +1685,15 @@ struct PlanStages {
   using Clock = std::chrono::steady_clock;
   static double ms_since(Clock::time_point a) { return std::chrono::duration<double, std::milli>(Clock::now() - a).count(); }
 
-  // Whether the path, as it will be executed, touches the target before anything it must not.
-  bool catches(const Trajectory& t) const {
-    const PathCheck c = check_path(model, t, vext, 0.0, t.contact_time + kContactSlack, WaitOptions{}.dt);
-    return !(c.forbidden < c.target);
+  // The path as it will be executed: its first forbidden contact and its first target contact,
+  // until its planned contact time plus kContactSlack.
+  PathCheck check(const Trajectory& t) const {
+    return check_path(model, t, vext, 0.0, t.contact_time + kContactSlack, WaitOptions{}.dt);
   }
+  // Safe: nothing it must not touch before the target (or at all, when it never meets it).
+  static bool safe(const PathCheck& c) { return !(c.forbidden < c.target); }
+  // Whether the path, as it will be executed, touches the target before anything it must not.
+  bool catches(const Trajectory& t) const { return safe(check(t)); }
 
   // What the first refused path touches, when, and whether the path was waiting there: the descent
   // is timed by the front (b of eq. 21), so where the front stalled behind an effective obstacle
@@ -1716,11 +1720,11 @@ struct PlanStages {
   }
 
   // The targets the front met, best first; a descent can fail from one (a local minimum of G next
-  // to Ω), so the next ones are tried. `rejected`: descents whose path the check refused.
-  // A path timed by the limb's dynamics is slower than the front that found it and may reach its
-  // cell after the target has left: the first safe one that does not meet the target is kept, and
-  // the next targets are tried for one that does; the kept one is taken when none does (it still
-  // goes towards the ball, and is re-planned on the way).
+  // to Ω), so the next ones are tried. `rejected`: descents whose path the check refused. A path
+  // timed by the limb's dynamics is slower than the front that found it and may reach its cell
+  // after the target has left: the first safe one that does not meet the target is kept, and the
+  // next targets are tried for one that does; the kept one is taken when none does (it still goes
+  // towards the ball, and is re-planned on the way).
   Trajectory descend_targets(bool extended, int& rejected) {
     Trajectory tr, late;
     std::vector<double> front_t;
@@ -1743,14 +1747,14 @@ struct PlanStages {
       // shortcut() times the cut path by eq. 17 alone; the dynamics apply to it too.
       if (timing.dynamic) retime(cut, model, lat.h3(), timing);
       if (cut.contact_time < tr.contact_time - 1e-9) {
-        const PathCheck cc = check_path(model, cut, vext, 0.0, cut.contact_time + kContactSlack, WaitOptions{}.dt);
-        if (!(cc.forbidden < cc.target) && take(cut, cc)) {
+        const PathCheck cc = check(cut);
+        if (safe(cc) && take(cut, cc)) {
           tr = std::move(cut);
           break;
         }
       }
-      const PathCheck pc = check_path(model, tr, vext, 0.0, tr.contact_time + kContactSlack, WaitOptions{}.dt);
-      if (!(pc.forbidden < pc.target)) {
+      const PathCheck pc = check(tr);
+      if (safe(pc)) {
         if (take(tr, pc)) break;
         tr = Trajectory{};
         continue;
