@@ -49,6 +49,45 @@ void BM_GcmBuild(benchmark::State& st) {
 double min_of(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }
 BENCHMARK(BM_GcmBuild)->ArgNames({"H", "threads"})->Args({2, 1})->Args({3, 1})->Args({3, 2})->Unit(benchmark::kMillisecond)->UseRealTime()->ComputeStatistics("min", min_of);
 
+// One whole plan (wave + descent) per handspace, the DoF table of benchmarks/README.md ("Cost per
+// DoF"): fig2's falling ball, a limb of n segments (default_limb(n); n = 2 is the paper's rigid
+// wrist, H2 of the 3-segment limb) from (−60°, 100°, 0°, 0°…), at the default lattices: H2 r = 100,
+// H3 r = 64 × 32, H4 r = 48 × 12 × 12 (gcm-h4's), H5 r = 48 × 8 × 8 × 8. One thread.
+void BM_GcmPlanDof(benchmark::State& st) {
+  const int n = static_cast<int>(st.range(0));
+  const LimbModel m = default_limb(n == 2 ? 3 : n);
+  PlannerSettings ps;
+  ps.space = n == 2 ? Space::H2 : n == 3 ? Space::H3 : n == 4 ? Space::H4 : Space::H5;
+  if (n >= 4) ps.K = ps.K_distal = n == 4 ? 12 : 8;
+  GcmPlanner g(m, ps);
+  const fixtures::Fig2 f;
+  JointVec q0 = JointVec::Zero(m.segments);
+  q0.head(3) = f.q0;
+  size_t steps = 0, updates = 0;
+  double wave_ms = 0, contact = 0, descend_ms = 0;
+  bool ok = true;
+  for (auto _ : st) {
+    const Plan p = g.plan(q0, f.objects, 9.81, f.horizon);
+    descend_ms = p.descend_ms;
+    steps = static_cast<size_t>(p.info.steps);
+    updates = p.info.cell_updates;
+    wave_ms = p.info.build_ms;
+    contact = p.trajectory.contact_time;
+    ok &= p.ok();
+    benchmark::DoNotOptimize(p.trajectory.contact_time);
+  }
+  st.counters["open_cells"] = static_cast<double>(g.lattice().count_open());
+  st.counters["box_cells"] = static_cast<double>(g.lattice().size());
+  st.counters["steps"] = static_cast<double>(steps);
+  st.counters["cell_updates"] = static_cast<double>(updates);
+  st.counters["workspace_MB"] = static_cast<double>(g.workspace().bytes()) / 1e6;
+  st.counters["wave_ms"] = wave_ms;
+  st.counters["descend_ms"] = descend_ms;
+  st.counters["contact_s"] = contact;
+  if (!ok) st.SkipWithError("the plan failed");
+}
+BENCHMARK(BM_GcmPlanDof)->ArgName("n")->DenseRange(2, 5)->Unit(benchmark::kMillisecond)->UseRealTime()->ComputeStatistics("min", min_of);
+
 // The kernel alone: every tile of the H3 lattice stepped (full sweep), cell updates per second.
 void BM_WaveKernelFullSweep(benchmark::State& st) {
   const LimbModel m;

@@ -9,6 +9,8 @@ add_library(limbwave_core STATIC
   src/analytic.cpp
   src/wave.cpp
   src/gcm.cpp
+  src/wave_build.cpp
+  src/descent.cpp
   src/waiting.cpp
   src/wave_kernel.cpp
   src/kalman.cpp
@@ -58,6 +60,7 @@ endfunction()
 
 limbwave_controller(gcm-h3 SOURCES controllers/gcm/gcm_controller.cpp DEFINES LIMBWAVE_GCM_SPACE=3)
 limbwave_controller(gcm-h2 SOURCES controllers/gcm/gcm_controller.cpp DEFINES LIMBWAVE_GCM_SPACE=2)
+limbwave_controller(gcm-h4 SOURCES controllers/gcm/gcm_controller.cpp DEFINES LIMBWAVE_GCM_SPACE=4)
 
 # Test plugins (built into the plugin folder so tests load them by name; never installed).
 limbwave_controller(test-hold TEST_ONLY SOURCES controllers/testing/hold.cpp)

@@ -43,13 +43,24 @@ struct Reference {
   int steps = 0;
 };
 
+// `distal0`: H4, H5: the start's distal angles (alpha0 is then unused). Every distal axis a is a
+// pair of taps ±stride_z(a) weighted by its γ_eff (the first: the calibration's; the others:
+// effective_gamma of the axis's γ of eq. 20).
 Reference reference_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCalibration& cal, const Vec2& xh0,
-                        double alpha0, ExtendedObjects& ext, double horizon, int max_steps = 20000) {
+                        double alpha0, ExtendedObjects& ext, double horizon, int max_steps = 20000,
+                        const JointVec& distal0 = JointVec::Zero(0)) {
   const size_t n = lat.size();
   const auto& open = lat.open();
   const bool h3 = lat.h3(), iso = cfg.stencil == StencilKind::isotropic;
+  const int D = lat.distal_axes();
   const long sy = static_cast<long>(lat.stride_y()), sz = static_cast<long>(lat.stride_z());
   const float ge = h3 ? static_cast<float>(cal.gamma_eff) : 0.f;
+  long szs[3] = {0, 0, 0};
+  float ges[3] = {ge, 0.f, 0.f};
+  for (int a = 0; a < D; ++a) {
+    szs[a] = static_cast<long>(lat.stride_z(a));
+    if (a > 0) ges[a] = static_cast<float>(effective_gamma(cfg, lat.gamma(a)));
+  }
   const float wa = iso ? 2.f / 3.f : 1.f, wd = iso ? 1.f / 6.f : 0.f;
   const float h = static_cast<float>(cfg.h), d0 = static_cast<float>(cfg.d0), th = static_cast<float>(cfg.u_th);
   const float snap = static_cast<float>(cfg.snap), flo = static_cast<float>(cfg.front_lo), fhi = static_cast<float>(cfg.front_hi);
@@ -64,7 +75,7 @@ Reference reference_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCa
   auto csum = [&](size_t j) {
     float c = wa * (float(conducts(j + 1)) + float(conducts(j - 1)) + float(conducts(j + sy)) + float(conducts(j - sy)));
     if (iso) c += wd * (float(conducts(j + 1 + sy)) + float(conducts(j + 1 - sy)) + float(conducts(j - 1 + sy)) + float(conducts(j - 1 - sy)));
-    if (h3) c += ge * (float(conducts(j + sz)) + float(conducts(j - sz)));
+    for (int a = 0; a < D; ++a) c += ges[a] * (float(conducts(j + szs[a])) + float(conducts(j - szs[a])));
     return c;
   };
   for (size_t i = 0; i < n; ++i) {
@@ -73,16 +84,38 @@ Reference reference_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCa
   }
   // Start spheroid: cells of the open lattice within the ellipsoid, and the nearest cell.
   const double a0 = h3 ? alpha0 : lat.spec().alpha_star;
-  const Vec3 g0 = lat.to_grid(xh0, a0);
-  const double R0 = cfg.start_radius, Ra = h3 ? std::max(R0 * std::sqrt(cal.gamma_model), 0.5) : 1.0;
-  for (size_t i = 0; i < n; ++i) {
-    if (!open[i]) continue;
+  const double R0 = cfg.start_radius;
+  if (D <= 1) {
+    const Vec3 g0 = lat.to_grid(xh0, a0);
+    const double Ra = h3 ? std::max(R0 * std::sqrt(cal.gamma_model), 0.5) : 1.0;
+    for (size_t i = 0; i < n; ++i) {
+      if (!open[i]) continue;
+      const size_t ps = lat.plane_size();
+      const double gx = double(i % lat.nx()), gy = double((i % ps) / lat.nx()), gz = double(i / ps);
+      const double dx = (gx - g0.x()) / R0, dy = (gy - g0.y()) / R0, dz = h3 ? (gz - g0.z()) / Ra : 0.0;
+      if (dx * dx + dy * dy + dz * dz <= 1.0) src[i] = 1;
+    }
+    src[lat.nearest(xh0, a0)] = 1;
+  } else {
+    // The ellipsoid of eq. 17 in padded grid units: R cells in x and y, R·√γ_a levels along axis a,
+    // R = start_radius or the least that makes it kHnMinStartLevels deep along every axis.
+    const Lattice::GridN g0 = lat.to_grid_n(xh0, distal0);
     const size_t ps = lat.plane_size();
-    const double gx = double(i % lat.nx()), gy = double((i % ps) / lat.nx()), gz = double(i / ps);
-    const double dx = (gx - g0.x()) / R0, dy = (gy - g0.y()) / R0, dz = h3 ? (gz - g0.z()) / Ra : 0.0;
-    if (dx * dx + dy * dy + dz * dz <= 1.0) src[i] = 1;
+    double R = R0;
+    for (int a = 0; a < D; ++a) R = std::max(R, kHnMinStartLevels / std::sqrt(lat.gamma(a)));
+    for (size_t i = 0; i < n; ++i) {
+      if (!open[i]) continue;
+      const double dx = (double(i % lat.nx()) - g0[0]) / R, dy = (double((i % ps) / lat.nx()) - g0[1]) / R;
+      double d = dx * dx + dy * dy;
+      for (int a = 0; a < D; ++a) {
+        const double Ra = R * std::sqrt(lat.gamma(a));
+        const double dz = (double(lat.level_of(i / ps, a) + 1) - g0[2 + a]) / Ra;
+        d += dz * dz;
+      }
+      if (d <= 1.0) src[i] = 1;
+    }
+    src[lat.nearest(xh0, distal0)] = 1;
   }
-  src[lat.nearest(xh0, a0)] = 1;
   for (size_t i = 0; i < n; ++i)
     if (src[i]) {
       u[i] = 1.f;
@@ -101,7 +134,7 @@ Reference reference_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCa
       const float ui = u[i];
       float lap = wa * (u[i + 1] + u[i - 1] + u[i + sy] + u[i - sy]);
       if (iso) lap += wd * (u[i + 1 + sy] + u[i + 1 - sy] + u[i - 1 + sy] + u[i - 1 - sy]);
-      if (h3) lap += ge * (u[i + sz] + u[i - sz]);
+      for (int a = 0; a < D; ++a) lap += ges[a] * (u[i + szs[a]] + u[i - szs[a]]);
       lap -= cs[i] * ui;
       const float v = ui + q[i] * (h * (wave_f(ui) + d0 * lap));
       un[i] = v < snap ? 0.f : (v > 1.f - snap ? 1.f : v);
@@ -135,13 +168,26 @@ Reference reference_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCa
       now.push_back(i);
     }
     auto resum = [&](const std::vector<size_t>& cells) {
-      for (size_t i : cells)
+      for (size_t i : cells) {
         for (long dk = h3 ? -1 : 0; dk <= (h3 ? 1 : 0); ++dk)
           for (long dj = -1; dj <= 1; ++dj)
             for (long di = -1; di <= 1; ++di) {
               const size_t j = i + dk * sz + dj * sy + di;
               if (open[j] && !R.frozen[j]) cs[j] = csum(j);
             }
+        for (int a = 1; a < D; ++a)
+          for (const size_t j : {i + szs[a], i - szs[a]})
+            if (open[j] && !R.frozen[j]) cs[j] = csum(j);
+      }
+    };
+    // The face neighbours: ±x, ±y, ±1 level along every distal axis.
+    auto faces = [&](size_t i) {
+      std::vector<size_t> f{i + 1, i - 1, i + sy, i - sy};
+      for (int a = 0; a < D; ++a) {
+        f.push_back(i + szs[a]);
+        f.push_back(i - szs[a]);
+      }
+      return f;
     };
     resum(now);
     for (size_t i : now)
@@ -156,11 +202,7 @@ Reference reference_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCa
       for (size_t j = 0; j < n; ++j) {
         if (!open[j] || R.frozen[j] || src[j] || u[j] < th) continue;
         bool next_to_omega = false;
-        for (long o : {1L, -1L, sy, -sy, sz, -sz}) {
-          if (!h3 && (o == sz || o == -sz)) continue;
-          const size_t i = j + o;
-          next_to_omega |= R.frozen[i] && R.cls[i] == static_cast<uint8_t>(CellClass::obstacle);
-        }
+        for (const size_t i : faces(j)) next_to_omega |= R.frozen[i] && R.cls[i] == static_cast<uint8_t>(CellClass::obstacle);
         if (next_to_omega && ext.classify(lat.pose(j)).cls == CellClass::obstacle) closing.push_back(j);
       }
       for (size_t j : closing) {
@@ -175,11 +217,7 @@ Reference reference_gcm(const Lattice& lat, const WaveConfig& cfg, const FrontCa
       std::vector<size_t> reopened, keep;
       for (size_t i : frozen_obstacles) {
         bool waiting = false;
-        for (long o : {1L, -1L, sy, -sy, sz, -sz}) {
-          if (!h3 && (o == sz || o == -sz)) continue;
-          const size_t j = i + o;
-          waiting |= open[j] && !R.frozen[j] && !src[j] && u[j] >= th;
-        }
+        for (const size_t j : faces(i)) waiting |= open[j] && !R.frozen[j] && !src[j] && u[j] >= th;
         if (waiting && ext.classify(lat.pose(i)).cls == CellClass::free) {
           R.frozen[i] = 0;
           R.cls[i] = static_cast<uint8_t>(CellClass::free);
@@ -206,17 +244,21 @@ struct Case {
   std::vector<Object> objects;
   JointVec q0;
   double horizon;
+  LimbModel limb = LimbModel{};
+  int K_distal = 0;  ///< H4, H5
 };
 
 // Returns the effective-obstacle cells that opened again (extended mode, the default); adds the
 // reached cells that closed again to *reclosed.
 size_t expect_same_as_reference(const Case& c, size_t* reclosed = nullptr) {
-  const LimbModel m;
+  const LimbModel& m = c.limb;
   PlannerSettings ps;
   ps.space = c.space;
   ps.r = c.r;
   ps.K = c.K;
-  const Lattice lat(m, lattice_spec(ps));
+  LatticeSpec spec = lattice_spec(ps);
+  spec.K_distal = c.K_distal;
+  const Lattice lat(m, spec);
   const WaveConfig cfg = wave_config(ps, lat);
   const FrontCalibration& cal = calibrate_front(cfg, lat.h3(), lat.gamma());
   const LimbPose p0 = forward_kinematics(m, c.q0);
@@ -227,9 +269,10 @@ size_t expect_same_as_reference(const Case& c, size_t* reclosed = nullptr) {
   GcmInput in;
   in.xh0 = p0.wrist;
   in.alpha0 = c.q0[2];
+  if (lat.distal_axes() > 1) in.distal0 = c.q0.tail(lat.distal_axes());
   in.horizon = c.horizon;
   const GcmInfo info = build_gcm(lat, cfg, cal, in, e1, ws);
-  const Reference ref = reference_gcm(lat, cfg, cal, p0.wrist, c.q0[2], e2, c.horizon);
+  const Reference ref = reference_gcm(lat, cfg, cal, p0.wrist, c.q0[2], e2, c.horizon, 20000, in.distal0);
   // Every kernel this CPU runs (AVX2, portable) must agree bit for bit with the best one.
   for (WaveKernel k : {WaveKernel::avx2, WaveKernel::portable}) {
     if (!wave_kernel_available(k) || k == wave_kernel_chosen(WaveKernel::best)) continue;
@@ -287,6 +330,32 @@ TEST(Gcm, BandedSolverIsBitIdenticalToTheStraightforwardReference) {
   EXPECT_GT(reopened, 0u) << "no case re-opened an effective obstacle: the extended-mode rule went untested";
   EXPECT_GT(reclosed, 0u) << "no case closed a waiting cell an object entered: that extended-mode rule went untested";
   std::printf("[ banded   ] %zu effective-obstacle cells re-opened, %zu waiting cells closed again\n", reopened, reclosed);
+}
+
+TEST(Gcm, H4BandedSolverIsBitIdenticalToTheStraightforwardReference) {
+  // The handspace of a 4-segment limb (palm and finger): the wrist × two distal angles, each axis
+  // with its own pad levels, stride and γ. The fig2 ball and fig4's bar, and a bar sweeping
+  // through the fingers' reach, against the reference that steps every cell every step.
+  const LimbModel m4 = default_limb(4);
+  const Fig2 f2;
+  const Fig4 f4;
+  const auto q4 = [](const JointVec& q3, double finger) {
+    JointVec q(4);
+    q << q3[0], q3[1], q3[2], finger;
+    return q;
+  };
+  size_t reopened = 0, reclosed = 0;
+  Object bar = box_obstacle(Vec2(0.2, 0.3), Vec2(0.02, 0.3));
+  bar.motion.type = MotionType::kinematic;
+  bar.motion.velocity = Vec2(0.3, 0.0);
+  bar.motion.angular_velocity = 0.7;
+  Object ball = falling_ball(Vec2(0.45, 0.62), -0.6);
+  ball.motion.velocity = Vec2(-0.2, 0.1);
+  for (const Case& c : {Case{"fig2 H4", Space::H4, 24, 8, f2.objects, q4(f2.q0, 0.3), f2.horizon, m4, 8},
+                        Case{"fig4 H4", Space::H4, 24, 8, f4.objects, q4(f4.q0, -0.2), f4.horizon, m4, 6},
+                        Case{"bar H4", Space::H4, 20, 6, {ball, bar}, q4(joints({deg2rad(-40), deg2rad(110), 0.2}), 0.4), 0.5, m4, 7}})
+    reopened += expect_same_as_reference(c, &reclosed);
+  std::printf("[ banded   ] H4: %zu effective-obstacle cells re-opened, %zu waiting cells closed again\n", reopened, reclosed);
 }
 
 TEST(Gcm, SameInputsGiveBitIdenticalG) {
@@ -589,17 +658,23 @@ TEST(Gcm, StepLoopDoesNotAllocateAndWorkspaceFits64MB) {
 
 TEST(Gcm, OneAndTwoThreadsGiveBitIdenticalMaps) {
   // 2 and 3 threads: the tile words are split differently every step (by tile count), and each
-  // thread queries and freezes the front cells of its own words.
-  const LimbModel m;
+  // thread queries and freezes the front cells of its own words. H2, H3 and H4.
   const Fig2 f2;
   const Fig4 f4;
-  for (Space sp : {Space::H2, Space::H3}) {
+  for (Space sp : {Space::H2, Space::H3, Space::H4}) {
+    const LimbModel m = sp == Space::H4 ? default_limb(4) : LimbModel{};
+    const auto start = [&](const JointVec& q3) {  // H4: the finger straight
+      JointVec q = JointVec::Zero(m.segments);
+      q.head(3) = q3;
+      return q;
+    };
     for (int threads : {2, 3}) {
       PlannerSettings p1, p2;
       p1.space = p2.space = sp;
       p2.threads = threads;
+      if (sp == Space::H4) p1.K = p2.K = p1.K_distal = p2.K_distal = 8;  // a small H4: the split, not the size, is tested
       GcmPlanner a(m, p1), b(m, p2);
-      for (const auto& [objs, q0] : {std::pair{f2.objects, f2.q0}, std::pair{f4.at(0.06), f4.q0}}) {
+      for (const auto& [objs, q0] : {std::pair{f2.objects, start(f2.q0)}, std::pair{f4.at(0.06), start(f4.q0)}}) {
         const Plan pa = a.plan(q0, objs, 9.81, 0.5), pb = b.plan(q0, objs, 9.81, 0.5);
         EXPECT_EQ(pa.info.steps, pb.info.steps);
         EXPECT_EQ(pa.info.queries, pb.info.queries);
@@ -761,4 +836,47 @@ TEST(GcmPlanner, APathFromPastTheShouldersCutStaysOnTheStartsTurn) {
     p.trajectory.sample(0.0, q, qd);
     EXPECT_NEAR(q[0], s0, 1e-6);
   }
+}
+
+TEST(Gcm, H4PlansATimedCollisionFreePathThatMeetsTheBall) {
+  // The whole planner on the handspace H4 of a 4-segment limb (palm + finger): wave, effective
+  // target, descent of G over the cells, eq.-17 timing with one γ0 per distal joint. Executed
+  // against the predicted ball every 0.25 ms with the true limb radius and no margins.
+  const LimbModel m = default_limb(4);
+  PlannerSettings ps;
+  ps.space = Space::H4;
+  ps.K = 12;
+  ps.K_distal = 12;
+  GcmPlanner pl(m, ps);
+  const Fig2 f2;
+  JointVec q0(4);
+  q0 << f2.q0[0], f2.q0[1], f2.q0[2], 0.3;
+  const Plan p = pl.plan(q0, f2.objects, 9.81, f2.horizon);
+  ASSERT_TRUE(p.ok()) << p.reason;
+  const Trajectory& tr = p.trajectory;
+  std::printf("[ H4       ] %zu cells, build %.0f ms, %d steps, contact at %.3f s, %zu points\n", pl.lattice().count_open(),
+              p.info.build_ms, p.info.steps, tr.contact_time, tr.points.size());
+  for (const PathPoint& pt : tr.points) ASSERT_TRUE(within_limits(m, pt.q, 1e-9));
+  const Execution e = execute(m, tr, f2.objects, tr.contact_time + 0.05);
+  EXPECT_EQ(e.forbidden, 0) << "forbidden contacts along the way (true radius, no margin)";
+  // Within what the map resolves, as for H3 (Gcm.TrajectoriesPassKinematicValidation): one cell of
+  // front travel plus a wave step late, two cells plus a step early.
+  const double step_s = pl.config().h * p.info.map.seconds_per_tau(), cell_s = pl.lattice().cell_m() / m.c;
+  ASSERT_GE(e.first_target, 0) << "the path never meets the ball";
+  EXPECT_LE(e.first_target, tr.contact_time + cell_s + step_s);
+  EXPECT_GE(e.first_target, tr.contact_time - 2 * cell_s - step_s);
+  // Eq. (17) with both distal joints, ‖ẋ_h‖² + γ0_2 q̇_2² + γ0_3 q̇_3² ≤ c², sampled every ms
+  // (5 %: the finite difference over a sample of the path's IK, as for H3).
+  JointVec qa, qb, qd;
+  double vmax = 0;
+  for (int k = 1; k * 1e-3 <= tr.contact_time; ++k) {
+    tr.sample((k - 1) * 1e-3, qa, qd);
+    tr.sample(k * 1e-3, qb, qd);
+    const LimbPose a = forward_kinematics(m, qa), b = forward_kinematics(m, qb);
+    double s2 = (b.wrist - a.wrist).squaredNorm();
+    for (int j = 2; j < 4; ++j) s2 += m.gamma0[static_cast<size_t>(j)] * (qb[j] - qa[j]) * (qb[j] - qa[j]);
+    vmax = std::max(vmax, std::sqrt(s2) / 1e-3);
+  }
+  EXPECT_LE(vmax, 1.05 * m.c) << "eq. (17) speed bound";
+  EXPECT_GT(vmax, 0.5 * m.c) << "a path that crawls proves little about the bound";
 }

@@ -116,3 +116,74 @@ TEST(Lattice, GammaMatchesEq17Bias) {
   EXPECT_NEAR(lat.gamma() * lat.dalpha() * lat.dalpha() / (lat.cell_m() * lat.cell_m()), 1 / m.wrist_gamma0(), 1e-9);
   EXPECT_EQ(Lattice(m, {Space::H2, 64, 1, 0.0}).gamma(), 0.0);
 }
+
+// ---- H4 and H5: the handspace H_n of a limb of n segments, distal axes flattened into levels ----
+
+TEST(Lattice, HnHasEveryDistalLevelOfEveryDiskCellAndItsFkIsTheCell) {
+  // Counts against eq. (18) times the distal levels, the layout's round trips, and the fast pose
+  // of every open cell against forward kinematics of its joints (1e-12 m: the same trigonometry in
+  // another order) with the distal angles at their levels' centres.
+  for (const int n : {4, 5}) {
+    const LimbModel m = default_limb(n);
+    const Space sp = n == 4 ? Space::H4 : Space::H5;
+    LatticeSpec spec{sp, 12, 6, 0.0};
+    spec.K_distal = 4;
+    const Lattice lat(m, spec);
+    ASSERT_EQ(lat.distal_axes(), n - 2);
+    size_t levels = 6;
+    for (int a = 1; a < n - 2; ++a) levels *= 4;
+    EXPECT_EQ(lat.count_lattice(), brute_count(12, 1) * levels) << n;
+    EXPECT_EQ(static_cast<size_t>(lat.nz()), static_cast<size_t>(8) * (n == 4 ? 6 : 36)) << "one pad level at each end of every axis";
+    size_t open = 0;
+    for (size_t idx = 0; idx < lat.size(); ++idx) {
+      const size_t kp = idx / lat.plane_size();
+      int k[3] = {0, 0, 0};
+      bool pad = false;
+      for (int a = 0; a < lat.distal_axes(); ++a) {
+        k[a] = lat.level_of(kp, a);
+        pad |= k[a] < 0 || k[a] >= lat.levels(a);
+      }
+      if (pad) {
+        ASSERT_FALSE(lat.in_lattice()[idx]) << "a pad level holds a cell";
+        continue;
+      }
+      ASSERT_EQ(lat.padded_level(k), kp);
+      if (!lat.open()[idx]) continue;
+      ++open;
+      const JointVec q = lat.joints(idx);
+      ASSERT_EQ(q.size(), n);
+      for (int a = 0; a < lat.distal_axes(); ++a) {
+        const JointLimits& J = m.limits[static_cast<size_t>(a + 2)];
+        ASSERT_NEAR(q[2 + a], J.lo + (k[a] + 0.5) * J.width() / lat.levels(a), 1e-12);
+      }
+      const LimbPose fk = forward_kinematics(m, q), fast = lat.pose(idx);
+      ASSERT_EQ(fast.segments, n);
+      for (int p = 0; p <= n; ++p) ASSERT_LT((fk.point[p] - fast.point[p]).norm(), 1e-12) << "point " << p;
+      for (int s = 0; s < n; ++s) ASSERT_NEAR(fk.angle[s], fast.angle[s], 1e-12) << "segment " << s;
+      ASSERT_EQ(lat.nearest(lat.xh(idx), q.tail(n - 2)), idx);
+    }
+    EXPECT_GT(open, lat.count_lattice() / 2) << n;
+  }
+}
+
+TEST(Lattice, TheSpaceMustBeTheLimbsAndEachDistalAxisHasItsOwnGamma) {
+  EXPECT_THROW(Lattice(default_limb(4), {Space::H3, 12, 6, 0.0}), std::invalid_argument);
+  EXPECT_THROW(Lattice(LimbModel{}, {Space::H4, 12, 6, 0.0}), std::invalid_argument);
+  try {
+    Lattice(default_limb(5), {Space::H4, 12, 6, 0.0});
+    ADD_FAILURE() << "an H4 lattice for 5 segments";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("the H4 lattice is for a limb of 4 segments, got 5"), std::string::npos) << e.what();
+  }
+  // Eq. (20) corrected, per axis: γ_a = Δx² / (γ0_a Δα_a²).
+  LimbModel m = default_limb(4);
+  m.gamma0[3] = 0.02;
+  m.limits[3] = {-1.0, 0.5};
+  LatticeSpec spec{Space::H4, 20, 10, 0.0};
+  spec.K_distal = 5;
+  const Lattice lat(m, spec);
+  EXPECT_DOUBLE_EQ(lat.gamma(0), lat.gamma());
+  EXPECT_NEAR(lat.dalpha(1), 1.5 / 5, 1e-15);
+  EXPECT_NEAR(lat.gamma(1), lat.cell_m() * lat.cell_m() / (0.02 * 0.3 * 0.3), 1e-12);
+  EXPECT_NEAR(lat.distal_of_level(1, 0), -1.0 + 0.15, 1e-15);
+}

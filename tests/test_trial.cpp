@@ -120,13 +120,23 @@ TEST(Trial, AFourSegmentLimbCatchesWithItsFingerInBullet) {
   // It falls 0.05 − (−0.133) − 0.015 − 0.015 = 0.153 m: √(2·0.153/9.81) = 0.177 s (to the step).
   EXPECT_NEAR(held.contact_time, 0.177, 0.0015);
   EXPECT_EQ(result_json(held, false)["peak_torque"].size(), 4u);
-  for (const char* c : {"pf-khatib", "pf-intercept", "pf-dynamic"}) {
+  for (const char* c : {"pf-khatib", "pf-intercept", "pf-dynamic", "gcm-h4"}) {
     const TrialResult r = run_trial(s, c);
     EXPECT_EQ(r.outcome, Outcome::caught) << c << ": " << r.reason;
   }
+  // gcm-h4 plans for 4 segments only, and says which planner a 3-segment limb wants.
+  try {
+    run_trial(drop_at(0.49), "gcm-h4");
+    ADD_FAILURE() << "gcm-h4 ran a 3-segment limb";
+  } catch (const PluginError& e) {
+    EXPECT_NE(std::string(e.what()).find("gcm-h4 plans in the handspace H4 of a limb of 4 segments (upper arm, forearm, palm, finger); "
+                                         "this limb has 3 (plan it with gcm-h3 or gcm-h2)"),
+              std::string::npos)
+        << e.what();
+  }
   // Planners of the 3-segment handspace, and plugins built before limbs of n joints, say why not.
   for (const auto& [c, why] : std::vector<std::pair<std::string, std::string>>{
-           {"gcm-h3", "gcm-h3 plans in the handspace H3 of a limb of 3 segments"},
+           {"gcm-h3", "this limb has 4 (plan it with gcm-h4)"},
            {"gcm-h2", "gcm-h2 plans in the handspace H2 of a limb of 3 segments"},
            {"oracle", "the oracle searches the H3 handspace of a limb of 3 segments"},
            {"test-abi3", "speaks controller ABI version 3, which commands 3-segment limbs only; this limb has 4 segments"}}) {
@@ -141,6 +151,43 @@ TEST(Trial, AFourSegmentLimbCatchesWithItsFingerInBullet) {
   const TrialResult old = run_trial(drop_at(0.49), "test-abi3"), now = run_trial(drop_at(0.49), "test-hold");
   EXPECT_EQ(old.outcome, Outcome::caught) << old.reason;
   EXPECT_EQ(old.contact_time, now.contact_time);
+}
+
+TEST(Trial, FourSegmentsReachIntoTheCupWhereThreeCannot) {
+  // assets/scenarios/finger4_cup.yaml: a ball held in a V between two posts at the edge of reach.
+  // Geometry first, on the lattices as judges: no configuration of the 3-segment limb of the same
+  // lengths (its whole handspace H3, r = 64 × 32 levels, the hand inflated 5 mm towards the ball to
+  // cover what lies between cells, no margin at the posts) touches the ball without touching a
+  // post; H4 has tens of such cells even keeping 1 cm from the posts.
+  const Scenario s4 = load("finger4_cup.yaml");
+  const Scenario s3 = load("finger4_cup.yaml", {"limb.include=../limbs/default.yaml", "limb.initial.fingers=[]"});
+  ASSERT_EQ(s4.limb.segments, 4);
+  ASSERT_EQ(s3.limb.segments, 3);
+  ASSERT_EQ(s3.limb.upper_arm() + s3.limb.forearm() + s3.limb.distal_length(), s4.limb.upper_arm() + s4.limb.forearm() + s4.limb.distal_length());
+  const auto targets = [](const Scenario& s, const LatticeSpec& spec, double tm, double om) {
+    const Lattice lat(s.limb, spec);
+    ExtendedOptions eo;
+    eo.target_margin = tm;
+    eo.obstacle_margin = om;
+    ExtendedObjects ext(s.limb, s.objects, s.world.gravity, eo);
+    std::vector<uint8_t> cls;
+    std::vector<int16_t> obj;
+    rasterise(lat, ext, 0.0, cls, obj);
+    return std::count(cls.begin(), cls.end(), static_cast<uint8_t>(CellClass::target));
+  };
+  LatticeSpec h4{Space::H4, 48, 12, 0.0};
+  h4.K_distal = 12;
+  EXPECT_EQ(targets(s3, {Space::H3, 64, 32, 0.0}, 0.005, 0.0), 0);
+  EXPECT_GT(targets(s4, h4, 0.0, 0.01), 20);
+  // Then Bullet: gcm-h4 plans in H4 and the finger touches the ball; the 3-segment limb's planners
+  // find no target (every controller of it misses).
+  const TrialResult r = run_trial(s4, "gcm-h4");
+  EXPECT_EQ(r.outcome, Outcome::caught) << r.reason;
+  EXPECT_EQ(r.contact_link, static_cast<int>(Segment::finger)) << r.reason;
+  for (const char* c : {"gcm-h3", "oracle"}) {
+    const TrialResult m = run_trial(s3, c);
+    EXPECT_EQ(m.outcome, Outcome::missed) << c << ": " << m.reason;
+  }
 }
 
 TEST(Trial, ControllerFailuresBecomeOutcomes) {
@@ -319,10 +366,13 @@ TEST(Trial, RunCommandExitCodes) {
   EXPECT_EQ(rc(bin + " run --scenario " + sc + " --controller test-hold --expect caught"), 1);
   EXPECT_EQ(rc(bin + " run --scenario " + sc + " --controller nope"), 2);
   EXPECT_EQ(rc(bin + " run --scenario " + sc + " --controller gcm-h2 --set planner.r=1"), 2);
-  // A limb the GCM has no map for is bad input with the reason, not an uncaught exception.
+  // A 4-segment limb's map is H4's; a space of the 3-segment limb for it is bad input with the
+  // reason, not an uncaught exception.
   const std::string f4 = std::string(LIMBWAVE_SOURCE_DIR) + "/assets/scenarios/finger4_falling_ball.yaml";
   const std::string out = std::filesystem::temp_directory_path() / "limbwave_map_f4";
-  EXPECT_EQ(rc(bin + " map --scenario " + f4 + " --out " + out), 2);
+  EXPECT_EQ(rc(bin + " map --scenario " + f4 + " --out " + out), 0);
+  EXPECT_TRUE(std::filesystem::exists(std::filesystem::path(out) / "gcm_slices.png"));
+  EXPECT_EQ(rc(bin + " map --scenario " + f4 + " --space H3 --out " + out), 2);
   EXPECT_EQ(rc(bin + " run --scenario " + f4 + " --controller gcm-h3"), 2);
   EXPECT_EQ(rc(bin + " run --scenario " + f4 + " --controller pf-intercept --expect caught"), 0);
 }

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <tuple>
 
 #include "gcm_fixtures.hpp"
 #include "limbwave/gcm.hpp"
@@ -186,4 +187,57 @@ TEST(Wave, SnapRuleChangesArrivalTimesByLittle) {
   EXPECT_LT(dtau, 1.0);
   EXPECT_LT(dt, 0.002);  // s
   RecordProperty("snap_max_dtau", std::to_string(dtau));
+}
+
+TEST(Wave, H4FrontIsTheEllipsoidOfEq17AlongEachDistalAxis) {
+  // Eq. (17) generalised to a 4-segment limb: ‖ẋ‖² + γ0_2 α̇_2² + γ0_3 α̇_3² ≤ c². The free-space
+  // front of H4 must reach a cell Δα_a away along distal axis a when the x front reaches the cell
+  // √γ0_a·Δα_a away, for each axis with its own γ0 (0.05 and 0.02 here) and level spacing.
+  LimbModel m = default_limb(4);
+  m.shoulder_continuous = true;
+  m.gamma0[3] = 0.02;
+  PlannerSettings ps;
+  ps.space = Space::H4;
+  ps.r = 48;
+  ps.K = 24;
+  LatticeSpec spec = lattice_spec(ps);
+  spec.K_distal = 16;
+  const Lattice lat(m, spec);
+  const WaveConfig cfg = wave_config(ps, lat);
+  const FrontCalibration& cal = calibrate_front(cfg, true, lat.gamma());
+  GcmData ws(lat);
+  const Object far = fixtures::falling_ball({50.0, 50.0}, -1e9);
+  ExtendedObjects ext(m, {far}, 0.0, {});
+  GcmInput in;
+  in.xh0 = Vec2(0.0, 0.3);
+  in.distal0 = JointVec::Zero(2);
+  in.distal0 << deg2rad(-40), deg2rad(-40);
+  in.horizon = 10.0;
+  const GcmInfo info = build_gcm(lat, cfg, cal, in, ext, ws);
+  ASSERT_EQ(info.stop, StopReason::covered);
+  const size_t s0 = lat.nearest(in.xh0, in.distal0);
+  const long sx = 1;
+  const auto t_at = [&](long di, int dk0, int dk1) {
+    const size_t idx = s0 + di * sx + dk0 * lat.stride_z(0) + dk1 * lat.stride_z(1);
+    return info.map.t(ws.b[idx]);
+  };
+  // Eq. (17) time of a move, and each ray's ratio to the x ray of the same metric length (the
+  // common calibration error cancels; what is left is the front's shape).
+  const auto want = [&](long di, int dk0, int dk1) {
+    const double dx = di * lat.cell_m(), d0 = dk0 * lat.dalpha(0), d1 = dk1 * lat.dalpha(1);
+    return std::sqrt(dx * dx + m.gamma0[2] * d0 * d0 + m.gamma0[3] * d1 * d1) / m.c;
+  };
+  const auto ratio = [&](long di, int dk0, int dk1) {
+    const long dx = std::lround(want(di, dk0, dk1) * m.c / lat.cell_m());
+    return (t_at(di, dk0, dk1) / want(di, dk0, dk1)) / (t_at(dx, 0, 0) / want(dx, 0, 0));
+  };
+  // Measured 1.02–1.05 (r = 48, K = 24 × 16). The tolerance is 6 %: the discrete front is a few
+  // percent slow along the distal axes at this resolution in H3 as well (3.6–3.9 % at r = 32,
+  // within 3 % at H3's default r = 64, Wave.H3FrontIsTheEllipsoidOfEq17Within3Percent), while
+  // one γ for both axes (0.41 instead of 0.20 on the finger's) would be 40 % off on the finger's
+  // rays, and no γ at all would leave the finger's levels unreached.
+  for (const auto& [di, dk0, dk1] : {std::tuple{0L, 8, 0}, std::tuple{0L, 12, 0}, std::tuple{0L, 0, 6}, std::tuple{0L, 0, 9},
+                                     std::tuple{0L, 6, 5}, std::tuple{8L, 6, 4}, std::tuple{-8L, 8, 6}})
+    EXPECT_NEAR(ratio(di, dk0, dk1), 1.0, 0.06) << "ray (" << di << ", " << dk0 << ", " << dk1 << "): x-equivalent "
+                                                << want(di, dk0, dk1) * m.c / lat.cell_m() << " cells";
 }

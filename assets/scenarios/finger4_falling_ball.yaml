@@ -1,7 +1,8 @@
 # A limb of 4 segments (assets/limbs/finger4.yaml: the hand split into a palm and a finger) holds
 # its finger level, and a 3 cm ball falls onto the finger: a catch by the finger, the fourth
 # segment. The scene for limbs beyond the paper's 2 and 3 DoF in the Bullet world and the
-# controller ABI; the H2/H3 planners (gcm-h2, gcm-h3, oracle) refuse this limb with the reason.
+# controller ABI. gcm-h4 plans it in H4; the H2/H3 planners (gcm-h2, gcm-h3, oracle) refuse this limb
+# with the reason.
 # Units: m, s, kg, deg.
 name: finger4_falling_ball
 description: A 3 cm ball dropped at rest onto the level finger of a 4-segment limb.

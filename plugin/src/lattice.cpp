@@ -5,20 +5,56 @@
 
 namespace limbwave {
 
+int space_segments(Space s) {
+  switch (s) {
+    case Space::H4: return 4;
+    case Space::H5: return 5;
+    default: return 3;
+  }
+}
+
+int space_distal_axes(Space s) {
+  switch (s) {
+    case Space::H2: return 0;
+    case Space::H3: return 1;
+    case Space::H4: return 2;
+    case Space::H5: return 3;
+  }
+  return 0;
+}
+
 Lattice::Lattice(const LimbModel& model, const LatticeSpec& spec) : model_(model), spec_(spec) {
-  if (model_.segments != 3)
-    throw std::invalid_argument("the H2/H3 lattice is for a limb of 3 segments (upper arm, forearm, hand), got " +
+  const int want = space_segments(spec_.space);
+  if (model_.segments != want) {
+    const std::string what = want == 3 ? "a limb of 3 segments (upper arm, forearm, hand)" : "a limb of " + std::to_string(want) + " segments";
+    throw std::invalid_argument(std::string("the ") + space_name(spec_.space) + " lattice is for " + what + ", got " +
                                 std::to_string(model_.segments));
+  }
   if (spec_.r < 2) throw std::invalid_argument("lattice r must be >= 2 (got " + std::to_string(spec_.r) + ")");
-  if (h3() && spec_.K < 2) throw std::invalid_argument("H3 lattice K must be >= 2 (got " + std::to_string(spec_.K) + ")");
+  D_ = space_distal_axes(spec_.space);
+  if (h3() && spec_.K < 2)
+    throw std::invalid_argument(std::string(space_name(spec_.space)) + " lattice K must be >= 2 (got " + std::to_string(spec_.K) + ")");
+  const int Kd = spec_.K_distal > 0 ? spec_.K_distal : spec_.K;
+  if (D_ > 1 && Kd < 2)
+    throw std::invalid_argument(std::string(space_name(spec_.space)) + " lattice K_distal must be >= 2 (got " + std::to_string(Kd) + ")");
   if (h3() && !(model_.wrist().width() > 0))
     throw std::invalid_argument("H3 needs a wrist range of positive width; use H2 for a rigid wrist");
+  for (int a = 1; a < D_; ++a)
+    if (!(model_.limits[static_cast<size_t>(a + 2)].width() > 0))
+      throw std::invalid_argument(std::string(space_name(spec_.space)) + " needs every distal joint's range of positive width; joint " +
+                                  std::to_string(a + 2) + " has none");
   const int r = spec_.r;
   // Rows are padded to a multiple of 8 cells so the wave solver's 8-cell tiles never straddle two
   // rows; the extra columns are pad (never open).
   nx_ = (2 * r + 3 + 7) / 8 * 8;
   ny_ = 2 * r + 3;
-  nz_ = h3() ? spec_.K + 2 : 1;
+  nz_ = 1;
+  for (int a = 0; a < D_; ++a) {
+    K_[static_cast<size_t>(a)] = a == 0 ? spec_.K : Kd;
+    zs_[static_cast<size_t>(a)] = static_cast<size_t>(nz_);
+    nz_ *= K_[static_cast<size_t>(a)] + 2;
+    da_[static_cast<size_t>(a)] = model_.limits[static_cast<size_t>(a + 2)].width() / K_[static_cast<size_t>(a)];
+  }
   cell_m_ = (model_.upper_arm() + model_.forearm()) / r;
   dalpha_ = h3() ? model_.wrist().width() / spec_.K : 0.0;
 
@@ -83,14 +119,69 @@ Lattice::Lattice(const LimbModel& model, const LatticeSpec& spec) : model_(model
   in_lattice_.assign(n, 0);
   reachable_.assign(n, 0);
   open_.assign(n, 0);
-  for (int k = 0; k < levels(); ++k)
-    for (int j = -r; j <= r; ++j)
-      for (int i = -r; i <= r; ++i) {
-        const size_t idx = index(i, j, k), p = idx % ps;
-        in_lattice_[idx] = disk[p];
-        reachable_[idx] = reach[p] && model_.wrist().contains(alpha_of_level(k), 1e-12);
-        open_[idx] = reachable_[idx] && !plane_cut_[p];
-      }
+  if (D_ <= 1) {
+    for (int k = 0; k < levels(); ++k)
+      for (int j = -r; j <= r; ++j)
+        for (int i = -r; i <= r; ++i) {
+          const size_t idx = index(i, j, k), p = idx % ps;
+          in_lattice_[idx] = disk[p];
+          reachable_[idx] = reach[p] && model_.wrist().contains(alpha_of_level(k), 1e-12);
+          open_[idx] = reachable_[idx] && !plane_cut_[p];
+        }
+    return;
+  }
+  fill_distal_levels(disk, reach);
+}
+
+// H4, H5: every padded level whose distal levels are all inside their ranges carries the plane,
+// and the cos / sin of each distal segment's angle from the forearm at each level (pose_at).
+void Lattice::fill_distal_levels(const std::vector<uint8_t>& disk, const std::vector<uint8_t>& reach) {
+  const size_t ps = plane_size();
+  dcos_.assign(static_cast<size_t>(nz_) * D_, 1.0);
+  dsin_.assign(static_cast<size_t>(nz_) * D_, 0.0);
+  for (size_t kp = 0; kp < static_cast<size_t>(nz_); ++kp) {
+    bool inside = true;
+    double cum = 0;
+    for (int a = 0; a < D_; ++a) {
+      const int k = level_of(kp, a);
+      inside &= k >= 0 && k < K_[static_cast<size_t>(a)];
+      cum += distal_of_level(a, k);
+      dcos_[kp * D_ + a] = std::cos(cum);
+      dsin_[kp * D_ + a] = std::sin(cum);
+    }
+    if (!inside) continue;
+    for (size_t p = 0; p < ps; ++p) {
+      const size_t idx = kp * ps + p;
+      in_lattice_[idx] = disk[p];
+      reachable_[idx] = reach[p];
+      open_[idx] = reach[p] && !plane_cut_[p];
+    }
+  }
+}
+
+double Lattice::distal_of_level(int a, int k) const {
+  if (a == 0) return alpha_of_level(k);
+  return model_.limits[static_cast<size_t>(a + 2)].lo + (k + 0.5) * da_[static_cast<size_t>(a)];
+}
+
+size_t Lattice::padded_level(const int* k) const {
+  size_t kp = 0;
+  for (int a = 0; a < D_; ++a) kp += static_cast<size_t>(k[a] + 1) * zs_[static_cast<size_t>(a)];
+  return kp;
+}
+
+std::vector<size_t> Lattice::distal_levels(int stride) const {
+  const auto n = [&](int a) { return a < D_ ? K_[static_cast<size_t>(a)] : 1; };
+  std::vector<size_t> out;
+  int k[3] = {0, 0, 0};
+  for (k[2] = 0; k[2] < n(2); k[2] += stride)
+    for (k[1] = 0; k[1] < n(1); k[1] += stride)
+      for (k[0] = 0; k[0] < n(0); k[0] += stride) out.push_back(padded_level(k));
+  return out;
+}
+
+double Lattice::distal(size_t idx, int a) const {
+  return distal_of_level(a, level_of(idx / plane_size(), a));
 }
 
 double Lattice::alpha_of_level(int k) const {
@@ -107,10 +198,16 @@ double Lattice::gamma() const {
   return (cell_m_ * cell_m_) / (model_.wrist_gamma0() * dalpha_ * dalpha_);
 }
 
+double Lattice::gamma(int a) const {
+  if (a == 0) return gamma();
+  const double d = da_[static_cast<size_t>(a)];
+  return (cell_m_ * cell_m_) / (model_.gamma0[static_cast<size_t>(a + 2)] * d * d);
+}
+
 void Lattice::decompose(size_t idx, int& i, int& j, int& k) const {
   const size_t ps = plane_size();
   const size_t kp = idx / ps, rem = idx % ps;
-  k = static_cast<int>(kp) - kpad();
+  k = D_ > 1 ? level_of(kp, 0) : static_cast<int>(kp) - kpad();
   j = static_cast<int>(rem / nx_) - spec_.r - 1;
   i = static_cast<int>(rem % nx_) - spec_.r - 1;
 }
@@ -122,6 +219,7 @@ Vec2 Lattice::xh(size_t idx) const {
 }
 
 double Lattice::alpha(size_t idx) const {
+  if (D_ > 1) return distal(idx, 0);
   int i, j, k;
   decompose(idx, i, j, k);
   return alpha_of_level(k);
@@ -129,10 +227,38 @@ double Lattice::alpha(size_t idx) const {
 
 JointVec Lattice::joints(size_t idx) const {
   const size_t p = plane_index(idx);
-  return limbwave::joints({q0_[p], q1_[p], alpha(idx)});
+  if (D_ <= 1) return limbwave::joints({q0_[p], q1_[p], alpha(idx)});
+  JointVec q(2 + D_);
+  q[0] = q0_[p];
+  q[1] = q1_[p];
+  for (int a = 0; a < D_; ++a) q[2 + a] = distal(idx, a);
+  return q;
+}
+
+LimbPose Lattice::pose_at(size_t p, size_t kp) const {
+  if (D_ <= 1) return pose(kp * plane_size() + p);
+  std::array<Vec2, kMaxSegments + 1> pt{};
+  std::array<double, kMaxSegments> ang{};
+  const double forearm = q0_[p] + kPi - q1_[p];
+  pt[0] = Vec2::Zero();
+  pt[1] = elbow_[p];
+  pt[2] = wrist_[p];
+  ang[0] = q0_[p];
+  ang[1] = forearm;
+  const Vec2& f = fdir_[p];
+  double rel = 0;
+  for (int a = 0; a < D_; ++a) {
+    const size_t s = kp * D_ + a;
+    const Vec2 d(dcos_[s] * f.x() - dsin_[s] * f.y(), dsin_[s] * f.x() + dcos_[s] * f.y());
+    pt[static_cast<size_t>(a + 3)] = pt[static_cast<size_t>(a + 2)] + model_.length[static_cast<size_t>(a + 2)] * d;
+    rel += distal_of_level(a, level_of(kp, a));
+    ang[static_cast<size_t>(a + 2)] = forearm + rel;
+  }
+  return LimbPose::chain(2 + D_, pt, ang);
 }
 
 LimbPose Lattice::pose(size_t idx) const {
+  if (D_ > 1) return pose_at(plane_index(idx), idx / plane_size());
   // Same numbers as forward_kinematics(joints(idx)) without the trigonometry per call.
   const size_t p = plane_index(idx), kp = idx / plane_size();
   const double forearm = q0_[p] + kPi - q1_[p];
@@ -161,6 +287,28 @@ size_t Lattice::nearest(const Vec2& x, double a) const {
   const long ip = std::lround(g.x()), jp = std::lround(g.y()), kp = std::lround(g.z());
   if (ip < 0 || jp < 0 || kp < 0 || ip >= nx_ || jp >= ny_ || kp >= nz_) return npos;
   return (static_cast<size_t>(kp) * ny_ + jp) * nx_ + ip;
+}
+
+Lattice::GridN Lattice::to_grid_n(const Vec2& x, const JointVec& distal) const {
+  GridN g = GridN::Zero();
+  g[0] = x.x() / cell_m_ + spec_.r + 1;
+  g[1] = x.y() / cell_m_ + spec_.r + 1;
+  for (int a = 0; a < D_; ++a)
+    g[2 + a] = (distal[a] - model_.limits[static_cast<size_t>(a + 2)].lo) / da_[static_cast<size_t>(a)] - 0.5 + 1;
+  return g;
+}
+
+size_t Lattice::nearest(const Vec2& x, const JointVec& distal) const {
+  const GridN g = to_grid_n(x, distal);
+  const long ip = std::lround(g[0]), jp = std::lround(g[1]);
+  if (ip < 0 || jp < 0 || ip >= nx_ || jp >= ny_) return npos;
+  size_t kp = 0;
+  for (int a = 0; a < D_; ++a) {
+    const long k = std::lround(g[2 + a]);
+    if (k < 0 || k >= K_[static_cast<size_t>(a)] + 2) return npos;
+    kp += static_cast<size_t>(k) * zs_[static_cast<size_t>(a)];
+  }
+  return (kp * ny_ + jp) * nx_ + ip;
 }
 
 size_t Lattice::count_lattice() const {

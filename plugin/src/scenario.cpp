@@ -23,7 +23,15 @@ const char* motion_name(MotionType m) {
   }
   return "?";
 }
-const char* space_name(Space s) { return s == Space::H2 ? "H2" : "H3"; }
+const char* space_name(Space s) {
+  switch (s) {
+    case Space::H2: return "H2";
+    case Space::H3: return "H3";
+    case Space::H4: return "H4";
+    case Space::H5: return "H5";
+  }
+  return "?";
+}
 const char* stencil_name(StencilKind s) { return s == StencilKind::compact ? "compact" : "isotropic"; }
 const char* policy_name(TargetPolicy p) {
   switch (p) {
@@ -36,7 +44,13 @@ const char* policy_name(TargetPolicy p) {
 
 const char* plan_mode_name(PlanMode m) { return m == PlanMode::paper ? "paper" : "extended"; }
 
-int default_r(Space s) { return s == Space::H2 ? 100 : 64; }
+int default_r(Space s) {
+  switch (s) {
+    case Space::H2: return 100;
+    case Space::H3: return 64;
+    default: return 48;
+  }
+}
 
 double Shape::bounding_radius() const {
   switch (type) {

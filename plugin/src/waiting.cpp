@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace limbwave {
 
@@ -85,6 +86,11 @@ LateTarget find_late_target(const Lattice& lat, const GcmData& ws, const GcmInfo
   const int r = lat.r(), K = lat.levels();
   const double cell = lat.cell_m();
   const double rho_pad = m.radius + ext.options().target_margin;  // the hand's reach towards a target
+  // H4, H5: every distal combination of a column is a candidate (touching_levels prunes the one
+  // distal axis of H3), within the reach of the whole distal chain.
+  const bool hn = lat.distal_axes() > 1;
+  const std::vector<size_t> kps = hn ? lat.distal_levels() : std::vector<size_t>{};
+  const double distal_reach = hn ? m.distal_length() : m.hand();
   const double t_end = t_limit;  // beyond the wave's last step too: reached cells stay reachable
   std::vector<int> targets;
   for (size_t i = 0; i < ext.objects().size(); ++i)
@@ -100,7 +106,7 @@ LateTarget find_late_target(const Lattice& lat, const GcmData& ws, const GcmInfo
       const bool sphere = ps.type == ShapeType::sphere;
       const Vec2 c = sphere ? ps.center : 0.5 * (ps.box.lo + ps.box.hi);
       const double R = sphere ? ps.radius : 0.5 * (ps.box.hi - ps.box.lo).norm();
-      const double reach = m.hand() + R + rho_pad;
+      const double reach = distal_reach + R + rho_pad;
       const int i0 = static_cast<int>(std::floor((c.x() - reach) / cell)), i1 = static_cast<int>(std::ceil((c.x() + reach) / cell));
       const int j0 = static_cast<int>(std::floor((c.y() - reach) / cell)), j1 = static_cast<int>(std::ceil((c.y() + reach) / cell));
       for (int j = std::max(j0, -r); j <= std::min(j1, r); ++j)
@@ -108,13 +114,13 @@ LateTarget find_late_target(const Lattice& lat, const GcmData& ws, const GcmInfo
           const size_t p = lat.plane_index(lat.index(i, j, 0));
           const Vec2& w = lat.wrist_at(p);
           if ((w - c).squaredNorm() > reach * reach) continue;
-          int klo = 0, khi = K - 1;
-          if (sphere) {
+          int klo = 0, khi = hn ? static_cast<int>(kps.size()) - 1 : K - 1;
+          if (sphere && !hn) {
             const Vec2 f = w - lat.elbow_at(p);
             touching_levels(lat, w, std::atan2(f.y(), f.x()), c, R + rho_pad, klo, khi);
           }
           for (int kk = klo; kk <= khi; ++kk) {
-            const size_t idx = lat.index(i, j, kk);
+            const size_t idx = hn ? kps[static_cast<size_t>(kk)] * lat.plane_size() + p : lat.index(i, j, kk);
             if (done[idx] || !reached(ws, idx)) continue;
             const double arrival = info.map.t(ws.b[idx]);
             if (arrival > t) continue;  // the limb cannot be there yet
@@ -147,12 +153,24 @@ Refuge find_refuge(const Lattice& lat, const GcmData& ws, const GcmInfo& info, E
   if (start != Lattice::npos) cand.emplace_back(0.0, start);
   const int r = lat.r(), K = lat.levels();
   const int sx = std::max(1, opt.refuge_stride_x), sa = std::max(1, opt.refuge_stride_alpha);
-  for (int k = 0; k < K; k += sa)
-    for (int j = -r; j <= r; j += sx)
-      for (int i = -r; i <= r; i += sx) {
-        const size_t idx = lat.index(i, j, k);
-        if (idx != start && reached(ws, idx)) cand.emplace_back(info.map.t(ws.b[idx]), idx);
-      }
+  if (lat.distal_axes() > 1) {
+    // H4, H5: levels as many x cells apart in the metric of eq. 17 as H3's stride (a level of
+    // gcm-h4's axes is 3–5 cells of travel: every other level).
+    const int sd = std::max(1, sa / 3);
+    for (const size_t kp : lat.distal_levels(sd))
+      for (int j = -r; j <= r; j += sx)
+        for (int i = -r; i <= r; i += sx) {
+          const size_t idx = kp * lat.plane_size() + lat.plane_index(lat.index(i, j, 0));
+          if (idx != start && reached(ws, idx)) cand.emplace_back(info.map.t(ws.b[idx]), idx);
+        }
+  } else {
+    for (int k = 0; k < K; k += sa)
+      for (int j = -r; j <= r; j += sx)
+        for (int i = -r; i <= r; i += sx) {
+          const size_t idx = lat.index(i, j, k);
+          if (idx != start && reached(ws, idx)) cand.emplace_back(info.map.t(ws.b[idx]), idx);
+        }
+  }
   // Arrival order; ties as they were inserted (the start first, then by cell index, which is the
   // loop's order). std::sort with that total order, not stable_sort: GCC 12's stable_sort returns its
   // temporary buffer in a way AddressSanitizer reports as an alloc-dealloc mismatch.

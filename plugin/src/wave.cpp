@@ -31,6 +31,12 @@ static double tap_sum(StencilKind s, double gamma, bool h3) {
   return x + (h3 ? 2.0 * gamma : 0.0);
 }
 
+double max_monotone_h(StencilKind s, double d0, const std::vector<double>& gammas) {
+  double sum = 0;
+  for (const double g : gammas) sum += g;
+  return max_monotone_h(s, d0, sum, !gammas.empty());
+}
+
 double max_monotone_h(StencilKind s, double d0, double gamma, bool h3) {
   // u_new = u(1 − h d0 Σw) + h(f(u) + d0 Σ w u_J) is increasing in u and in every u_J (so the
   // comparison principle and u ∈ [0, 1] hold) iff 1 − h d0 Σw + h min f' ≥ 0, min f' = −1 on [0,1].
@@ -171,6 +177,19 @@ RadialFit radial_quadrant(const WaveConfig& cfg) {
   return f;
 }
 
+// A distal axis is a 1-D chain with coefficient d0·γ. The discrete speed is not exactly ∝ √D,
+// so pick γ_eff with v(d0 γ_eff) = √γ · v(d0) (v_axial): the front then is the ellipsoid of eq. (17).
+double effective_gamma_of(const WaveConfig& cfg, double v_axial, double gamma_model) {
+  const double want = std::sqrt(gamma_model) * v_axial;
+  double lo = 0.5 * gamma_model, hi = 2.0 * gamma_model;
+  for (int it2 = 0; it2 < 40; ++it2) {
+    const double mid = 0.5 * (lo + hi);
+    (chain_speed({cfg.d0 * mid}, cfg.h, cfg.snap) < want ? lo : hi) = mid;
+    if (hi - lo < 1e-6 * gamma_model) break;
+  }
+  return 0.5 * (lo + hi);
+}
+
 }  // namespace
 
 const FrontCalibration& calibrate_front(const WaveConfig& cfg, bool h3, double gamma_model) {
@@ -202,19 +221,28 @@ const FrontCalibration& calibrate_front(const WaveConfig& cfg, bool h3, double g
   cal->gamma_model = h3 ? gamma_model : 0.0;
   cal->gamma_eff = cal->gamma_model;
   if (h3 && gamma_model > 0) {
-    // The α axis is a 1-D chain with coefficient d0·γ. The discrete speed is not exactly ∝ √D,
-    // so pick γ_eff with v(d0 γ_eff) = √γ · v(d0): the front then is the ellipsoid of eq. (17).
-    const double want = std::sqrt(gamma_model) * cal->v_axial;
-    double lo = 0.5 * gamma_model, hi = 2.0 * gamma_model;
-    for (int it2 = 0; it2 < 40; ++it2) {
-      const double mid = 0.5 * (lo + hi);
-      (chain_speed({d0 * mid}, h, cfg.snap) < want ? lo : hi) = mid;
-      if (hi - lo < 1e-6 * gamma_model) break;
-    }
-    cal->gamma_eff = 0.5 * (lo + hi);
+    cal->gamma_eff = effective_gamma_of(cfg, cal->v_axial, gamma_model);
     cal->v_alpha = chain_speed({d0 * cal->gamma_eff}, h, cfg.snap);
   }
   return *cache.emplace(key.str(), std::move(cal)).first->second;
+}
+
+double effective_gamma(const WaveConfig& cfg, double gamma_model) {
+  if (!(gamma_model > 0)) return gamma_model;
+  // Cached per parameter set, as calibrate_front: the bisection runs the 1-D chain some 40 times
+  // (about 50 ms), and every H4 build asks for its axes' values.
+  static std::mutex mu;
+  static std::map<std::string, double> cache;
+  std::ostringstream key;
+  key.precision(17);
+  key << cfg.d0 << " " << cfg.h << " " << cfg.snap << " " << gamma_model;
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    if (auto it = cache.find(key.str()); it != cache.end()) return it->second;
+  }
+  const double g = effective_gamma_of(cfg, chain_speed({cfg.d0}, cfg.h, cfg.snap), gamma_model);
+  std::lock_guard<std::mutex> lock(mu);
+  return cache.emplace(key.str(), g).first->second;
 }
 
 }  // namespace limbwave

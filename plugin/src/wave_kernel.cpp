@@ -11,10 +11,12 @@ namespace limbwave {
 namespace {
 
 // ---- portable: one cell at a time -------------------------------------------------------------
-template <bool kIso, bool kH3>
+template <bool kIso, int kZ>
 RowScan step_portable(const float* __restrict u, float* __restrict un, const float* __restrict cs,
-                      float* __restrict b, size_t base, uint64_t mask, long sy, long sz, const KernelParams& p,
+                      float* __restrict b, size_t base, uint64_t mask, long sy, const long* szs, const KernelParams& p,
                       uint8_t* lanes) {
+  [[maybe_unused]] const long sz = kZ > 0 ? szs[0] : 0, sz2 = kZ > 1 ? szs[1] : 0, sz3 = kZ > 2 ? szs[2] : 0;
+  [[maybe_unused]] const float wz2 = p.wz2, wz3 = p.wz3;
   const float h = p.h, d0 = p.d0, wa = p.wa, wd = p.wd, wz = p.wz, snap = p.snap, flo = p.front_lo,
               fhi = p.front_hi, th = p.u_th, tau_prev = p.tau_prev;
   constexpr float kInf = __builtin_inff();
@@ -30,7 +32,9 @@ RowScan step_portable(const float* __restrict u, float* __restrict un, const flo
       const float ui = u[i];
       float lap = wa * (u[i + 1] + u[i - 1] + u[i + sy] + u[i - sy]);
       if constexpr (kIso) lap += wd * (u[i + 1 + sy] + u[i + 1 - sy] + u[i - 1 + sy] + u[i - 1 - sy]);
-      if constexpr (kH3) lap += wz * (u[i + sz] + u[i - sz]);
+      if constexpr (kZ > 0) lap += wz * (u[i + sz] + u[i - sz]);
+      if constexpr (kZ > 1) lap += wz2 * (u[i + sz2] + u[i - sz2]);
+      if constexpr (kZ > 2) lap += wz3 * (u[i + sz3] + u[i - sz3]);
       lap -= cs[i] * ui;
       const float v = cs[i] < 0.f ? ui : ui + h * (wave_f(ui) + d0 * lap);
       const float c = v < snap ? 0.f : (v > 1.f - snap ? 1.f : v);
@@ -52,10 +56,12 @@ RowScan step_portable(const float* __restrict u, float* __restrict un, const flo
 }
 
 // ---- AVX2: one tile (8 cells) per iteration, the same operations lane by lane -----------------
-template <bool kIso, bool kH3>
+template <bool kIso, int kZ>
 __attribute__((target("avx2,popcnt"))) RowScan step_avx2(const float* u, float* un, const float* cs, float* b, size_t base,
-                                                  uint64_t mask, long sy, long sz, const KernelParams& p,
+                                                  uint64_t mask, long sy, const long* szs, const KernelParams& p,
                                                   uint8_t* lanes) {
+  [[maybe_unused]] const long sz = kZ > 0 ? szs[0] : 0, sz2 = kZ > 1 ? szs[1] : 0, sz3 = kZ > 2 ? szs[2] : 0;
+  [[maybe_unused]] const __m256 wz2 = _mm256_set1_ps(p.wz2), wz3 = _mm256_set1_ps(p.wz3);
   const __m256 h = _mm256_set1_ps(p.h), d0 = _mm256_set1_ps(p.d0), wa = _mm256_set1_ps(p.wa),
                wd = _mm256_set1_ps(p.wd), wz = _mm256_set1_ps(p.wz), snap = _mm256_set1_ps(p.snap),
                snap_hi = _mm256_set1_ps(1.f - p.snap), flo = _mm256_set1_ps(p.front_lo),
@@ -85,7 +91,9 @@ __attribute__((target("avx2,popcnt"))) RowScan step_avx2(const float* u, float* 
                         _mm256_loadu_ps(c0 - 1 - sy));
       lap = _mm256_add_ps(lap, _mm256_mul_ps(wd, s));
     }
-    if constexpr (kH3) lap = _mm256_add_ps(lap, _mm256_mul_ps(wz, _mm256_add_ps(_mm256_loadu_ps(c0 + sz), _mm256_loadu_ps(c0 - sz))));
+    if constexpr (kZ > 0) lap = _mm256_add_ps(lap, _mm256_mul_ps(wz, _mm256_add_ps(_mm256_loadu_ps(c0 + sz), _mm256_loadu_ps(c0 - sz))));
+    if constexpr (kZ > 1) lap = _mm256_add_ps(lap, _mm256_mul_ps(wz2, _mm256_add_ps(_mm256_loadu_ps(c0 + sz2), _mm256_loadu_ps(c0 - sz2))));
+    if constexpr (kZ > 2) lap = _mm256_add_ps(lap, _mm256_mul_ps(wz3, _mm256_add_ps(_mm256_loadu_ps(c0 + sz3), _mm256_loadu_ps(c0 - sz3))));
     const __m256 w = _mm256_loadu_ps(cs + (c0 - u));
     lap = _mm256_sub_ps(lap, _mm256_mul_ps(w, ui));
     const __m256 f = _mm256_mul_ps(_mm256_mul_ps(ui, _mm256_sub_ps(ui, tenth)), _mm256_sub_ps(one, ui));
@@ -154,15 +162,29 @@ const char* wave_kernel_name(WaveKernel k) {
   return "?";
 }
 
-StepFn wave_step_fn(bool isotropic, bool h3, WaveKernel kernel) {
-  switch (wave_kernel_chosen(kernel)) {
-    case WaveKernel::avx2:
-      if (isotropic) return h3 ? step_avx2<true, true> : step_avx2<true, false>;
-      return h3 ? step_avx2<false, true> : step_avx2<false, false>;
-    default:
-      if (isotropic) return h3 ? step_portable<true, true> : step_portable<true, false>;
-      return h3 ? step_portable<false, true> : step_portable<false, false>;
+namespace {
+
+template <bool kIso, int kZ>
+StepFn pick(bool avx2) {
+  return avx2 ? step_avx2<kIso, kZ> : step_portable<kIso, kZ>;
+}
+
+template <bool kIso>
+StepFn pick_axes(int axes, bool avx2) {
+  switch (axes) {
+    case 0: return pick<kIso, 0>(avx2);
+    case 1: return pick<kIso, 1>(avx2);
+    case 2: return pick<kIso, 2>(avx2);
+    case 3: return pick<kIso, 3>(avx2);
   }
+  throw std::invalid_argument("the wave kernel has 0 to 3 distal axes, got " + std::to_string(axes));
+}
+
+}  // namespace
+
+StepFn wave_step_fn(bool isotropic, int distal_axes, WaveKernel kernel) {
+  const bool avx2 = wave_kernel_chosen(kernel) == WaveKernel::avx2;
+  return isotropic ? pick_axes<true>(distal_axes, avx2) : pick_axes<false>(distal_axes, avx2);
 }
 
 }  // namespace limbwave

@@ -56,15 +56,17 @@ std::string fmt(double v, int prec = 3) {
   return o.str();
 }
 
-// Lattice-only views of the flat workspace arrays: (levels, 2r+1, 2r+1), row j from −r (x2 low).
+// Lattice-only views of the flat workspace arrays: (levels, 2r+1, 2r+1) — in H4 (finger levels,
+// palm levels, 2r+1, 2r+1) — row j from −r (x2 low).
 template <class T, class F>
 std::vector<T> lattice_view(const Lattice& lat, F value) {
   const int n = 2 * lat.r() + 1;
-  std::vector<T> out(static_cast<size_t>(lat.levels()) * n * n);
+  const std::vector<size_t> kps = lat.distal_levels();  // lat.index(i, j, kp − 1) is cell (i, j) of level kp (H3 and up)
+  std::vector<T> out(kps.size() * n * n);
   size_t o = 0;
-  for (int k = 0; k < lat.levels(); ++k)
+  for (const size_t kp : kps)
     for (int j = -lat.r(); j <= lat.r(); ++j)
-      for (int i = -lat.r(); i <= lat.r(); ++i) out[o++] = value(lat.index(i, j, k));
+      for (int i = -lat.r(); i <= lat.r(); ++i) out[o++] = value(lat.index(i, j, static_cast<int>(kp) - (lat.h3() ? 1 : 0)));
   return out;
 }
 
@@ -112,7 +114,11 @@ class MapWriter {
     eo.target_margin = sc_.planner.target_margin;
     eo.ground_z = sc_.world.ground_z;
     ExtendedObjects painter(sc_.limb, sc_.objects, sc_.world.gravity, eo);
-    const int start_level = lat.h3() ? std::clamp(static_cast<int>((sc_.initial[2] - sc_.limb.wrist().lo) / lat.dalpha()), 0, lat.levels() - 1) : 0;
+    int start_level = lat.h3() ? std::clamp(static_cast<int>((sc_.initial[2] - sc_.limb.wrist().lo) / lat.dalpha()), 0, lat.levels() - 1) : 0;
+    if (lat.distal_axes() > 1) {  // H4: the start's level combination (as an index() level, kp − 1)
+      const size_t c = lat.nearest(forward_kinematics(sc_.limb, sc_.initial).wrist, JointVec(sc_.initial.tail(lat.distal_axes())));
+      start_level = c == Lattice::npos ? 0 : static_cast<int>(c / lat.plane_size()) - 1;
+    }
 
     // Snapshots of the wave at the requested τ (default: four across the run, found after a dry run).
     std::vector<double> taus = a_.taus;
@@ -134,7 +140,7 @@ class MapWriter {
     }
     std::sort(taus.begin(), taus.end());
     const Plan plan = planner.plan(sc_.initial, sc_.objects, sc_.world.gravity, horizon, sc_.world.ground_z, opt);
-    if (lat.h3()) rigid_ = rigid_map(sc_, horizon);
+    if (lat.distal_axes() == 1) rigid_ = rigid_map(sc_, horizon);
 
     if (!snaps.empty()) {
       for (size_t i = 0; i < snaps.size(); ++i) save(out_ / ("wave_tau" + fmt(taus[i], 1) + ".png"), snaps[i]);
@@ -158,6 +164,15 @@ class MapWriter {
 
   // G with the path over it: slices through α and the oblique view (H3), or the plane (H2).
   void map_pictures(const Lattice& lat, const GcmData& ws, const Plan& plan) {
+    if (lat.distal_axes() > 1) {
+      save(out_ / "gcm_slices.png", sim::montage(hn_slices(lat, [&](int kp1, int sc) {
+                                                   cv::Mat img = sim::render_gcm_slice(lat, ws, kp1, sc);
+                                                   if (plan.ok()) sim::draw_path(img, lat, plan.trajectory, sc);
+                                                   return img;
+                                                 }),
+                                                 hn_captions(lat), 4));
+      return;
+    }
     if (!lat.h3()) {
       cv::Mat img = sim::render_gcm_slice(lat, ws, 0, scale_);
       if (plan.ok()) sim::draw_path(img, lat, plan.trajectory, scale_);
@@ -183,6 +198,11 @@ class MapWriter {
   void extended_pictures(const Lattice& lat, ExtendedObjects& painter) {
     for (double t : a_.image_at) {
       rasterise(lat, painter, t, cls_, obj_);
+      if (lat.distal_axes() > 1) {
+        save(out_ / ("extended_t" + fmt(t) + ".png"),
+             sim::montage(hn_slices(lat, [&](int kp1, int sc) { return sim::render_image_slice(lat, cls_, kp1, sc); }), hn_captions(lat), 4));
+        continue;
+      }
       if (!lat.h3()) {
         save(out_ / ("extended_t" + fmt(t) + ".png"), sim::render_image_slice(lat, cls_, 0, scale_));
         continue;
@@ -196,6 +216,31 @@ class MapWriter {
       }
       save(out_ / ("extended_t" + fmt(t) + ".png"), sim::montage(sl, caps, 4));
     }
+  }
+
+  // H4: 16 slices through the handspace, four palm levels × four finger levels spread over their
+  // ranges (the xy plane of each combination); `draw(kp − 1, scale)` renders one.
+  static std::vector<std::pair<int, int>> hn_levels(const Lattice& lat) {
+    std::vector<std::pair<int, int>> out;
+    for (int s1 = 0; s1 < 4; ++s1)
+      for (int s0 = 0; s0 < 4; ++s0)
+        out.push_back({static_cast<int>(std::lround(s0 * (lat.levels(0) - 1.0) / 3)), static_cast<int>(std::lround(s1 * (lat.levels(1) - 1.0) / 3))});
+    return out;
+  }
+  template <class F>
+  std::vector<cv::Mat> hn_slices(const Lattice& lat, F&& draw) const {
+    std::vector<cv::Mat> out;
+    for (const auto& [k0, k1] : hn_levels(lat)) {
+      const int k[3] = {k0, k1, 0};
+      out.push_back(draw(static_cast<int>(lat.padded_level(k)) - 1, std::max(2, scale_ / 2)));
+    }
+    return out;
+  }
+  static std::vector<std::string> hn_captions(const Lattice& lat) {
+    std::vector<std::string> caps;
+    for (const auto& [k0, k1] : hn_levels(lat))
+      caps.push_back("palm " + fmt(rad2deg(lat.distal_of_level(0, k0)), 0) + ", finger " + fmt(rad2deg(lat.distal_of_level(1, k1)), 0) + " deg");
+    return caps;
   }
 
   // The workspace along the trajectory (Figs. 3C/4C): ghosts at a few instants, objects at contact.
@@ -233,9 +278,12 @@ class MapWriter {
 
   bool write_trajectory(const fs::path& p, const Trajectory& tr) {
     std::ofstream f(p);
-    f << "t,x1,x2,alpha,shoulder,elbow,wrist\n" << std::setprecision(10);
-    for (const PathPoint& pt : tr.points)
-      f << pt.t << "," << pt.xh.x() << "," << pt.xh.y() << "," << pt.alpha << "," << pt.q[0] << "," << pt.q[1] << "," << pt.q[2] << "\n";
+    f << "t,x1,x2,alpha,shoulder,elbow,wrist" << (sc_.limb.segments > 3 ? ",finger" : "") << "\n" << std::setprecision(10);
+    for (const PathPoint& pt : tr.points) {
+      f << pt.t << "," << pt.xh.x() << "," << pt.xh.y() << "," << pt.alpha;
+      for (int k = 0; k < pt.q.size(); ++k) f << "," << pt.q[k];
+      f << "\n";
+    }
     written_.push_back(p.filename().string());
     return static_cast<bool>(f);
   }
@@ -263,6 +311,7 @@ class MapWriter {
 
   static std::vector<size_t> npy_shape(const Lattice& lat) {
     const size_t n = static_cast<size_t>(2 * lat.r() + 1);
+    if (lat.distal_axes() > 1) return {static_cast<size_t>(lat.levels(1)), static_cast<size_t>(lat.levels(0)), n, n};
     return lat.h3() ? std::vector<size_t>{static_cast<size_t>(lat.levels()), n, n} : std::vector<size_t>{n, n};
   }
 
@@ -278,14 +327,17 @@ class MapWriter {
     j["lattice"] = {{"r", lat.r()},
                     {"K", lat.levels()},
                     {"shape", npy_shape(lat)},
-                    {"layout", "[k][j][i] (H3) or [j][i] (H2); i, j in [-r, r] along x1, x2; cell centre (i, j) * cell_m "
-                               "relative to the shoulder; alpha_k = alpha_min + (k + 0.5) * dalpha"},
+                    {"layout", "[k][j][i] (H3), [k_finger][k][j][i] (H4) or [j][i] (H2); i, j in [-r, r] along x1, x2; cell centre (i, j) * cell_m "
+                               "relative to the shoulder; alpha_k = alpha_min + (k + 0.5) * dalpha; finger_k = finger_min + (k + 0.5) * dfinger"},
                     {"cell_m", lat.cell_m()},
                     {"cell_au", lat.cell_au()},
                     {"alpha_min", sc_.limb.wrist().lo},
                     {"alpha_max", sc_.limb.wrist().hi},
                     {"dalpha", lat.dalpha()},
                     {"alpha_star", lat.h3() ? nlohmann::ordered_json() : nlohmann::ordered_json(lat.spec().alpha_star)},
+                    {"K_finger", lat.distal_axes() > 1 ? nlohmann::ordered_json(lat.levels(1)) : nlohmann::ordered_json()},
+                    {"finger_min", lat.distal_axes() > 1 ? nlohmann::ordered_json(sc_.limb.limits[3].lo) : nlohmann::ordered_json()},
+                    {"dfinger", lat.distal_axes() > 1 ? nlohmann::ordered_json(lat.dalpha(1)) : nlohmann::ordered_json()},
                     {"origin", {0.0, 0.0}},
                     {"open_cells", lat.count_open()}};
     j["wave"] = {{"stencil", stencil_name(sc_.planner.stencil)},
@@ -330,7 +382,7 @@ class MapWriter {
       j["refuge"] = {{"points", plan.trajectory.points.size()},
                      {"arrival", plan.trajectory.points.empty() ? 0.0 : plan.trajectory.points.back().t},
                      {"clear_until", plan.clear_until}};
-    if (lat.h3())
+    if (lat.distal_axes() == 1)
       j["h2"] = {{"status", rigid_.status},
                  {"closest_gap_m", std::isfinite(rigid_.gap) ? nlohmann::ordered_json(rigid_.gap) : nlohmann::ordered_json()},
                  {"time", rigid_.path.points.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(rigid_.path.points.back().t)},
@@ -384,9 +436,17 @@ int run_map(const MapArgs& a) {
     return 2;
   }
   Scenario sc = *lr.scenario;
-  if (sc.limb.segments != 3) {
-    std::cerr << "limbwave map: the GCM's maps are of H2 and H3, the handspaces of a limb of 3 segments (upper arm, "
-                 "forearm, hand); '"
+  if (sc.limb.segments == 4) {
+    // gcm-h4's handspace and lattice (r = 48, 12 × 12 distal levels; --set planner.r changes r).
+    if (!a.space.empty() && a.space != "H4") {
+      std::cerr << "limbwave map: --space " << a.space << " is for a limb of 3 segments; '" << a.scenario << "' has 4 (its handspace is H4)\n";
+      return 2;
+    }
+    sc.planner.space = Space::H4;
+    sc.planner.K = sc.planner.K_distal = 12;
+  } else if (sc.limb.segments != 3) {
+    std::cerr << "limbwave map: the GCM's maps are of H2 and H3 (a limb of 3 segments: upper arm, forearm, hand) and H4 (4 "
+                 "segments); '"
               << a.scenario << "' has a limb of " << sc.limb.segments << " segments\n";
     return 2;
   }

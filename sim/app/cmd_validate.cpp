@@ -87,10 +87,17 @@ void print_summary(std::ostream& out, const std::string& file, const Scenario& s
     out << "  object:  " << o.name << ": " << role_name(o.role) << ", " << shape_text(o.shape) << ", "
         << motion_text(o, w.gravity) << "\n";
   const int r = p.r ? p.r : default_r(p.space);
+  if (l.segments == 4) {
+    // gcm-h4's own lattice (gcm_controller.cpp): r = 48, 12 levels per distal joint unless its config says otherwise.
+    const int r4 = default_r(Space::H4);
+    out << "  planner: gcm-h4 in H4, r = " << r4 << " (default), 12 x 12 levels (palm, finger; config levels, finger_levels), cell "
+        << (l.upper_arm() + l.forearm()) / r4 * 1000 << " mm; gcm-h2, gcm-h3 and the oracle plan for 3 segments\n";
+    return;
+  }
   if (l.segments != 3) {
-    // The planner section is for gcm-h2/gcm-h3 and the oracle, which plan for 3 segments.
+    // The planner section is for the GCM controllers and the oracle, which plan for 3 or 4 segments.
     out << "  planner: none for a limb of " << l.segments
-        << " segments yet (gcm-h2, gcm-h3 and the oracle plan for 3; the potential fields and Python controllers drive any limb)\n";
+        << " segments yet (gcm-h4 plans for 4, gcm-h2, gcm-h3 and the oracle for 3; the potential fields and Python controllers drive any limb)\n";
     return;
   }
   out << "  planner: " << space_name(p.space) << ", r = " << r << (p.r ? "" : " (default)");

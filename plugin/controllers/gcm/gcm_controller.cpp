@@ -1,7 +1,8 @@
 // The GCM controller (paper §IV) behind the plugin ABI: plans with the wave from the observed
 // state and the predicted object motion, re-plans periodically and whenever the target leaves its
-// prediction, and tracks the timed joint path (position + velocity feed-forward). Built twice:
-// gcm-h3 (bending wrist, H3) and gcm-h2 (rigid wrist at α*, H2).
+// prediction, and tracks the timed joint path (position + velocity feed-forward). Built three
+// times: gcm-h3 (bending wrist, H3), gcm-h2 (rigid wrist at α*, H2) and gcm-h4 (a limb of 4
+// segments, the hand a palm and a finger, in its handspace H4).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -17,16 +18,25 @@
 #include "limbwave/object_contacts.hpp"
 
 #ifndef LIMBWAVE_GCM_SPACE
-#error "define LIMBWAVE_GCM_SPACE to 2 or 3"
+#error "define LIMBWAVE_GCM_SPACE to 2, 3 or 4"
 #endif
 
 namespace limbwave {
 namespace {
 
-constexpr bool kH3 = LIMBWAVE_GCM_SPACE == 3;
+constexpr int kSpaceN = LIMBWAVE_GCM_SPACE;
+constexpr bool kH3 = kSpaceN >= 3;    // the wrist angle is planned (H3, H4)
+constexpr bool kHn = kSpaceN >= 4;    // H4: every joint of a 4-segment limb
+constexpr int kSegments = kHn ? kSpaceN : 3;
+constexpr const char* kName = kSpaceN == 4 ? "gcm-h4" : kSpaceN == 3 ? "gcm-h3" : "gcm-h2";
+constexpr const char* kSpaceName = kSpaceN == 4 ? "H4" : kSpaceN == 3 ? "H3" : "H2";
 const char* const kConfigKeys[] = {"replan_period", "retry_period", "replan_tolerance", "commit_time", "plan_latency",
                                    "mode",          "threat_horizon", "object_contacts", "fast_wrist_speed",
-                                   "dynamic_timing", nullptr};
+                                   "dynamic_timing", kHn ? "levels" : nullptr, kHn ? "finger_levels" : nullptr, nullptr};
+// gcm-h4's lattice: r = 48 cells across the reach (default_r), 12 levels across the palm's joint
+// range and 12 across the finger's: 1.0 million open cells, a plan of about 0.2–0.3 s on one core
+// (benchmarks/README.md, "Cost per DoF"). Config "levels" and "finger_levels" change them.
+constexpr int kHnLevels = 12;
 
 // The wrist speeds of the maps tried, in order, when the map at c meets no target: config
 // "fast_wrist_speed", one speed or a list of them, each above c and above the one before (m/s);
@@ -60,13 +70,22 @@ std::vector<double> fast_speeds(const nlohmann::json& cfg, double c) {
 class GcmController : public sdk::Controller {
  public:
   GcmController(const Scenario& s, const char* config) : scene_(s), tracker_(s) {
-    if (s.limb.segments != 3)
-      throw sdk::BadInput(std::string(kH3 ? "gcm-h3" : "gcm-h2") + " plans in the handspace " + (kH3 ? "H3" : "H2") +
-                          " of a limb of 3 segments (upper arm, forearm, hand); this limb has " +
-                          std::to_string(s.limb.segments) + " (the planner for H_n of other limbs is not built yet)");
+    if (s.limb.segments != kSegments)
+      throw sdk::BadInput(std::string(kName) + " plans in the handspace " + kSpaceName + " of a limb of " + std::to_string(kSegments) +
+                          (kHn ? " segments (upper arm, forearm, palm, finger)" : " segments (upper arm, forearm, hand)") + "; this limb has " +
+                          std::to_string(s.limb.segments) + (s.limb.segments == 4 ? " (plan it with gcm-h4)" : s.limb.segments == 3 ? " (plan it with gcm-h3 or gcm-h2)" : " (no GCM plans it yet)"));
     const nlohmann::json cfg = sdk::parse_config(config, kConfigKeys);
     PlannerSettings ps = s.planner;
-    ps.space = kH3 ? Space::H3 : Space::H2;
+    ps.space = kHn ? Space::H4 : kH3 ? Space::H3 : Space::H2;
+    if constexpr (kHn) {
+      for (const char* k : {"levels", "finger_levels"}) {
+        const double v = sdk::config_number(cfg, k, kHnLevels);
+        if (!(v >= 2 && v <= 64 && v == std::floor(v)))
+          throw sdk::BadInput(std::string("config key '") + k + "' must be a whole number of lattice levels from 2 to 64, got " + std::to_string(v));
+      }
+      ps.K = static_cast<int>(sdk::config_number(cfg, "levels", kHnLevels));
+      ps.K_distal = static_cast<int>(sdk::config_number(cfg, "finger_levels", kHnLevels));
+    }
     replan_period_ = sdk::config_number(cfg, "replan_period", 0.1);
     replan_tol_ = sdk::config_number(cfg, "replan_tolerance", 0.02);
     // Within this time of the planned contact the plan is kept: a new map from a limb already in
@@ -143,7 +162,7 @@ class GcmController : public sdk::Controller {
   void step(const lw_observation& obs, lw_command& cmd) override {
     tracker_.observe(obs);
     const double t = obs.t;
-    const JointVec q = joints({obs.q[0], obs.q[1], obs.q[2]});
+    const JointVec q = kHn ? sdk::observed_q(obs) : joints({obs.q[0], obs.q[1], obs.q[2]});
     if (pending_ && t + 1e-9 >= pending_->t0) adopt();
     const bool chasing = has_plan_ && !refuge_;  // following a plan to a target
     bool want = !chasing ? t + 1e-9 >= next_try_ : false;
@@ -166,14 +185,20 @@ class GcmController : public sdk::Controller {
     if (has_plan_) {
       JointVec qt, qdt;
       plan_.trajectory.sample(t - plan_t0_, qt, qdt);
-      for (int i = 0; i < 3; ++i) {
-        cmd.q[i] = qt[i];
-        cmd.qd[i] = qdt[i];
+      if constexpr (kHn) {
+        sdk::set_targets(cmd, qt, qdt);
+      } else {
+        for (int i = 0; i < 3; ++i) {
+          cmd.q[i] = qt[i];
+          cmd.qd[i] = qdt[i];
+        }
       }
       hold_ = qt;
       if (!refuge_) cmd.plan_contact_time = plan_t0_ + plan_.trajectory.contact_time;
       cmd.n_path = static_cast<int32_t>(path_.size() / 2);
       cmd.path = path_.data();
+    } else if constexpr (kHn) {
+      sdk::set_targets(cmd, hold_);
     } else {
       for (int i = 0; i < 3; ++i) cmd.q[i] = hold_[i];
     }
@@ -247,7 +272,7 @@ class GcmController : public sdk::Controller {
     // speed the limb already has along it); with a latency, from where the plan being followed
     // will have them then.
     JointVec q0 = q;
-    JointVec qd0 = joints({obs.qd[0], obs.qd[1], obs.qd[2]});
+    JointVec qd0 = kHn ? sdk::observed_qd(obs) : joints({obs.qd[0], obs.qd[1], obs.qd[2]});
     if (latency_ > 0) {
       if (has_plan_) {
         plan_.trajectory.sample(t0 - plan_t0_, q0, qd0);
@@ -392,7 +417,10 @@ class GcmController : public sdk::Controller {
 }  // namespace
 }  // namespace limbwave
 
-#if LIMBWAVE_GCM_SPACE == 3
+#if LIMBWAVE_GCM_SPACE == 4
+LIMBWAVE_EXPORT_CONTROLLER(limbwave::GcmController, "gcm-h4",
+                           "Generalized cognitive map in H4 (a 4-segment limb: wrist x palm and finger angles): wave of eq. 19, effective objects, timed descent", 3)
+#elif LIMBWAVE_GCM_SPACE == 3
 LIMBWAVE_EXPORT_CONTROLLER(limbwave::GcmController, "gcm-h3",
                            "Generalized cognitive map in H3 (bending wrist): wave of eq. 19, effective objects, timed descent", 3)
 #else

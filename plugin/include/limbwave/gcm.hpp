@@ -24,7 +24,7 @@ const char* stop_reason_name(StopReason s);
 const char* plan_status_name(PlanStatus s);
 
 /// Cell flags (GcmData::flag). kCellReclosed marks a frozen cell that the front had reached
-/// before an object entered it (extended mode: WaveBuild::close_entered_waiters in gcm.cpp).
+/// before an object entered it (extended mode: WaveBuild::close_entered_waiters in wave_build.cpp).
 enum : uint8_t { kCellOpen = 1, kCellFrozen = 2, kCellSource = 4, kCellReclosed = 8 };
 /// Bits of GcmData::descendable: the cell's current passage (from b) leads to the start; the
 /// cell has ended passages (GcmData::passages).
@@ -69,7 +69,7 @@ class GcmData {
   /// Bytes held, the solver's state included.
   size_t bytes() const;
 
-  struct Solver;  ///< the solver's state (gcm.cpp)
+  struct Solver;  ///< the solver's state (gcm_internal.hpp)
 
  private:
   friend struct GcmDataAccess;
@@ -117,9 +117,24 @@ struct GcmOptions {
 };
 
 
+/// H4, H5: the start ellipsoid L is eq. 17's, R cells in x and R·√γ_a levels along distal axis a,
+/// with R = hn_start_radius(): start_radius, or more where that would leave L less than
+/// kHnMinStartLevels levels deep along some axis. With a distal joint's levels several x cells
+/// apart in the metric of eq. 17 (small γ_a), R0·√γ_a is under one level: L would be one level
+/// thick, a nucleus the bistable wave of eq. 19 takes 60 τ and more to grow out of (measured at
+/// gcm-h4's lattice: b = 68 τ three cells from the start, against 3.5 τ in H3). L grows as a whole,
+/// not along the distal axes alone: a head start the same in every direction of the metric is what
+/// the fitted τ → t map's offset removes (an L deeper along one axis made fronts early along it
+/// and paths late against them).
+inline constexpr double kHnMinStartLevels = 1.0;
+/// R of the H4/H5 start ellipsoid (see kHnMinStartLevels), in x cells.
+double hn_start_radius(const Lattice& lat, double start_radius);
+
 struct GcmInput {
   Vec2 xh0{0, 0};      ///< start wrist position, m
   double alpha0 = 0;   ///< start wrist angle, rad (ignored in H2: α* is used)
+  /// H4, H5: the start's n − 2 distal angles, rad (alpha0 is then ignored).
+  JointVec distal0 = JointVec::Zero(0);
   double horizon = 1;  ///< stop the wave at this real time (s, plan-relative)
   int max_steps = 20000;
 };
@@ -131,6 +146,7 @@ struct GcmInfo {
   double h = 0;                ///< mental-time step used
   TimeMap map;                 ///< τ → plan-relative real time
   double gamma_eff = 0;        ///< α coupling used
+  JointVec start_distal = JointVec::Zero(0);  ///< H4, H5: the start's distal angles (GcmInput::distal0)
   size_t start_cell = Lattice::npos;
   size_t source_cells = 0, reached = 0, n_target = 0, n_obstacle = 0, queries = 0;
   size_t reopened = 0;         ///< effective-obstacle cells opened again after their object left (extended mode)
@@ -180,6 +196,8 @@ struct Plan {
 /// Σ of the stencil weights over the neighbours of cell i that conduct (conducts[j] != 0), in the
 /// solver's fixed order; gamma is the α weight. Exposed for the reference solver in the tests.
 float conduction_sum(const Lattice& lat, const std::vector<uint8_t>& conducts, size_t i, StencilKind st, float gamma);
+/// The same with one weight per distal axis (gammas[a], a < lat.distal_axes(); H4, H5).
+float conduction_sum(const Lattice& lat, const std::vector<uint8_t>& conducts, size_t i, StencilKind st, const float* gammas);
 
 /// Fills ws.descendable: the reached cells from which a chain of neighbours with ever smaller b
 /// leads to a source cell (the start); descend() then walks only on those.

@@ -78,7 +78,9 @@ struct World {
   double workspace_radius = 3.0;  ///< a target farther than this from the shoulder is lost, m
 };
 
-enum class Space { H2, H3 };
+/// H2: the wrist's position (rigid wrist at α*); H3: × the wrist angle α (3 segments); H4, H5:
+/// the handspace H_n of a limb of 4 or 5 segments, the wrist × its n − 2 distal angles.
+enum class Space { H2, H3, H4, H5 };
 enum class StencilKind { compact, isotropic };  ///< 5/7-point, or 9-point (+3-point in α)
 enum class TargetPolicy { earliest, kick_angle, least_effort };
 /// paper: eqs. (22)–(23) as printed — a map offers only the targets its front meets, and a limb
@@ -93,8 +95,8 @@ const char* plan_mode_name(PlanMode m);
 
 struct PlannerSettings {
   Space space = Space::H3;
-  int r = 0;                 ///< cells across the wrist radius ρ+1; 0 = default (H2 100, H3 64)
-  int K = 32;                ///< levels across J (H3)
+  int r = 0;                 ///< cells across the wrist radius ρ+1; 0 = default (H2 100, H3 64, H4 and H5 48)
+  int K = 32;                ///< levels across J (H3; in H4, H5 the first distal joint's)
   double alpha_star = 0.0;   ///< rigid-wrist angle of H2, rad
   StencilKind stencil = StencilKind::isotropic;
   double d0 = 0.3;           ///< diffusion coefficient of eq. (19) (benchmarks/README.md: why 0.3)
@@ -112,6 +114,9 @@ struct PlannerSettings {
   /// only to about one cell of travel (cell/c ≈ 6 ms), a fast bar covers that much more ground.
   double time_slack = 0.008;
   int threads = 1;                ///< wave threads (results identical for any count)
+  /// H4, H5: levels across each further distal joint's range (0 = K). Not in scenario files yet:
+  /// the gcm-h4 controller sets it.
+  int K_distal = 0;
 };
 
 struct ObservationNoise {

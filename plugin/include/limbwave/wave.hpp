@@ -55,6 +55,8 @@ struct StencilTap {
 std::vector<StencilTap> stencil_taps(const Lattice& lat, StencilKind s, double gamma);
 /// Largest stable h for (stencil, d0, γ): the scheme stays monotone (u ∈ [0, 1]) for h ≤ this.
 double max_monotone_h(StencilKind s, double d0, double gamma, bool h3);
+/// The same with one γ per distal axis (H4, H5: every axis adds its two taps).
+double max_monotone_h(StencilKind s, double d0, const std::vector<double>& gammas);
 
 /// Measured front speeds of the discrete wave (cells per unit τ) and the map τ → real time.
 struct FrontCalibration {
@@ -74,6 +76,10 @@ struct FrontCalibration {
 /// eq. (20). Computed once per parameter set by numerical runs (1-D planar chains and a radial
 /// quadrant run with mirror boundaries) and cached for the process. Thread-safe.
 const FrontCalibration& calibrate_front(const WaveConfig& cfg, bool h3, double gamma_model);
+/// γ_eff of FrontCalibration for one distal axis whose γ of eq. (20) is `gamma_model`: the weight
+/// with which that axis's planar front runs √γ_model times as fast as the front along x (H4 and
+/// H5 take one per axis; calibrate_front(cfg, true, γ).gamma_eff is the same number).
+double effective_gamma(const WaveConfig& cfg, double gamma_model);
 
 /// Real time of mental time τ for one plan: t = t0 + max(0, τ − τ_off) · v · cell / c. With the
 /// measured v and τ_off, a cell at distance R (cells) from the start is reached at R·cell/c.
