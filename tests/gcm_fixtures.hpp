@@ -77,8 +77,9 @@ inline Execution execute(const LimbModel& m, const Trajectory& tr, const std::ve
     if (tc.cls == CellClass::target && e.first_target < 0) e.first_target = t;
     if (n > 0) {
       const LimbPose a = forward_kinematics(m, qp), b = forward_kinematics(m, q);
-      const double da = q[2] - qp[2];
-      e.vmax = std::max(e.vmax, std::sqrt((b.wrist - a.wrist).squaredNorm() + m.wrist_gamma0() * da * da) / dt);
+      double s2 = (b.wrist - a.wrist).squaredNorm();  // eq. 17: ‖Δx_h‖² + Σ_k γ0_k Δq_k² over the distal joints
+      for (int k = 2; k < m.segments; ++k) s2 += m.gamma0[static_cast<size_t>(k)] * (q[k] - qp[k]) * (q[k] - qp[k]);
+      e.vmax = std::max(e.vmax, std::sqrt(s2) / dt);
     }
     if (e.first_target >= 0) break;
     qp = q;

@@ -586,8 +586,10 @@ TEST(Bench, ControllersCommandListsEveryPluginAndTheUnusableWithWhy) {
   const fs::path log = temp_dir() / "controllers.log";
   ASSERT_EQ(std::system((kBin + " controllers --paths > " + log.string() + " 2>&1").c_str()), 0) << slurp(log);
   const std::string out = slurp(log);
-  // Each built controller by name with its DoF (what the host reads from the plugin's ABI table).
-  for (const char* want : {"gcm-h3  (3 DoF)", "gcm-h2  (2 DoF)", "oracle  (3 DoF, knows the future, plays its plans in the physics)", "pf-khatib  (3 DoF)",
+  // Each built controller by name with the joints it drives (the ABI table's dof: 2 = the host
+  // locks the wrist, 3 = every joint of the limb, whatever their number).
+  for (const char* want : {"gcm-h3  (drives every joint)", "gcm-h2  (the host locks the wrist)", "gcm-h4  (drives every joint)",
+                           "oracle  (drives every joint, knows the future, plays its plans in the physics)", "pf-khatib  (drives every joint)",
                            "/plugins/limbwave-gcm-h3.so", "search folders, in order:"})
     EXPECT_NE(out.find(want), std::string::npos) << want << "\n" << out;
   // The test plugin built for ABI 42 is listed, not hidden, and says why it cannot be used.

@@ -230,6 +230,75 @@ TEST(Oracle, DodgesWhenNoCatchExists) {
   EXPECT_NE(r.plan_notes.front().second.find("dodging"), std::string::npos) << r.plan_notes.front().second;
 }
 
+TEST(Oracle, SearchesH4AndCurlsTheFingerIntoTheCup) {
+  // assets/scenarios/finger4_cup.yaml: a ball in a V between two posts that no pose of the
+  // 3-segment limb of the same lengths touches without touching a post (Trial,
+  // FourSegmentsReachIntoTheCupWhereThreeCannot). The oracle of the 4-segment limb searches H4
+  // (the wrist, the wrist angle, the knuckle) and its plan passes the independent check of
+  // expect_valid_plan (sampled at 0.25 ms, true radii, eq. 17 with both distal joints); the
+  // oracle of the 3-segment limb finds no contact at all.
+  const std::filesystem::path dir = std::filesystem::path(LIMBWAVE_SOURCE_DIR) / "assets" / "scenarios";
+  const sim::LoadResult l4 = load((dir / "finger4_cup.yaml").string());
+  const sim::LoadResult l3 =
+      sim::load_scenario_file((dir / "finger4_cup.yaml").string(), {"limb.include=../limbs/default.yaml", "limb.initial.fingers=[]"});
+  ASSERT_TRUE(l4.ok() && l3.ok());
+  const Scenario &s4 = *l4.scenario, &s3 = *l3.scenario;
+  ASSERT_EQ(s4.limb.segments, 4);
+  ASSERT_EQ(s3.limb.segments, 3);
+  OracleParams p;
+  p.ground_z = s4.world.ground_z;
+  const OracleResult r = oracle_search(s4.limb, s4.objects, s4.world.gravity, s4.initial, p);
+  expect_valid_plan("finger4_cup H4", s4.limb, r, s4.objects, p);
+  ASSERT_TRUE(r.feasible);
+  EXPECT_EQ(r.trajectory.points.back().q.size(), 4);
+  // The contact is the finger's: the pose at the contact touches the ball with the last segment.
+  JointVec q, qd;
+  r.trajectory.sample(r.contact_time, q, qd);
+  ExtendedObjects ext(s4.limb, s4.objects, s4.world.gravity, {});
+  bool finger = false;
+  for (const SegmentTouch& st : ext.touches(forward_kinematics(s4.limb, q))) finger |= st.object == 0 && st.segment == Segment::finger;
+  EXPECT_TRUE(finger) << "the ball is touched by the finger at the planned contact";
+  // The knuckle moves: the plan is not a 3-segment plan with a rigid finger.
+  double knuckle = 0;
+  for (const PathPoint& pt : r.trajectory.points) knuckle = std::max(knuckle, std::abs(pt.q[3] - s4.initial[3]));
+  EXPECT_GT(knuckle, deg2rad(10)) << "the finger bends";
+  const OracleResult r3 = oracle_search(s3.limb, s3.objects, s3.world.gravity, s3.initial, p);
+  EXPECT_FALSE(r3.feasible) << "the 3-segment limb cannot touch the ball without a post";
+  // The same search twice gives the same plan; a distal lattice too coarse for one move is refused.
+  const OracleResult again = oracle_search(s4.limb, s4.objects, s4.world.gravity, s4.initial, p);
+  ASSERT_EQ(again.trajectory.points.size(), r.trajectory.points.size());
+  for (size_t i = 0; i < r.trajectory.points.size(); ++i) EXPECT_EQ(again.trajectory.points[i].q, r.trajectory.points[i].q);
+  OracleParams coarse = p;
+  coarse.K_distal = 8;  // 22.5° of the finger's 180° = 50.3 mm in eq. 17's metric, > move_radius 50 mm
+  EXPECT_THROW(oracle_search(s4.limb, s4.objects, s4.world.gravity, s4.initial, coarse), std::invalid_argument);
+}
+
+TEST(Oracle, SearchesH5ForALimbOfFiveSegments) {
+  // default_limb(5): the hand split into a palm and two finger segments. A static ball in reach
+  // on a coarse H5 lattice (the wrist's 120° and each finger joint's 180° in 10 levels, 47 and 70 mm
+  // of eq. 17's metric, each within one move of 80 mm):
+  // the plan passes the independent check, and its contact is no earlier than the eq.-17 bound
+  // (the wrist must come within the distal chain's reach of the ball, at c at most).
+  const LimbModel m = default_limb(5);
+  Object ball = falling_ball(Vec2(0.45, 0.30), -1.0);
+  ball.motion.type = MotionType::fixed;
+  ball.motion.velocity = Vec2::Zero();
+  const std::vector<Object> objs{ball};
+  const JointVec q0 = joints({deg2rad(-60), deg2rad(100), 0, 0, 0});
+  OracleParams p;
+  p.r = 16;
+  p.K = 10;
+  p.K_distal = 10;
+  p.move_radius = 0.08;
+  p.horizon = 0.6;
+  const OracleResult r = oracle_search(m, objs, 9.81, q0, p);
+  expect_valid_plan("H5 static ball", m, r, objs, p);
+  ASSERT_TRUE(r.feasible);
+  EXPECT_EQ(r.trajectory.points.back().q.size(), 5);
+  const double gap = (ball.motion.position - forward_kinematics(m, q0).wrist).norm() - m.distal_length() - m.radius - ball.shape.radius;
+  EXPECT_GE(r.contact_time, gap / m.c - p.dt) << "no faster than c";
+}
+
 TEST(Oracle, IsDeterministicAndValidatesItsParameters) {
   const LimbModel m;
   const Fig4 f4;
@@ -254,8 +323,8 @@ TEST(Oracle, PluginRunsEveryScenario) {
     if (entry.path().extension() != ".yaml") continue;
     const sim::LoadResult l = load(entry.path().string());
     if (!l.ok()) continue;
-    if (l.scenario->limb.segments != 3) {
-      // The oracle searches H3: another limb is refused before the trial, with the reason.
+    if (l.scenario->limb.segments < 3) {
+      // The oracle searches H3, H4 or H5: a limb without a wrist is refused before the trial.
       EXPECT_THROW(sim::run_trial(*l.scenario, "oracle"), sim::PluginError) << entry.path();
       continue;
     }
@@ -268,7 +337,7 @@ TEST(Oracle, PluginRunsEveryScenario) {
     EXPECT_TRUE(r.outcome == sim::Outcome::caught || r.outcome == sim::Outcome::collided || r.outcome == sim::Outcome::missed)
         << name << ": " << r.reason;
     EXPECT_GE(r.plans, 1) << name;
-    if (name == "fig2_falling_ball.yaml" || name == "fig4_hidden_ball.yaml") {
+    if (name == "fig2_falling_ball.yaml" || name == "fig4_hidden_ball.yaml" || name == "finger4_cup.yaml") {
       EXPECT_EQ(r.outcome, sim::Outcome::caught) << name << ": " << r.reason;
     }
   }

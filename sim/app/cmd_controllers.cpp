@@ -21,7 +21,10 @@ int list_controllers(bool paths) {
     try {
       const auto p = sim::ControllerPlugin::load(n);
       const lw_controller_api& api = p->api();
-      std::cout << n << "  (" << api.dof << " DoF" << ((p->flags() & LW_FLAG_PHYSICS_FUTURE) ? ", knows the future" : "")
+      // The ABI's dof says which joints the controller drives (3: all of the limb's, any number; 2:
+      // all but the wrist, which the host locks), not a count of the limb's joints.
+      std::cout << n << "  (" << (api.dof == 2 ? "the host locks the wrist" : "drives every joint")
+                << ((p->flags() & LW_FLAG_PHYSICS_FUTURE) ? ", knows the future" : "")
                 << ((p->flags() & LW_FLAG_PHYSICS_ROLLOUT) ? ", plays its plans in the physics" : "") << ")  "
                 << (api.description ? api.description : "") << "\n";
       if (paths) std::cout << "    " << p->path() << "\n";

@@ -5,15 +5,17 @@
 // knows how its own motors will follow a plan: the host plays any command schedule it asks for in
 // a copy of the trial's world (LW_FLAG_PHYSICS_ROLLOUT, the trial's own rules deciding). It tracks
 // the timed path exactly as the GCM does (Trajectory::sample → position and velocity targets).
+// It plans for a limb of 3, 4 or 5 segments in its handspace H3, H4 or H5 (the wrist × every
+// distal angle); a limb of 2 segments, without a wrist, is refused at create().
 //
 // A plan is a cascade of searches (oracle_search.hpp), each tried only when the ones before found
 // no confirmed catch, so the common case stays cheap and the ceiling is not lowered by the
 // resolution:
-//   1. r × K lattice, ticks of dt, the scenario's obstacle margin (what the GCM keeps); then, if it
+//   1. r × K (× K_distal per further distal joint) lattice, ticks of dt, the scenario's obstacle margin (what the GCM keeps); then, if it
 //      found a catch the rollout refutes, the margin doubled, and the lag-robust search (every
 //      pose clear until motors fast_lag late have left it, OracleParams::lag);
 //   2. the same lattice with the tight margin (1.5 mm: the host counts a pair within 1 mm as touching);
-//   3. the fine lattice fine_r × fine_K, ticks of fine_dt, the tight margin;
+//   3. the fine lattice fine_r × fine_K (× fine_K_distal), ticks of fine_dt, the tight margin;
 //   4. stage 1's lattice, the wrist speed c doubled (then doubled again, up to fast_wrist_speed)
 //      with the ticks shortened as much and the joint speed bound raised to fast_joint_speed; at
 //      each speed the lag-robust search, the margin alone, then (rollout only) the margin doubled,
@@ -33,10 +35,11 @@
 // The plan's note says which search found the catch (a catch only stages 2–4 find is a narrow
 // one) and what the rollout said.
 //
-// Config (JSON object, every key optional): r, K, dt, move_radius, target_margin, max_joint_speed
-// (OracleParams of stages 1–2; max_joint_speed for every stage), obstacle_margin (m; default the
-// scenario's planner.obstacle_margin), tight_margin (m, 0.0015), fine_r (64), fine_K (32), fine_dt
-// (s, 0.001), fast_wrist_speed (m/s, 6), fast_joint_speed (rad/s, 40), fast_lag (s, 0.02: the
+// Config (JSON object, every key optional): r, K, K_distal (16, limbs of 4 or 5 segments), dt,
+// move_radius, target_margin, max_joint_speed (OracleParams of stages 1–2; max_joint_speed for
+// every stage), obstacle_margin (m; default the
+// scenario's planner.obstacle_margin), tight_margin (m, 0.0015), fine_r (64), fine_K (32), fine_K_distal
+// (24), fine_dt (s, 0.001), fast_wrist_speed (m/s, 6), fast_joint_speed (rad/s, 40), fast_lag (s, 0.02: the
 // lag-robust searches' lag, 0 for none), stages (1–4, default 4: the last stage tried), rollout
 // (1; 0: take the first catch found, unchecked), replan_tolerance (m, default 0.02).
 #include <algorithm>
@@ -53,7 +56,7 @@ namespace limbwave {
 namespace {
 
 const char* const kConfigKeys[] = {"r",      "K",      "dt",      "move_radius", "obstacle_margin", "target_margin", "tight_margin",
-                                   "fine_r", "fine_K", "fine_dt", "stages",      "replan_tolerance", "max_joint_speed",
+                                   "fine_r", "fine_K", "fine_dt", "K_distal", "fine_K_distal", "stages",      "replan_tolerance", "max_joint_speed",
                                    "fast_wrist_speed", "fast_joint_speed", "fast_lag", "rollout", nullptr};
 // The tight margin, m: the host counts a limb–object pair within 1 mm as touching (sim/world.hpp,
 // kContactDistance), so 1.5 mm is the least clearance that is still certainly not a contact.
@@ -92,12 +95,13 @@ int config_int(const nlohmann::json& cfg, const char* key, int def) {
 class OracleController : public sdk::Controller {
  public:
   OracleController(const Scenario& s, const char* config) : scene_(s) {
-    if (s.limb.segments != 3)
-      throw sdk::BadInput("the oracle searches the H3 handspace of a limb of 3 segments (upper arm, forearm, hand); "
-                          "this limb has " + std::to_string(s.limb.segments));
+    if (s.limb.segments < 3)
+      throw sdk::BadInput("the oracle searches the handspace H3, H4 or H5 of a limb of 3 to 5 segments (it has a wrist "
+                          "and a hand); this limb has " + std::to_string(s.limb.segments));
     const nlohmann::json cfg = sdk::parse_config(config, kConfigKeys);
     params_.r = config_int(cfg, "r", params_.r);
     params_.K = config_int(cfg, "K", params_.K);
+    params_.K_distal = config_int(cfg, "K_distal", params_.K_distal);
     params_.dt = sdk::config_number(cfg, "dt", params_.dt);
     params_.move_radius = sdk::config_number(cfg, "move_radius", params_.move_radius);
     params_.obstacle_margin = sdk::config_number(cfg, "obstacle_margin", s.planner.obstacle_margin);
@@ -108,6 +112,7 @@ class OracleController : public sdk::Controller {
     fine_ = params_;
     fine_.r = config_int(cfg, "fine_r", 64);
     fine_.K = config_int(cfg, "fine_K", 32);
+    fine_.K_distal = config_int(cfg, "fine_K_distal", 24);
     fine_.dt = sdk::config_number(cfg, "fine_dt", 0.001);
     fine_.obstacle_margin = tight_;
     fine_.max_moves = kFineMaxMoves;
@@ -121,20 +126,21 @@ class OracleController : public sdk::Controller {
     use_rollout_ = config_int(cfg, "rollout", 1);
     if (use_rollout_ != 0 && use_rollout_ != 1) throw sdk::BadInput("config key 'rollout' must be 0 or 1, got " + std::to_string(use_rollout_));
     replan_tol_ = sdk::config_number(cfg, "replan_tolerance", 0.02);
-    if (params_.r < 2 || params_.K < 2 || fine_.r < 2 || fine_.K < 2 || !(params_.dt > 0) || !(fine_.dt > 0) ||
+    if (params_.r < 2 || params_.K < 2 || fine_.r < 2 || fine_.K < 2 || params_.K_distal < 2 || fine_.K_distal < 2 || !(params_.dt > 0) || !(fine_.dt > 0) ||
         !(params_.obstacle_margin >= 0) || !(tight_ >= 0) || !(params_.target_margin >= 0) || !(replan_tol_ > 0) ||
         !(params_.max_joint_speed >= 0))
-      throw sdk::BadInput("r, K, fine_r and fine_K must be >= 2, dt, fine_dt and replan_tolerance > 0, margins and max_joint_speed >= 0");
+      throw sdk::BadInput("r, K, K_distal, fine_r, fine_K and fine_K_distal must be >= 2, dt, fine_dt and replan_tolerance > 0, margins and max_joint_speed >= 0");
     if (stages_ < 1 || stages_ > 4) throw sdk::BadInput("config key 'stages' must be 1, 2, 3 or 4, got " + std::to_string(stages_));
     if (!(fast_c_ > 0) || !(fast_.max_joint_speed >= 0))
       throw sdk::BadInput("fast_wrist_speed must be > 0 and fast_joint_speed >= 0");
     if (s.first_target() < 0) throw sdk::BadInput("the scene has no target");
+    n_ = s.limb.segments;
     hold_ = s.initial;
   }
 
   void step(const lw_observation& obs, lw_command& cmd) override {
     const double t = obs.t;
-    const JointVec q = joints({obs.q[0], obs.q[1], obs.q[2]});
+    const JointVec q = n_ == 3 ? joints({obs.q[0], obs.q[1], obs.q[2]}) : sdk::observed_q(obs);
     if (!tried_) {
       plan(obs, q, cmd);
     } else if (verified_) {
@@ -159,15 +165,21 @@ class OracleController : public sdk::Controller {
     if (has_plan_) {
       JointVec qt, qdt;
       plan_.trajectory.sample(t - plan_t0_, qt, qdt);
-      for (int i = 0; i < 3; ++i) {
-        cmd.q[i] = qt[i];
-        cmd.qd[i] = qdt[i];
+      if (n_ == 3) {
+        for (int i = 0; i < 3; ++i) {
+          cmd.q[i] = qt[i];
+          cmd.qd[i] = qdt[i];
+        }
+      } else {
+        sdk::set_targets(cmd, qt, qdt);
       }
       if (!plan_.survival) cmd.plan_contact_time = plan_t0_ + plan_.contact_time;
       cmd.n_path = static_cast<int32_t>(path_.size() / 2);
       cmd.path = path_.data();
-    } else {
+    } else if (n_ == 3) {
       for (int i = 0; i < 3; ++i) cmd.q[i] = hold_[i];
+    } else {
+      sdk::set_targets(cmd, hold_);
     }
   }
 
@@ -242,13 +254,13 @@ class OracleController : public sdk::Controller {
     JointVec qt, qdt;
     for (long st = s0; st <= total; st += per) {
       r.trajectory.sample(static_cast<double>(st) * dt - obs.t, qt, qdt);
-      for (int i = 0; i < 3; ++i) {
+      for (int i = 0; i < n_; ++i) {
         qs.push_back(qt[i]);
         qds.push_back(qdt[i]);
       }
     }
     lw_rollout_result out{LW_ROLLOUT_NONE, 0.0, -1, -1};
-    if (obs.rollout(obs.rollout_ctx, static_cast<int32_t>(qs.size() / 3), qs.data(), qds.data(), &out) != LW_OK)
+    if (obs.rollout(obs.rollout_ctx, static_cast<int32_t>(qs.size() / static_cast<size_t>(n_)), qs.data(), qds.data(), &out) != LW_OK)
       throw std::runtime_error("the host's physics rollout refused the oracle's commands");
     return out;
   }
@@ -386,6 +398,7 @@ class OracleController : public sdk::Controller {
   }
 
   Scenario scene_;
+  int n_ = 3;  // joints (= segments)
   OracleParams params_, fine_, fast_;
   double fast_c_ = kFastWristSpeed;
   double fast_lag_ = kLagAllowance;
@@ -406,5 +419,5 @@ class OracleController : public sdk::Controller {
 }  // namespace limbwave
 
 LIMBWAVE_EXPORT_CONTROLLER_WITH_FLAGS(limbwave::OracleController, "oracle",
-                                      "Oracle: earliest collision-free contact by safe-interval search over the H3 lattice x time, knowing the future, each catch confirmed in a physics rollout",
+                                      "Oracle: earliest collision-free contact by safe-interval search over the handspace lattice (H3, H4, H5) x time, knowing the future, each catch confirmed in a physics rollout",
                                       3, LW_FLAG_PHYSICS_FUTURE | LW_FLAG_PHYSICS_ROLLOUT)

@@ -17,9 +17,13 @@ constexpr int kStart = -1;  // the start configuration as a search node
 // Largest shoulder-angle change allowed between two consecutive poses of a move, rad: the
 // lattice's own cut threshold (lattice.cpp), so a move never jumps where the wave may not pass.
 constexpr double kJump = 0.6;
+// Lattice coordinates of a cell: i, j, then the level of each distal axis (H3: the wrist's α;
+// H4, H5: every joint beyond the elbow); unused axes are 0.
+constexpr int kAxes = 5;
+using Grid = std::array<int, kAxes>;
 
 struct Move {
-  int di, dj, dk;
+  Grid d;
   int m;  // ticks
 };
 
@@ -30,12 +34,13 @@ struct Run {
   uint8_t cls;
 };
 
-// A handspace point the search moves between, with the shoulder angle it solves to.
+// A handspace point the search moves between: the wrist, the distal angles (alpha() is the
+// wrist's), and the joint angles it solves to.
 struct Node {
   Vec2 xh;
-  double alpha;
-  double q0;     // shoulder angle it solves to
-  double theta;  // elbow angle
+  JointVec dist;  // the n − 2 distal angles, rad
+  JointVec q;     // every joint angle, rad
+  double alpha() const { return dist[0]; }
 };
 
 struct Contact {
@@ -48,11 +53,14 @@ struct Contact {
   int object = -1;   // original object index
 };
 
+// The handspace the oracle searches for a limb of n segments: H3 for 3, H4 for 4, H5 for 5.
+Space space_of(int segments) { return segments >= 5 ? Space::H5 : segments == 4 ? Space::H4 : Space::H3; }
+
 class Search {
  public:
   Search(const LimbModel& model, const std::vector<Object>& objects, double g, const JointVec& q0, const OracleParams& p)
-      : model_(model), p_(p), lat_(model, LatticeSpec{Space::H3, p.r, p.K, 0.0}), q0_(q0),
-        lag_(static_cast<int>(std::lround(p.lag / p.dt))) {
+      : model_(model), p_(p), lat_(model, LatticeSpec{space_of(model.segments), p.r, p.K, 0.0, p.K_distal}), q0_(q0),
+        D_(lat_.distal_axes()), lag_(static_cast<int>(std::lround(p.lag / p.dt))) {
     split_objects(objects, g);
   }
 
@@ -168,20 +176,23 @@ class Search {
   // one wrist position, every wrist level), so the arm part of a classification is shared.
   void build_cells() {
     id_of_.assign(lat_.size(), -1);
-    const int r = lat_.r(), K = lat_.levels();
+    const int r = lat_.r();
+    const std::vector<size_t> kps = lat_.distal_levels();  // every distal combination, the wrist's α fastest
     for (int j = -r; j <= r; ++j)
       for (int i = -r; i <= r; ++i) {
         const int first = static_cast<int>(cell_idx_.size());
-        for (int k = 0; k < K; ++k) {
-          const size_t idx = lat_.index(i, j, k);
+        const size_t p = lat_.plane_index(lat_.index(i, j, 0));
+        for (const size_t kp : kps) {
+          const size_t idx = kp * lat_.plane_size() + p;
           if (!lat_.is_open(idx)) continue;
           const LimbPose lp = lat_.pose(idx);
           if (has_static_ && static_->classify(lp).cls != CellClass::free) continue;
           id_of_[idx] = static_cast<int>(cell_idx_.size());
           cell_idx_.push_back(idx);
-          ijk_.push_back({i, j, k});
-          const JointVec qj = lat_.joints(idx);
-          node_.push_back({lat_.xh(idx), lat_.alpha(idx), qj[0], qj[1]});
+          Grid g{i, j, 0, 0, 0};
+          for (int a = 0; a < D_; ++a) g[static_cast<size_t>(2 + a)] = lat_.level_of(kp, a);
+          grid_.push_back(g);
+          node_.push_back(node_at(idx));
           tip_.push_back(lp.tip);
         }
         const int n = static_cast<int>(cell_idx_.size()) - first;
@@ -192,30 +203,82 @@ class Search {
       }
   }
 
-  double metric(double dx, double dy, double da) const {
-    return std::sqrt(dx * dx + dy * dy + model_.wrist_gamma0() * da * da);
+  Node node_at(size_t idx) const {
+    Node nd{lat_.xh(idx), JointVec(D_), lat_.joints(idx)};
+    for (int a = 0; a < D_; ++a) nd.dist[a] = lat_.distal(idx, a);
+    return nd;
+  }
+  // Length of a handspace step in eq. 17's metric: √(‖Δx_h‖² + Σ_a γ0_a Δq_a²) over the distal axes.
+  double metric(double dx, double dy, const JointVec& da) const {
+    double s = dx * dx + dy * dy;
+    for (int a = 0; a < D_; ++a) s += model_.gamma0[static_cast<size_t>(2 + a)] * da[a] * da[a];
+    return std::sqrt(s);
+  }
+  double metric(const Node& A, const Node& B) const {
+    return metric(B.xh.x() - A.xh.x(), B.xh.y() - A.xh.y(), JointVec(B.dist - A.dist));
+  }
+  // Levels of distal axis a within one move of length `radius` (eq. 17's metric).
+  int level_reach(int a, double radius) const {
+    return static_cast<int>(std::floor(radius / (std::sqrt(model_.gamma0[static_cast<size_t>(2 + a)]) * lat_.dalpha(a))));
+  }
+  // Flat lattice index of grid coordinates (the layout of Lattice: kp = Σ_a (k_a + 1)·zs_a).
+  size_t flat(const Grid& g) const {
+    size_t kp = 0;
+    for (int a = 0; a < D_; ++a) kp += static_cast<size_t>(g[static_cast<size_t>(2 + a)] + 1) * lat_.level_stride(a);
+    return lat_.index(g[0], g[1], static_cast<int>(kp) - 1);
+  }
+  bool in_box(const Grid& g) const {
+    if (std::abs(g[0]) > lat_.r() || std::abs(g[1]) > lat_.r()) return false;
+    for (int a = 0; a < D_; ++a)
+      if (g[static_cast<size_t>(2 + a)] < 0 || g[static_cast<size_t>(2 + a)] >= lat_.levels(a)) return false;
+    return true;
+  }
+  // Calls f for every point of the box lo … hi over the first 2 + D_ coordinates, x fastest.
+  template <class F>
+  void for_box(const Grid& lo, const Grid& hi, F&& f) const {
+    Grid g = lo;
+    const int n = 2 + D_;
+    for (;;) {
+      f(g);
+      int a = 0;
+      while (a < n && g[static_cast<size_t>(a)] == hi[static_cast<size_t>(a)]) {
+        g[static_cast<size_t>(a)] = lo[static_cast<size_t>(a)];
+        ++a;
+      }
+      if (a == n) return;
+      ++g[static_cast<size_t>(a)];
+    }
   }
   int ticks_for(double d) const { return std::max(1, static_cast<int>(std::ceil(d / (model_.c * p_.dt) - 1e-9))); }
   // Ticks a move A → B needs so that no joint turns faster than max_joint_speed (the ends' joint
   // angles; along a straight handspace move they change nearly linearly over a stencil's length).
   int joint_ticks(const Node& A, const Node& B) const {
     if (!(p_.max_joint_speed > 0)) return 1;
-    double dq = std::max(std::abs(B.theta - A.theta), std::abs(B.alpha - A.alpha));
-    dq = std::max(dq, std::abs(model_.shoulder_continuous ? wrap_angle(B.q0 - A.q0) : B.q0 - A.q0));
+    double dq = std::abs(B.q[1] - A.q[1]);
+    for (int a = 0; a < D_; ++a) dq = std::max(dq, std::abs(B.dist[a] - A.dist[a]));
+    dq = std::max(dq, std::abs(model_.shoulder_continuous ? wrap_angle(B.q[0] - A.q[0]) : B.q[0] - A.q[0]));
     return std::max(1, static_cast<int>(std::ceil(dq / (p_.max_joint_speed * p_.dt) - 1e-9)));
   }
 
+  // Every offset with gcd 1 within move_radius in eq. 17's metric, the last distal axis slowest.
   void build_stencil() {
-    const double cm = lat_.cell_m(), da = lat_.dalpha();
-    const int ri = static_cast<int>(std::floor(p_.move_radius / cm)), rk = static_cast<int>(std::floor(p_.move_radius / (std::sqrt(model_.wrist_gamma0()) * da)));
-    for (int dk = -rk; dk <= rk; ++dk)
-      for (int dj = -ri; dj <= ri; ++dj)
-        for (int di = -ri; di <= ri; ++di) {
-          if (std::gcd(std::gcd(std::abs(di), std::abs(dj)), std::abs(dk)) != 1) continue;  // also drops 0
-          const double d = metric(di * cm, dj * cm, dk * da);
-          if (d > p_.move_radius * (1 + 1e-12)) continue;
-          moves_.push_back({di, dj, dk, ticks_for(d)});
-        }
+    const double cm = lat_.cell_m();
+    const int ri = static_cast<int>(std::floor(p_.move_radius / cm));
+    Grid lo{-ri, -ri, 0, 0, 0}, hi{ri, ri, 0, 0, 0};
+    for (int a = 0; a < D_; ++a) {
+      lo[static_cast<size_t>(2 + a)] = -level_reach(a, p_.move_radius);
+      hi[static_cast<size_t>(2 + a)] = level_reach(a, p_.move_radius);
+    }
+    JointVec da(D_);
+    for_box(lo, hi, [&](const Grid& g) {
+      int d = 0;
+      for (int a = 0; a < 2 + D_; ++a) d = std::gcd(d, std::abs(g[static_cast<size_t>(a)]));
+      if (d != 1) return;  // also drops 0
+      for (int a = 0; a < D_; ++a) da[a] = g[static_cast<size_t>(2 + a)] * lat_.dalpha(a);
+      const double len = metric(g[0] * cm, g[1] * cm, da);
+      if (len > p_.move_radius * (1 + 1e-12)) return;
+      moves_.push_back({g, ticks_for(len)});
+    });
   }
 
   // Classifies every cell at every tick and run-length encodes the free and target ticks.
@@ -250,12 +313,13 @@ class Search {
         if (any) {
           if (U.overlaps(box(Vec2::Zero(), col.elbow)) || U.overlaps(box(col.elbow, col.wrist)))
             arm = E.arm_touch(col.elbow, col.wrist);
-          hand_near = U.overlaps(Aabb2{col.wrist, col.wrist}.inflated(model_.hand()));
+          hand_near = U.overlaps(Aabb2{col.wrist, col.wrist}.inflated(model_.distal_length()));
         }
         for (int c = col.first; c < col.first + col.n; ++c) {
           CellClass cls = CellClass::free;
           if (arm != -1) cls = CellClass::obstacle;
-          else if (hand_near) cls = E.hand_touch(col.wrist, tip_[c]).cls;
+          else if (hand_near && D_ == 1) cls = E.hand_touch(col.wrist, tip_[c]).cls;
+          else if (hand_near) cls = E.distal_touch(lat_.pose(cell_idx_[c])).cls;  // palm and fingers
           const uint8_t u = static_cast<uint8_t>(cls);
           open_tick |= cls != CellClass::obstacle;
           if (u != cur[c]) {
@@ -334,7 +398,7 @@ class Search {
           boxes_.push_back(dyn_[j]->placed(static_cast<int>(i)).box);
       box_begin_[j + 1] = static_cast<int>(boxes_.size());
     }
-    reach_ = model_.hand() + model_.radius + eo_.target_margin;
+    reach_ = model_.distal_length() + model_.radius + eo_.target_margin;
     bound_a_.assign(columns_.size(), -1);
     bound_t_.assign(columns_.size(), 0);
   }
@@ -385,14 +449,14 @@ class Search {
   bool make_samples(const Node& A, const Node& B, int m, std::vector<LimbPose>& out) {
     out.clear();
     ++moves_checked_;
-    double prev = A.q0;
+    double prev = A.q[0];
     for (int s = 1; s < m; ++s) {
       const double f = static_cast<double>(s) / m;
       const Vec2 xh = A.xh + f * (B.xh - A.xh);
-      const double al = A.alpha + f * (B.alpha - A.alpha);
-      const IkResult ik = inverse_kinematics(model_, xh, al, 1e-9);
+      const JointVec al = A.dist + f * (B.dist - A.dist);
+      const IkResult ik = solve(xh, al);
       if (!ik.ok()) return false;
-      const size_t c = lat_.nearest(xh, al);
+      const size_t c = nearest(xh, al);
       if (c == Lattice::npos || !lat_.is_open(c)) return false;
       if (!continuous(prev, ik.q[0])) return false;
       prev = ik.q[0];
@@ -400,7 +464,15 @@ class Search {
       if (has_static_ && static_->classify(lp).cls != CellClass::free) return false;
       out.push_back(lp);
     }
-    return continuous(prev, B.q0);
+    return continuous(prev, B.q[0]);
+  }
+
+  // The IK and the nearest cell of a wrist and its distal angles (H3: the wrist's α alone).
+  IkResult solve(const Vec2& xh, const JointVec& dist) const {
+    return D_ == 1 ? inverse_kinematics(model_, xh, dist[0], 1e-9) : inverse_kinematics(model_, xh, dist, 1e-9);
+  }
+  size_t nearest(const Vec2& xh, const JointVec& dist) const {
+    return D_ == 1 ? lat_.nearest(xh, dist[0]) : lat_.nearest(xh, dist);
   }
 
   // The moving objects along the samples of a move leaving at tick d: 0 if free, −1 if an
@@ -437,9 +509,9 @@ class Search {
 
   bool start_ok(OracleResult& res) {
     const LimbPose p0 = forward_kinematics(model_, q0_);
-    start_node_ = {p0.wrist, q0_[2], q0_[0], q0_[1]};
-    const IkResult ik = inverse_kinematics(model_, p0.wrist, q0_[2], 1e-9);
-    if (!ik.ok() || lat_.nearest(p0.wrist, q0_[2]) == Lattice::npos) {
+    start_node_ = {p0.wrist, JointVec(q0_.tail(D_)), q0_};
+    const IkResult ik = solve(p0.wrist, start_node_.dist);
+    if (!ik.ok() || nearest(p0.wrist, start_node_.dist) == Lattice::npos) {
       res.reason = std::string("the start configuration is outside the handspace: ") + ik_status_name(ik.status);
       return false;
     }
@@ -462,21 +534,30 @@ class Search {
     if (lag_ > 0 && start_end_ >= 0 && start_end_ < N_ && best_.n == kNever) start_end_ = std::max(0, start_end_ - lag_);
     if (p_.survive && start_end_ == N_) record({0, kStart, 0, -1, 0, 0, -1});  // holding still is safe
     // Moves from the start: every cell within the move radius (the start need not be a cell centre).
-    const Vec3 g = lat_.to_grid(p0.wrist, q0_[2]);
+    Lattice::GridN g = Lattice::GridN::Zero();
+    if (D_ == 1) g.head<3>() = lat_.to_grid(p0.wrist, q0_[2]);
+    else g = lat_.to_grid_n(p0.wrist, start_node_.dist);
     const int ri = static_cast<int>(std::ceil(p_.move_radius / lat_.cell_m())) + 1;
-    const int rk = static_cast<int>(std::ceil(p_.move_radius / (std::sqrt(model_.wrist_gamma0()) * lat_.dalpha()))) + 1;
-    const int gi = static_cast<int>(std::lround(g.x())) - lat_.r() - 1, gj = static_cast<int>(std::lround(g.y())) - lat_.r() - 1;
-    const int gk = static_cast<int>(std::lround(g.z())) - 1;
-    for (int k = gk - rk; k <= gk + rk; ++k)
-      for (int j = gj - ri; j <= gj + ri; ++j)
-        for (int i = gi - ri; i <= gi + ri; ++i) {
-          if (std::abs(i) > lat_.r() || std::abs(j) > lat_.r() || k < 0 || k >= lat_.levels()) continue;
-          const int c = id_of_[lat_.index(i, j, k)];
-          if (c < 0) continue;
-          const Node& B = node_[c];
-          const double d = metric(B.xh.x() - p0.wrist.x(), B.xh.y() - p0.wrist.y(), B.alpha - q0_[2]);
-          if (d <= p_.move_radius) start_moves_.emplace_back(c, std::max(ticks_for(d), joint_ticks(start_node_, B)));
-        }
+    Grid lo{}, hi{};
+    for (int a = 0; a < 2; ++a) {
+      const int c = static_cast<int>(std::lround(g[a])) - lat_.r() - 1;
+      lo[static_cast<size_t>(a)] = c - ri;
+      hi[static_cast<size_t>(a)] = c + ri;
+    }
+    for (int a = 0; a < D_; ++a) {
+      const int rk = static_cast<int>(std::ceil(p_.move_radius / (std::sqrt(model_.gamma0[static_cast<size_t>(2 + a)]) * lat_.dalpha(a)))) + 1;
+      const int c = static_cast<int>(std::lround(g[2 + a])) - 1;
+      lo[static_cast<size_t>(2 + a)] = c - rk;
+      hi[static_cast<size_t>(2 + a)] = c + rk;
+    }
+    for_box(lo, hi, [&](const Grid& gc) {
+      if (!in_box(gc)) return;
+      const int c = id_of_[flat(gc)];
+      if (c < 0) return;
+      const Node& B = node_[c];
+      const double d = metric(start_node_, B);
+      if (d <= p_.move_radius) start_moves_.emplace_back(c, std::max(ticks_for(d), joint_ticks(start_node_, B)));
+    });
     return true;
   }
 
@@ -557,11 +638,12 @@ class Search {
       return;
     }
     const int c = runs_[u].cell;
-    const auto& [ci, cj, ck] = ijk_[c];
+    const Grid& gc = grid_[static_cast<size_t>(c)];
     for (const Move& mv : moves_) {
-      const int i = ci + mv.di, j = cj + mv.dj, k = ck + mv.dk;
-      if (std::abs(i) > lat_.r() || std::abs(j) > lat_.r() || k < 0 || k >= lat_.levels()) continue;
-      const int x = id_of_[lat_.index(i, j, k)];
+      Grid g;
+      for (size_t a = 0; a < kAxes; ++a) g[a] = gc[a] + mv.d[a];
+      if (!in_box(g)) continue;
+      const int x = id_of_[flat(g)];
       if (x >= 0) relax(u, a, e, A, x, std::max(mv.m, joint_ticks(A, node_[x])), false);
     }
     // Waiting here until a target comes onto the hand.
@@ -590,8 +672,7 @@ class Search {
         if (R.cls != static_cast<uint8_t>(CellClass::target)) continue;
         if (m < 0) {
           const Node& B = node_[x];
-          m = std::max(ticks_for(metric(B.xh.x() - start_node_.xh.x(), B.xh.y() - start_node_.xh.y(), B.alpha - start_node_.alpha)),
-                       joint_ticks(start_node_, B));
+          m = std::max(ticks_for(metric(start_node_, B)), joint_ticks(start_node_, B));
         }
         const int lo = std::max(R.s, m), hi = std::min(R.e, start_end_ + m);
         if (lo <= hi) {
@@ -632,12 +713,12 @@ class Search {
     }
   }
 
-  PathPoint point(double t, const Vec2& xh, double alpha, const PathPoint* prev) const {
+  PathPoint point(double t, const Vec2& xh, const JointVec& dist, const PathPoint* prev) const {
     PathPoint p;
     p.t = t;
     p.xh = xh;
-    p.alpha = alpha;
-    p.q = inverse_kinematics(model_, xh, alpha, 1e-9).q;
+    p.alpha = dist[0];
+    p.q = solve(xh, dist).q;
     if (prev) p.q[0] = prev->q[0] + wrap_angle(p.q[0] - prev->q[0]);  // the path's shoulder branch
     return p;
   }
@@ -651,28 +732,28 @@ class Search {
     PathPoint p0;
     p0.t = 0;
     p0.xh = start_node_.xh;
-    p0.alpha = start_node_.alpha;
+    p0.alpha = start_node_.alpha();
     p0.q = q0_;
     tr.points.push_back(p0);
-    auto add = [&](int tick, const Vec2& xh, double alpha) {
+    auto add = [&](int tick, const Vec2& xh, const JointVec& dist) {
       const double t = tick * p_.dt;
       if (t <= tr.points.back().t) return;  // a wait of no length, or the start itself
-      tr.points.push_back(point(t, xh, alpha, &tr.points.back()));
+      tr.points.push_back(point(t, xh, dist, &tr.points.back()));
     };
     for (int r : chain) {
       const Node& prev = node_of(parent_[r]);
-      add(parent_dep_[r], prev.xh, prev.alpha);  // the wait before leaving
-      add(label_[r], node_[runs_[r].cell].xh, node_[runs_[r].cell].alpha);
+      add(parent_dep_[r], prev.xh, prev.dist);  // the wait before leaving
+      add(label_[r], node_[runs_[r].cell].xh, node_[runs_[r].cell].dist);
     }
     const Node& last = node_of(best_.from);
-    add(best_.dep, last.xh, last.alpha);
+    add(best_.dep, last.xh, last.dist);
     if (best_.cell >= 0) {
       const Node& B = node_[best_.cell];
       const double f = static_cast<double>(best_.sample) / best_.m;
-      add(best_.n, last.xh + f * (B.xh - last.xh), last.alpha + f * (B.alpha - last.alpha));
+      add(best_.n, last.xh + f * (B.xh - last.xh), JointVec(last.dist + f * (B.dist - last.dist)));
       if (best_.sample == best_.m) tr.target_cell = cell_idx_[best_.cell];
     } else {
-      add(best_.n, last.xh, last.alpha);
+      add(best_.n, last.xh, last.dist);
       if (best_.from != kStart) tr.target_cell = cell_idx_[runs_[best_.from].cell];
     }
     tr.contact_time = best_.n * p_.dt;
@@ -692,20 +773,22 @@ class Search {
     static constexpr double kThrough = 0.015;  // m in the eq.-17 metric: a few times the tracking error
     if (tr.points.size() < 2) return;
     const PathPoint a = tr.points[tr.points.size() - 2], b = tr.points.back();
-    const double da = b.alpha - a.alpha, len = metric(b.xh.x() - a.xh.x(), b.xh.y() - a.xh.y(), da);
+    const JointVec da = distal_of(b) - distal_of(a);
+    const double len = metric(b.xh.x() - a.xh.x(), b.xh.y() - a.xh.y(), da);
     if (!(len > 1e-9) || !(b.t > a.t)) return;  // the contact came while waiting: nothing lags
     const double v = std::min(model_.c, len / (b.t - a.t));
     const Vec2 ux = (b.xh - a.xh) / len;
-    const double ua = da / len;
+    const JointVec ua = da / len;
+    const JointVec b_dist = distal_of(b);
     const int n0 = static_cast<int>(std::lround(b.t / p_.dt));
     for (int k = 1; n0 + k <= N_; ++k) {
       const double s = v * k * p_.dt;
       if (s > kThrough + 1e-12) break;
       const Vec2 xh = b.xh + s * ux;
-      const double al = b.alpha + s * ua;
-      const IkResult ik = inverse_kinematics(model_, xh, al, 1e-9);
-      if (!ik.ok() || !model_.wrist().contains(al)) break;
-      const size_t c = lat_.nearest(xh, al);
+      const JointVec al = b_dist + s * ua;
+      const IkResult ik = solve(xh, al);
+      if (!ik.ok() || !within_limits(al)) break;
+      const size_t c = nearest(xh, al);
       if (c == Lattice::npos || !lat_.is_open(c)) break;
       PathPoint p = point((n0 + k) * p_.dt, xh, al, &tr.points.back());
       if (!continuous(tr.points.back().q[0], p.q[0])) break;
@@ -714,6 +797,14 @@ class Search {
       if (classify_pose(lp, n0 + k).cls == CellClass::obstacle || lagged_obstacle(lp, n0 + k)) break;
       tr.points.push_back(p);
     }
+  }
+
+  // The distal angles of a path point (H3: its α; H4, H5: the joint angles beyond the elbow).
+  JointVec distal_of(const PathPoint& p) const { return D_ == 1 ? joints({p.alpha}) : JointVec(p.q.tail(D_)); }
+  bool within_limits(const JointVec& dist) const {
+    for (int a = 0; a < D_; ++a)
+      if (!model_.limits[static_cast<size_t>(2 + a)].contains(dist[a])) return false;
+    return true;
   }
 
   struct Column {
@@ -725,6 +816,7 @@ class Search {
   const OracleParams p_;
   const Lattice lat_;
   const JointVec q0_;
+  const int D_;  // distal axes: n − 2
   double g_ = 0, margin_ = 0;
   double t_lost_ = -std::numeric_limits<double>::infinity();
   bool has_target_ = false, has_static_ = false;
@@ -738,7 +830,7 @@ class Search {
 
   std::vector<int> id_of_;  // lattice index → compact cell, −1 if never enterable
   std::vector<size_t> cell_idx_;
-  std::vector<std::array<int, 3>> ijk_;
+  std::vector<Grid> grid_;  // compact cell → its lattice coordinates
   std::vector<Node> node_;
   std::vector<Vec2> tip_;
   std::vector<Column> columns_;
@@ -772,7 +864,13 @@ class Search {
 OracleResult oracle_search(const LimbModel& model, const std::vector<Object>& objects, double g, const JointVec& q0,
                            const OracleParams& params) {
   if (const std::string why = model.check(); !why.empty()) throw std::invalid_argument("oracle: " + why);
+  if (model.segments < 3)
+    throw std::invalid_argument("oracle: the search needs a limb of 3 to 5 segments (its handspace H3, H4 or H5), got " +
+                                std::to_string(model.segments));
   if (params.r < 2 || params.K < 2) throw std::invalid_argument("oracle: r and K must be >= 2");
+  if (model.segments > 3 && params.K_distal < 2)
+    throw std::invalid_argument("oracle: K_distal must be >= 2 for a limb of " + std::to_string(model.segments) + " segments, got " +
+                                std::to_string(params.K_distal));
   if (!(params.dt > 0) || !(params.horizon > 0)) throw std::invalid_argument("oracle: dt and horizon must be > 0");
   if (!(params.obstacle_margin >= 0) || !(params.target_margin >= 0))
     throw std::invalid_argument("oracle: margins must be >= 0");
@@ -782,6 +880,12 @@ OracleResult oracle_search(const LimbModel& model, const std::vector<Object>& ob
   if (!(params.move_radius >= std::max(cell, level)))
     throw std::invalid_argument("oracle: move_radius must be at least one cell (" + std::to_string(cell) +
                                 " m) and one wrist level (" + std::to_string(level) + " m in the eq.-17 metric)");
+  for (int k = 3; k < model.segments; ++k) {
+    const double lv = std::sqrt(model.gamma0[static_cast<size_t>(k)]) * model.limits[static_cast<size_t>(k)].width() / params.K_distal;
+    if (!(params.move_radius >= lv))
+      throw std::invalid_argument("oracle: move_radius must be at least one level of joint " + std::to_string(k) + " (" +
+                                  std::to_string(lv) + " m in the eq.-17 metric: raise K_distal), got " + std::to_string(params.move_radius));
+  }
   Search s(model, objects, g, q0, params);
   return s.run();
 }

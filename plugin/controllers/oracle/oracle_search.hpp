@@ -3,7 +3,8 @@
 // knowledge of every object's future motion (limbwave::predict of the script, not observations).
 // It is the ceiling catch rates are measured against and the answer to "was this trial feasible".
 //
-// Algorithm: safe-interval path planning (SIPP) on the time-expanded H3 lattice.
+// Algorithm: safe-interval path planning (SIPP) on the time-expanded handspace lattice: H3 for a
+// limb of 3 segments, H4 or H5 (the wrist × every distal angle, Lattice) for 4 or 5.
 // - Time is discretised in ticks of `dt`; every pose the plan can occupy at a tick is classified
 //   exactly (ExtendedObjects::classify, the fast 2-D narrowphase, margins of OracleParams) at that
 //   tick's time.
@@ -14,8 +15,8 @@
 //   tick, or move" (SIPP, Phillips & Likhachev 2011). Intervals are expanded in order of arrival
 //   (a bucket queue over ticks), each exactly once.
 // - A move goes from a cell (or the start configuration, which need not be a cell centre) to any
-//   cell of a stencil: every offset (di, dj, dk) with gcd 1 whose eq.-17 length
-//   d = √(‖Δx_h‖² + γ0 Δα²) is at most `move_radius`. It is a straight line in handspace at
+//   cell of a stencil: every offset (di, dj, dk…) with gcd 1 whose eq.-17 length
+//   d = √(‖Δx_h‖² + Σ_k γ0_k Δq_k²) (over the distal joints) is at most `move_radius`. It is a straight line in handspace at
 //   constant speed lasting m = ⌈d / (c·dt)⌉ ticks, so it never exceeds c (nor, with more ticks
 //   where needed, max_joint_speed at any joint). Its intermediate poses
 //   (one per tick, i.e. at the checks' resolution) are solved by the same IK as Trajectory::sample
@@ -42,6 +43,10 @@
 // travel), and by the stencil's direction error (≲ 3% of the travel time). Measured on the figure
 // scenes: the defaults give 0.2400 s (fig2) and 0.2825 s (fig4) in ≈ 0.1–0.3 s of one core; r = 80,
 // K = 40, dt = 1 ms gives 0.2380 s and 0.2790 s in ≈ 9 s; r = 32, K = 16 gives 0.2450 s and 0.2850 s.
+// H4 (assets/scenarios/finger4_cup.yaml, 4 segments, 2 mm margin): the defaults (K_distal = 16)
+// give 0.3225 s in ≈ 3.5 s, most of it classifying ≈ 1 M cells over time. With the scenario's 10 mm
+// margin the trial in Bullet catches at 0.349 s (4 s, 0.45 GB peak), at 0.320 s with 24 finger levels
+// (9 s, 0.8 GB). The 3-segment search is the case of one distal axis, bit for bit.
 #pragma once
 
 #include <cstddef>
@@ -63,6 +68,10 @@ struct OracleParams {
   int r = 40;
   /// Levels across the wrist range J (6° at the default limb, ≈ 23 mm in the eq.-17 metric).
   int K = 20;
+  /// H4, H5: levels across each further distal joint's range (the finger4 limb's 180° in 16 levels
+  /// is 11.25°, ≈ 44 mm in the eq.-17 metric at γ0 = 0.05; one level must fit in move_radius).
+  /// Unused for 3 segments.
+  int K_distal = 16;
   /// Tick of the search and of every collision check, s. 2.5 ms: the limb moves ≤ 3.75 mm in the
   /// eq.-17 metric per tick and a falling ball ≈ 10 mm, so the check between two samples misses at
   /// most ≈ 0.5 mm of overlap (sagitta of the round capsules), which the default margin covers.
