@@ -15,7 +15,9 @@
 //      found a catch the rollout refutes, the margin doubled, and the lag-robust search (every
 //      pose clear until motors fast_lag late have left it, OracleParams::lag);
 //   2. the same lattice with the tight margin (1.5 mm: the host counts a pair within 1 mm as touching);
-//   3. the fine lattice fine_r × fine_K (× fine_K_distal), ticks of fine_dt, the tight margin;
+//   3. the fine lattice fine_r × fine_K (× fine_K_distal), ticks of fine_dt, the tight margin (for
+//      4 or 5 segments only when the config sets fine_r, fine_K or fine_K_distal: in H4 the fine
+//      lattice is ≈ 7 M cells, a search of a minute and 2.6 GB);
 //   4. stage 1's lattice, the wrist speed c doubled (then doubled again, up to fast_wrist_speed)
 //      with the ticks shortened as much and the joint speed bound raised to fast_joint_speed; at
 //      each speed the lag-robust search, the margin alone, then (rollout only) the margin doubled,
@@ -113,6 +115,9 @@ class OracleController : public sdk::Controller {
     fine_.r = config_int(cfg, "fine_r", 64);
     fine_.K = config_int(cfg, "fine_K", 32);
     fine_.K_distal = config_int(cfg, "fine_K_distal", 24);
+    // In H4 and H5 the fine lattice holds some 7 M cells (a search of ≈ 70 s and 2.6 GB on the
+    // dodge suite): stage 3 runs there only when the config asks for a fine lattice.
+    fine_on_ = s.limb.segments == 3 || cfg.contains("fine_r") || cfg.contains("fine_K") || cfg.contains("fine_K_distal");
     fine_.dt = sdk::config_number(cfg, "fine_dt", 0.001);
     fine_.obstacle_margin = tight_;
     fine_.max_moves = kFineMaxMoves;
@@ -330,7 +335,7 @@ class OracleController : public sdk::Controller {
           attempt(scene_.limb, with(params_, m0, fast_lag_, 0), "robust to the motors' lag");
     }
     if (!done() && stages_ >= 2 && tight_ < m0) attempt(scene_.limb, with(params_, tight_, 0, 0), "a narrow catch: found only with the tight margin");
-    if (!done() && stages_ >= 3) attempt(scene_.limb, fine_, "a narrow catch: found only on the fine lattice with the tight margin");
+    if (!done() && stages_ >= 3 && fine_on_) attempt(scene_.limb, fine_, "a narrow catch: found only on the fine lattice with the tight margin");
     // Stage 4: the wrist speed doubled, and doubled again, up to fast_wrist_speed, with ticks
     // shortened by c0/c so the limb moves as far per tick as at c0 (≤ 3.75 mm in eq. 17's metric)
     // and the checks between samples miss no more overlap than at stage 1.
@@ -399,6 +404,7 @@ class OracleController : public sdk::Controller {
 
   Scenario scene_;
   int n_ = 3;  // joints (= segments)
+  bool fine_on_ = true;  // stage 3 runs (see the constructor)
   OracleParams params_, fine_, fast_;
   double fast_c_ = kFastWristSpeed;
   double fast_lag_ = kLagAllowance;

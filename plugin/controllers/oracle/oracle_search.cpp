@@ -178,22 +178,31 @@ class Search {
     id_of_.assign(lat_.size(), -1);
     const int r = lat_.r();
     const std::vector<size_t> kps = lat_.distal_levels();  // every distal combination, the wrist's α fastest
+    const size_t open = lat_.count_open();
+    cell_idx_.reserve(open);
+    grid_.reserve(open);
+    node_.reserve(open);
+    if (D_ == 1) tip_.reserve(open);
     for (int j = -r; j <= r; ++j)
       for (int i = -r; i <= r; ++i) {
         const int first = static_cast<int>(cell_idx_.size());
         const size_t p = lat_.plane_index(lat_.index(i, j, 0));
+        // The fixed obstacles on the upper arm and forearm, once per wrist position (classify()
+        // is that, then the hand or the distal chain).
+        if (has_static_ && static_->arm_touch(lat_.elbow_at(p), lat_.wrist_at(p)) != -1) continue;
+        const bool hand_free = !static_hand_near(lat_.wrist_at(p));  // no fixed obstacle within the hand's reach
         for (const size_t kp : kps) {
           const size_t idx = kp * lat_.plane_size() + p;
           if (!lat_.is_open(idx)) continue;
-          const LimbPose lp = lat_.pose(idx);
-          if (has_static_ && static_->classify(lp).cls != CellClass::free) continue;
+          const LimbPose lp = D_ == 1 || !hand_free ? lat_.pose(idx) : LimbPose{};
+          if (!hand_free && (D_ == 1 ? static_->hand_touch(lp.wrist, lp.tip) : static_->distal_touch(lp)).cls != CellClass::free) continue;
           id_of_[idx] = static_cast<int>(cell_idx_.size());
           cell_idx_.push_back(idx);
           Grid g{i, j, 0, 0, 0};
           for (int a = 0; a < D_; ++a) g[static_cast<size_t>(2 + a)] = lat_.level_of(kp, a);
           grid_.push_back(g);
           node_.push_back(node_at(idx));
-          tip_.push_back(lp.tip);
+          if (D_ == 1) tip_.push_back(lp.tip);
         }
         const int n = static_cast<int>(cell_idx_.size()) - first;
         if (n == 0) continue;
@@ -201,6 +210,18 @@ class Search {
         col_of_.resize(cell_idx_.size(), static_cast<int>(columns_.size()));
         columns_.push_back({first, n, lp.elbow, lp.wrist});
       }
+  }
+
+  // Whether a fixed obstacle (or the ground) may touch a hand or distal chain whose wrist is at w:
+  // a bounds test of everything within the chain's length, the limb's radius and the margin.
+  bool static_hand_near(const Vec2& w) const {
+    if (!has_static_) return false;
+    const double pad = model_.distal_length() + model_.radius + eo_.obstacle_margin;
+    if (std::isfinite(p_.ground_z) && w.y() - pad <= p_.ground_z) return true;
+    const Aabb2 reach = Aabb2{w, w}.inflated(pad);
+    for (int i = 0; i < static_cast<int>(static_->objects().size()); ++i)
+      if (static_->present(i) && static_->placed(i).box.overlaps(reach)) return true;
+    return false;
   }
 
   Node node_at(size_t idx) const {
@@ -294,27 +315,35 @@ class Search {
         tmp.push_back({static_cast<int32_t>(c), start[c], e, cur[c]});
     };
     auto box = [](const Vec2& a, const Vec2& b) { return Aabb2{a.cwiseMin(b), a.cwiseMax(b)}; };
+    std::vector<Aabb2> boxes;
+    // Per column: every cell's current class is free (a column far from every object then costs
+    // its box tests alone, not one step per cell and tick: H4 has 16 × 20 cells per column).
+    std::vector<uint8_t> all_free(columns_.size(), 0);
     for (int j = 0; j <= N_; ++j) {
       const ExtendedObjects& E = *dyn_[j];
-      // Union of the present objects' bounds: the cull that makes most columns one box test.
-      bool any = false;
-      Aabb2 U;
-      for (size_t i = 0; i < dyn_objects_.size(); ++i) {
-        if (!E.present(static_cast<int>(i))) continue;
-        const Aabb2& b = E.placed(static_cast<int>(i)).box;
-        U = any ? Aabb2{U.lo.cwiseMin(b.lo), U.hi.cwiseMax(b.hi)} : b;
-        any = true;
-      }
-      U = U.inflated(pad);
+      // The present objects' bounds, inflated by the limb's radius and the margins: the cull that
+      // makes most columns a few box tests (each object's own box, not their union, which a stone
+      // low on the left and a dart high on the right would stretch over the whole workspace).
+      boxes.clear();
+      for (size_t i = 0; i < dyn_objects_.size(); ++i)
+        if (E.present(static_cast<int>(i))) boxes.push_back(E.placed(static_cast<int>(i)).box.inflated(pad));
+      const auto near = [&](const Aabb2& q) {
+        return std::any_of(boxes.begin(), boxes.end(), [&](const Aabb2& b) { return b.overlaps(q); });
+      };
       bool open_tick = false;  // some configuration is not in collision at this tick
-      for (const Column& col : columns_) {
+      for (size_t k = 0; k < columns_.size(); ++k) {
+        const Column& col = columns_[k];
         int arm = -1;
         bool hand_near = false;
-        if (any) {
-          if (U.overlaps(box(Vec2::Zero(), col.elbow)) || U.overlaps(box(col.elbow, col.wrist)))
-            arm = E.arm_touch(col.elbow, col.wrist);
-          hand_near = U.overlaps(Aabb2{col.wrist, col.wrist}.inflated(model_.distal_length()));
+        if (!boxes.empty()) {
+          if (near(box(Vec2::Zero(), col.elbow)) || near(box(col.elbow, col.wrist))) arm = E.arm_touch(col.elbow, col.wrist);
+          hand_near = near(Aabb2{col.wrist, col.wrist}.inflated(model_.distal_length()));
         }
+        if (arm == -1 && !hand_near && all_free[k]) {  // free before and free now: no run changes
+          open_tick = true;
+          continue;
+        }
+        bool free_now = true;
         for (int c = col.first; c < col.first + col.n; ++c) {
           CellClass cls = CellClass::free;
           if (arm != -1) cls = CellClass::obstacle;
@@ -322,12 +351,14 @@ class Search {
           else if (hand_near) cls = E.distal_touch(lat_.pose(cell_idx_[c])).cls;  // palm and fingers
           const uint8_t u = static_cast<uint8_t>(cls);
           open_tick |= cls != CellClass::obstacle;
+          free_now &= cls == CellClass::free;
           if (u != cur[c]) {
             emit(c, j - 1);
             cur[c] = u;
             start[c] = j;
           }
         }
+        all_free[k] = free_now;
       }
       if (!open_tick) {
         // Every configuration touches something now (e.g. a ball flying through the shoulder): no
@@ -832,7 +863,7 @@ class Search {
   std::vector<size_t> cell_idx_;
   std::vector<Grid> grid_;  // compact cell → its lattice coordinates
   std::vector<Node> node_;
-  std::vector<Vec2> tip_;
+  std::vector<Vec2> tip_;  // H3: each cell's hand tip (H4, H5 pose the distal chain from the lattice)
   std::vector<Column> columns_;
   std::vector<Move> moves_;
 
