@@ -110,7 +110,7 @@ TEST(Trial, AFourSegmentLimbCatchesWithItsFingerInBullet) {
   // assets/scenarios/finger4_falling_ball.yaml: the ball falls onto the level finger of the held
   // limb. Held still (test-hold), Bullet's contact is with the fourth link, and a target on a
   // finger is a catch like one on the hand. The potential fields drive all four joints
-  // (lw_command::n_joints) and catch it too.
+  // (lw_command::n_joints) and catch it too, and so do gcm-h4 and the oracle, which plan in H4.
   const Scenario s = load("finger4_falling_ball.yaml");
   ASSERT_EQ(s.limb.segments, 4);
   const TrialResult held = run_trial(s, "test-hold");
@@ -120,7 +120,7 @@ TEST(Trial, AFourSegmentLimbCatchesWithItsFingerInBullet) {
   // It falls 0.05 − (−0.133) − 0.015 − 0.015 = 0.153 m: √(2·0.153/9.81) = 0.177 s (to the step).
   EXPECT_NEAR(held.contact_time, 0.177, 0.0015);
   EXPECT_EQ(result_json(held, false)["peak_torque"].size(), 4u);
-  for (const char* c : {"pf-khatib", "pf-intercept", "pf-dynamic", "gcm-h4"}) {
+  for (const char* c : {"pf-khatib", "pf-intercept", "pf-dynamic", "gcm-h4", "oracle"}) {
     const TrialResult r = run_trial(s, c);
     EXPECT_EQ(r.outcome, Outcome::caught) << c << ": " << r.reason;
   }
@@ -138,7 +138,6 @@ TEST(Trial, AFourSegmentLimbCatchesWithItsFingerInBullet) {
   for (const auto& [c, why] : std::vector<std::pair<std::string, std::string>>{
            {"gcm-h3", "this limb has 4 (plan it with gcm-h4)"},
            {"gcm-h2", "gcm-h2 plans in the handspace H2 of a limb of 3 segments"},
-           {"oracle", "the oracle searches the H3 handspace of a limb of 3 segments"},
            {"test-abi3", "speaks controller ABI version 3, which commands 3-segment limbs only; this limb has 4 segments"}}) {
     try {
       run_trial(s, c);
@@ -146,6 +145,17 @@ TEST(Trial, AFourSegmentLimbCatchesWithItsFingerInBullet) {
     } catch (const PluginError& e) {
       EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
     }
+  }
+  // The oracle searches H3, H4 or H5: a limb of 2 segments has no wrist, and is refused with why.
+  Scenario two = load("fig2_falling_ball.yaml");
+  two.limb = default_limb(2);
+  two.initial = joints({deg2rad(-60), deg2rad(100)});
+  try {
+    run_trial(two, "oracle");
+    ADD_FAILURE() << "the oracle ran a 2-segment limb";
+  } catch (const PluginError& e) {
+    EXPECT_NE(std::string(e.what()).find("the oracle searches the handspace H3, H4 or H5 of a limb of 3 to 5 segments"), std::string::npos)
+        << e.what();
   }
   // A version-3 plugin still drives the 3-segment limb it was built for: it holds its pose.
   const TrialResult old = run_trial(drop_at(0.49), "test-abi3"), now = run_trial(drop_at(0.49), "test-hold");

@@ -17,7 +17,7 @@
 //   2. the same lattice with the tight margin (1.5 mm: the host counts a pair within 1 mm as touching);
 //   3. the fine lattice fine_r × fine_K (× fine_K_distal), ticks of fine_dt, the tight margin (for
 //      4 or 5 segments only when the config sets fine_r, fine_K or fine_K_distal: in H4 the fine
-//      lattice is ≈ 7 M cells, a search of a minute and 2.6 GB);
+//      lattice is ≈ 10 M open cells, a search of a minute and 2.6 GB);
 //   4. stage 1's lattice, the wrist speed c doubled (then doubled again, up to fast_wrist_speed)
 //      with the ticks shortened as much and the joint speed bound raised to fast_joint_speed; at
 //      each speed the lag-robust search, the margin alone, then (rollout only) the margin doubled,
@@ -115,7 +115,7 @@ class OracleController : public sdk::Controller {
     fine_.r = config_int(cfg, "fine_r", 64);
     fine_.K = config_int(cfg, "fine_K", 32);
     fine_.K_distal = config_int(cfg, "fine_K_distal", 24);
-    // In H4 and H5 the fine lattice holds some 7 M cells (a search of ≈ 70 s and 2.6 GB on the
+    // In H4 and H5 the fine lattice holds some 10 M open cells (a search of ≈ 70 s and 2.6 GB on the
     // dodge suite): stage 3 runs there only when the config asks for a fine lattice.
     fine_on_ = s.limb.segments == 3 || cfg.contains("fine_r") || cfg.contains("fine_K") || cfg.contains("fine_K_distal");
     fine_.dt = sdk::config_number(cfg, "fine_dt", 0.001);
