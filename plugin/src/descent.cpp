@@ -493,16 +493,22 @@ void retime(Trajectory& tr, const LimbModel& m, bool h3, const PathTiming& timin
 
 namespace {
 
-// H4, H5: descend() on the cells, by discrete steepest descent of G over the 3^(2 + D) − 1
-// neighbours (the interpolated gradient step of H3 in four or five dimensions is left for later),
-// with the same escapes from shallow pits; the points are cell centres, their joints the cells'.
-Trajectory descend_n(const Lattice& lat, const GcmData& ws, const GcmInfo& info, size_t target, const Vec2& xh0,
-                     std::vector<double>* front_times, const PathTiming& timing) {
+// An empty path to the target cell: its limb, target cell and object, the hand angle at contact.
+Trajectory path_to(const Lattice& lat, const GcmData& ws, size_t target) {
   Trajectory tr;
   tr.model = lat.model();
   tr.target_cell = target;
   tr.target_object = ws.obj[target];
   tr.hand_angle = lat.pose(target).hand_angle;
+  return tr;
+}
+
+// H4, H5: descend() on the cells, by discrete steepest descent of G over the 3^(2 + D) − 1
+// neighbours (the interpolated gradient step of H3 in four or five dimensions is left for later),
+// with the same escapes from shallow pits; the points are cell centres, their joints the cells'.
+Trajectory descend_n(const Lattice& lat, const GcmData& ws, const GcmInfo& info, size_t target, const Vec2& xh0,
+                     std::vector<double>* front_times, const PathTiming& timing) {
+  Trajectory tr = path_to(lat, ws, target);
   std::vector<double> lens;
   const std::vector<long> offs = neighbour_offsets(lat, &lens);
   std::vector<size_t> cells;
@@ -566,10 +572,7 @@ Trajectory descend(const Lattice& lat, const GcmData& ws, const GcmInfo& info, s
   if (target == Lattice::npos) return tr;
   if (lat.distal_axes() > 1) return descend_n(lat, ws, info, target, xh0, front_times, timing);
   const double ge = lat.h3() ? info.gamma_eff : 1.0;
-  tr.model = lat.model();
-  tr.target_cell = target;
-  tr.target_object = ws.obj[target];
-  tr.hand_angle = lat.pose(target).hand_angle;
+  tr = path_to(lat, ws, target);
   std::vector<Vec3> pts;
   std::vector<double> taus;
   size_t cur = target;

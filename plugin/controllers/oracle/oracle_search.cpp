@@ -242,12 +242,8 @@ class Search {
   int level_reach(int a, double radius) const {
     return static_cast<int>(std::floor(radius / (std::sqrt(model_.gamma0[static_cast<size_t>(2 + a)]) * lat_.dalpha(a))));
   }
-  // Flat lattice index of grid coordinates (the layout of Lattice: kp = Σ_a (k_a + 1)·zs_a).
-  size_t flat(const Grid& g) const {
-    size_t kp = 0;
-    for (int a = 0; a < D_; ++a) kp += static_cast<size_t>(g[static_cast<size_t>(2 + a)] + 1) * lat_.level_stride(a);
-    return lat_.index(g[0], g[1], static_cast<int>(kp) - 1);
-  }
+  // Flat lattice index of grid coordinates.
+  size_t flat(const Grid& g) const { return lat_.index(g[0], g[1], static_cast<int>(lat_.padded_level(&g[2])) - 1); }
   bool in_box(const Grid& g) const {
     if (std::abs(g[0]) > lat_.r() || std::abs(g[1]) > lat_.r()) return false;
     for (int a = 0; a < D_; ++a)
