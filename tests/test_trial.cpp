@@ -897,6 +897,24 @@ TEST(Trial, AFasterMapTriedAfterTheOthersCatchesTheThrowOverTheRestingShoulder) 
   }
 }
 
+TEST(Trial, AMovingPlanThatComesNearTheBallIsStillDroppedIfTheBallHitsTheArmFirst) {
+  // Thrown trial 105 of seed 1 with the maps at c, 2c and 4c: the plan of t = 0.06 s brings the
+  // hand within 5 mm of the ball early on, the ball then flies on and hits the upper arm at
+  // 0.285 s before the hand ever touches it. A plan in motion is kept while it stays valid; when
+  // "valid" counted a pass 5 mm from the ball (the end's tolerance) as the catch, that plan was
+  // kept and the limb collided. Only a true touch ends the check, so the re-plans replace it and
+  // the limb catches.
+  const Scenario s = load("fig2_falling_ball.yaml", {"objects.ball.motion.position=[-0.790795906, 0.230938973]",
+                                                     "objects.ball.motion.velocity=[2.65051387, 0.498302927]",
+                                                     "objects.ball.lost_below=-0.10", "limb.initial.shoulder=-64.2156938",
+                                                     "limb.initial.elbow=138.695699", "world.duration=1.2"});
+  TrialOptions o;
+  o.config = R"({"fast_wrist_speed": [3, 6], "dynamic_timing": "second-map"})";
+  const TrialResult r = run_trial(s, "gcm-h3", o);
+  EXPECT_EQ(r.outcome, Outcome::caught) << r.reason;
+  EXPECT_EQ(r.reason.find("upper_arm"), std::string::npos) << r.reason;
+}
+
 TEST(Trial, ThePlanNoteSaysWhereARefusedPathIsHitAndThatItWasWaitingThere) {
   // Dodge trial 162 of seed 1, the map at its start: the wave meets hundreds of target cells, but
   // every path from them is refused. The descent is timed by the front (b of eq. 21); the front

@@ -361,25 +361,37 @@ class GcmController : public sdk::Controller {
   // Whether the plan being followed, executed from now on, stays clear of every obstacle (and of
   // the target for the arm) and touches the target at its end, under the objects predicted from
   // `objs` (anchored at `now`). Checked every 2.5 ms with the true capsules plus half the margin.
+  // The end may be a few mm short of the ball, so the hand coming within 5 mm of it counts as a
+  // touch, but only the true touch (at the planner's own target margin) ends the check: until
+  // then the plan goes on and the ball may still hit the arm (thrown trial 105 of the evaluation
+  // campaign: within 5 mm at 0.06 s, on the upper arm at 0.285 s).
   bool still_valid(const std::vector<Object>& objs, double now) const {
     ExtendedOptions eo;
     eo.obstacle_margin = 0.5 * plan_.margin_used;
-    eo.target_margin = scene_.planner.target_margin + 0.005;  // the end may be a few mm short of the ball
+    eo.target_margin = scene_.planner.target_margin;
     eo.ground_z = scene_.world.ground_z;
+    ExtendedObjects exact(scene_.limb, objs, scene_.world.gravity, eo);
+    eo.target_margin += kNearTarget;
     ExtendedObjects ext(scene_.limb, objs, scene_.world.gravity, eo);
     const double end = plan_t0_ + plan_.trajectory.contact_time;
-    for (double t = now; t <= end + 0.01; t += 0.0025) {
+    bool near = false;  // the hand came within kNearTarget of the target
+    for (double t = now; t <= end + 0.01; t += kCheckStep) {
       JointVec q, qd;
       plan_.trajectory.sample(t - plan_t0_, q, qd);
       ext.set_time(t - now);
-      const Touch tc = ext.classify(forward_kinematics(scene_.limb, q));
+      const LimbPose pose = forward_kinematics(scene_.limb, q);
+      const Touch tc = ext.classify(pose);
       if (tc.cls == CellClass::obstacle) return false;  // forbidden before any catch: invalid
-      if (tc.cls == CellClass::target) return true;     // the catch ends the trial first
+      if (tc.cls != CellClass::target) continue;
+      exact.set_time(t - now);
+      if (exact.classify(pose).cls == CellClass::target) return true;  // the catch ends the trial first
+      near = true;
     }
-    return false;  // the hand never meets the target on the rest of the plan
+    return near;  // a plan that ends a few mm short of the ball, clear until then, still stands
   }
 
   static constexpr double kCheckStep = 0.0025;     // s: sampling of the plan checks (as still_valid)
+  static constexpr double kNearTarget = 0.005;     // m: a plan's end this close to the ball still meets it
   static constexpr double kMissedContact = 0.01;   // s: a planned contact this long past did not happen
   static constexpr double kKnockedFactor = 2.5;    // × replan_tolerance: a target knocked off its path
 
