@@ -915,6 +915,45 @@ TEST(Trial, AMovingPlanThatComesNearTheBallIsStillDroppedIfTheBallHitsTheArmFirs
   EXPECT_EQ(r.reason.find("upper_arm"), std::string::npos) << r.reason;
 }
 
+TEST(Trial, ALimbOnItsWayToARefugeGoesOnRatherThanHoldStillHalfway) {
+  // Thrown trial 46 of seed 1 with the maps at c, 2c and 4c: the ball flies over the resting
+  // shoulder, and every pose of the limb is touched by 0.185 s (the oracle's search says so; only
+  // its catch at 0.134 s, at 6 m/s, avoids the hit). At t = 0 the 4c map finds a refuge clear for
+  // longer than the resting pose, and the limb sets off; at 0.04 s the new plans, made from halfway,
+  // offer only to hold still there. Taking that would stop the limb where the ball hits it sooner;
+  // going on stays clear longer under the same predictions, so the limb goes on: its commands keep
+  // moving after 0.04 s (they stood still from 0.04 s on when every new refuge plan replaced the
+  // old one). The ball still hits the arm, later.
+  const Scenario s = load("fig2_falling_ball.yaml", {"objects.ball.motion.position=[-0.744143299, 0.220238329]",
+                                                     "objects.ball.motion.velocity=[3.75235764, -0.360803453]",
+                                                     "objects.ball.lost_below=-0.10", "limb.initial.shoulder=-71.5559514",
+                                                     "limb.initial.elbow=127.445038", "world.duration=1.2"});
+  TrialOptions o;
+  o.config = R"({"fast_wrist_speed": [3, 6], "dynamic_timing": "second-map"})";
+  o.trace = true;
+  const TrialResult r = run_trial(s, "gcm-h3", o);
+  bool held = false;
+  for (const auto& [t, note] : r.plan_notes) held |= t > 0.03 && note.find("holding still is the safest") != std::string::npos;
+  EXPECT_TRUE(held) << "the plans from halfway offer to hold still";
+  std::istringstream in(r.trace_csv);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    std::vector<double> v;
+    std::stringstream ls(line);
+    for (std::string f; std::getline(ls, f, ',');) v.push_back(std::stod(f));
+    rows.push_back(v);
+  }
+  ASSERT_GT(rows.size(), 11u);
+  // Columns 7–9: the commanded joints, at t = 0.05 s and 0.10 s (rows 5 and 10 at 100 Hz). A
+  // refuge 6 m/s away moves the elbow by tenths of a radian in 50 ms; holding still moves nothing.
+  double moved = 0;
+  for (int j = 7; j <= 9; ++j) moved = std::max(moved, std::abs(rows[10][j] - rows[5][j]));
+  EXPECT_GT(moved, 0.05) << "the limb stopped halfway to its refuge";
+  EXPECT_EQ(r.outcome, Outcome::collided) << r.reason;
+}
+
 TEST(Trial, ThePlanNoteSaysWhereARefusedPathIsHitAndThatItWasWaitingThere) {
   // Dodge trial 162 of seed 1, the map at its start: the wave meets hundreds of target cells, but
   // every path from them is refused. The descent is timed by the front (b of eq. 21); the front

@@ -205,6 +205,13 @@ class GcmController : public sdk::Controller {
   }
 
  private:
+  // A plan made, waiting for its start time (plan_latency) to be adopted.
+  struct Pending {
+    double t0 = 0;  // when it starts (its time 0), s
+    Plan plan;
+    std::vector<Object> objects;  // anchored at t0
+  };
+
   // The objects as now estimated, re-anchored at t, their contacts with each other predicted until
   // the trial's end when contacts_ (one computation per instant: the threat check and a re-plan of
   // the same tick share it).
@@ -231,11 +238,7 @@ class GcmController : public sdk::Controller {
   // Whether the limb, doing what it does now (following its plan, or holding hold_), is predicted to
   // touch something it must not within threat_horizon of `now` (the objects as now estimated).
   bool threatened(double now) const {
-    ExtendedOptions eo;
-    eo.obstacle_margin = 0.5 * (has_plan_ ? plan_.margin_used : scene_.planner.obstacle_margin);
-    eo.target_margin = scene_.planner.target_margin;
-    eo.ground_z = scene_.world.ground_z;
-    ExtendedObjects ext(scene_.limb, predicted(now), scene_.world.gravity, eo);
+    ExtendedObjects ext = extended(predicted(now), has_plan_ ? plan_.margin_used : scene_.planner.obstacle_margin);
     Trajectory tr;
     double t0 = now;
     if (has_plan_) {
@@ -247,16 +250,50 @@ class GcmController : public sdk::Controller {
       p.q = hold_;
       tr.points.push_back(p);
     }
-    // first_forbidden_contact samples tr at plan-relative times; the objects are anchored at now.
-    JointVec qq, qd;
-    for (double s = 0; s <= threat_horizon_ + 1e-12; s += kCheckStep) {
-      tr.sample(now + s - t0, qq, qd);
+    return std::isfinite(first_forbidden(tr, t0, ext, now, threat_horizon_));
+  }
+
+  // The extended objects of `objs` for the closed-loop checks: the true capsules plus half the
+  // plan's obstacle margin (the planner's own target margin).
+  ExtendedObjects extended(const std::vector<Object>& objs, double margin) const {
+    ExtendedOptions eo;
+    eo.obstacle_margin = 0.5 * margin;
+    eo.target_margin = scene_.planner.target_margin;
+    eo.ground_z = scene_.world.ground_z;
+    return ExtendedObjects(scene_.limb, objs, scene_.world.gravity, eo);
+  }
+
+  // When `tr` (started at t_start), followed from `now` on, first touches something it must not,
+  // s after now, under `ext` anchored at now; infinity if nothing within `span` (a catch on the way
+  // ends the trial first: nothing after it counts).
+  double first_forbidden(const Trajectory& tr, double t_start, ExtendedObjects& ext, double now, double span) const {
+    JointVec q, qd;
+    for (double s = 0; s <= span + 1e-12; s += kCheckStep) {
+      tr.sample(now + s - t_start, q, qd);
       ext.set_time(s);
-      const Touch tc = ext.classify(forward_kinematics(scene_.limb, qq));
-      if (tc.cls == CellClass::obstacle) return true;
-      if (tc.cls == CellClass::target) return false;  // a catch ends the trial first
+      const Touch tc = ext.classify(forward_kinematics(scene_.limb, q));
+      if (tc.cls == CellClass::obstacle) return s;
+      if (tc.cls == CellClass::target) break;
     }
-    return false;
+    return std::numeric_limits<double>::infinity();
+  }
+
+  // Whether the limb on its way to a refuge should go on rather than take the new refuge plan `pd`:
+  // when going on stays clear for longer under pd's objects. A new plan made from halfway may only
+  // offer to hold still there, where the object it fled will hit it (thrown trial 46 of seed 1 with
+  // the maps at c, 2c, 4c: the 4c refuge of t = 0 was replaced at 0.04 s by holding still).
+  bool keep_refuge(const Pending& pd) const {
+    ExtendedObjects ext = extended(pd.objects, std::min(plan_.margin_used, pd.plan.margin_used));
+    const double span = plan_horizon(pd.t0);
+    const double go_on = first_forbidden(plan_.trajectory, plan_t0_, ext, pd.t0, span);
+    const double take = first_forbidden(pd.plan.trajectory, pd.t0, ext, pd.t0, span);
+    return go_on > take + kCheckStep;
+  }
+
+  // The span a plan starting at t0 looks ahead: the planner's horizon, within the trial.
+  double plan_horizon(double t0) const {
+    const double left = scene_.world.duration - t0;
+    return std::max(0.0, scene_.planner.horizon > 0 ? std::min(scene_.planner.horizon, left) : left);
   }
 
   void replan(const lw_observation& obs, const JointVec& q, lw_command& cmd) {
@@ -266,8 +303,7 @@ class GcmController : public sdk::Controller {
     std::vector<Object> objs = predicted(obs.t);
     if (latency_ > 0)
       for (Object& o : objs) o = advance(o, latency_, scene_.world.gravity);
-    const double horizon = std::max(0.0, (scene_.planner.horizon > 0 ? std::min(scene_.planner.horizon, scene_.world.duration - t0)
-                                                                    : scene_.world.duration - t0));
+    const double horizon = plan_horizon(t0);
     // The plan starts from the limb's pose and joint speeds (a dynamically timed path leaves at the
     // speed the limb already has along it); with a latency, from where the plan being followed
     // will have them then.
@@ -344,6 +380,8 @@ class GcmController : public sdk::Controller {
     const bool to_refuge = pd.plan.status == PlanStatus::refuge;
     // A moving limb keeps a plan to a target while it stays valid (also against a refuge).
     if (has_plan_ && !refuge_ && still_valid(pd.objects, pd.t0)) return;
+    // One on its way to a refuge goes on while that stays clear longer than the new way out.
+    if (has_plan_ && refuge_ && to_refuge && keep_refuge(pd)) return;
     if (to_refuge && !has_plan_ && pd.plan.trajectory.points.size() <= 1) return;  // holding still already
     refuge_ = to_refuge;
     plan_ = std::move(pd.plan);
@@ -366,11 +404,8 @@ class GcmController : public sdk::Controller {
   // then the plan goes on and the ball may still hit the arm (thrown trial 105 of the evaluation
   // campaign: within 5 mm at 0.06 s, on the upper arm at 0.285 s).
   bool still_valid(const std::vector<Object>& objs, double now) const {
-    ExtendedOptions eo;
-    eo.obstacle_margin = 0.5 * plan_.margin_used;
-    eo.target_margin = scene_.planner.target_margin;
-    eo.ground_z = scene_.world.ground_z;
-    ExtendedObjects exact(scene_.limb, objs, scene_.world.gravity, eo);
+    ExtendedObjects exact = extended(objs, plan_.margin_used);
+    ExtendedOptions eo = exact.options();
     eo.target_margin += kNearTarget;
     ExtendedObjects ext(scene_.limb, objs, scene_.world.gravity, eo);
     const double end = plan_t0_ + plan_.trajectory.contact_time;
@@ -410,11 +445,6 @@ class GcmController : public sdk::Controller {
   mutable double cache_t_ = std::numeric_limits<double>::quiet_NaN();
   bool refuge_ = false;     // the plan being followed leads to a refuge, not to a target
   double last_plan_ = -1e9;  // sim time of the last plan, s
-  struct Pending {
-    double t0 = 0;  // when it starts (its time 0), s
-    Plan plan;
-    std::vector<Object> objects;  // anchored at t0
-  };
   std::optional<Pending> pending_;
   std::unique_ptr<GcmPlanner> planner_;
   bool has_plan_ = false;
