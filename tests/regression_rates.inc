@@ -1,6 +1,6 @@
 // Generated from benchmarks/results/eval-seed1/summary.json: caught of 200 per suite × controller.
     {"dodge", "gcm-h2", 179},
-    {"dodge", "gcm-h3", 184},
+    {"dodge", "gcm-h3", 185},
     {"dodge", "gcm-h3@paper", 43},
     {"dodge", "oracle", 198},
     {"dodge", "pf-dynamic", 0},

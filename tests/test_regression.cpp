@@ -9,9 +9,10 @@
 // The full rates (caught of 200) come from the campaign in benchmarks/results/eval-seed1/ (README
 // "Campaigns": `limbwave bench --suite free-fall hidden-ball thrown moving-obstacle two-balls dodge
 // --controllers gcm-h3,gcm-h3@paper,gcm-h2,pf-khatib,pf-intercept,pf-dynamic,oracle
-// --config 'gcm-h3@paper={"mode": "paper"}' --trials 200 --seed 1`, 2026-12-19/20, the 2-core AMD EPYC
-// of this project), via tests/regression_rates.inc. Regenerate both together. (The campaign's
-// python@intercept row is left out here: the python plugin is optional.)
+// --config 'gcm-h3@paper={"mode": "paper"}' --trials 200 --seed 1`, 2026-12-19/20, the
+// GCM rows re-run 2026-12-25; the 2-core AMD EPYC of this project), via tests/regression_rates.inc.
+// Regenerate both together (tests/make_regression_rates.py writes the .inc from the campaign's
+// summary.json; its python@intercept row is left out here: the python plugin is optional).
 #include <gtest/gtest.h>
 
 #include <cstdlib>
