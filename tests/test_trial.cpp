@@ -915,6 +915,22 @@ TEST(Trial, AMovingPlanThatComesNearTheBallIsStillDroppedIfTheBallHitsTheArmFirs
   EXPECT_EQ(r.reason.find("upper_arm"), std::string::npos) << r.reason;
 }
 
+TEST(Trial, APlanThatEndsBesideTheFallingBallReachesIntoIt) {
+  // Two-balls trial 98 of seed 1: the re-plan of t = 0.2 s goes round the second ball and ends at
+  // 0.30 s with the hand 4 mm beside the target, within the 5 mm reach the path check allows a
+  // path that ends at a cell centre; the ball fell past and was lost. The end of a plan that does
+  // not truly touch the ball is now moved towards it by the gap plus that reach and kept when it
+  // then touches (retimed, and checked again against everything it must not touch): caught.
+  const Scenario s = load("two_balls.yaml", {"objects.ball.motion.position=[0.545696247, 0.664801417]",
+                                             "objects.other.motion.position=[0.40290766, 0.416570427]",
+                                             "objects.other.motion.velocity=[0.206096635, 0.1588972]",
+                                             "objects.other.shape.radius=0.05", "limb.initial.shoulder=-57.8580725"});
+  TrialOptions o;
+  o.seed = 14291999865095583825ull;
+  const TrialResult r = run_trial(s, "gcm-h3", o);
+  EXPECT_EQ(r.outcome, Outcome::caught) << r.reason;
+}
+
 TEST(Trial, ALimbOnItsWayToARefugeGoesOnRatherThanHoldStillHalfway) {
   // Thrown trial 46 of seed 1 with the maps at c, 2c and 4c: the ball flies over the resting
   // shoulder, and every pose of the limb is touched by 0.185 s (the oracle's search says so; only

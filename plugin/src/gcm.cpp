@@ -288,6 +288,7 @@ namespace {
 constexpr size_t kTargetTries = 64;       // effective targets an extended plan tries, best first
 constexpr double kReachTolerance = 0.005;  // m: a checked path's reach towards the target
 constexpr double kContactSlack = 0.01;     // s: a checked path may meet the target this much late
+constexpr double kMaxReachIn = 0.02;       // m: the farthest reach_into_target() moves a path's end
 
 struct PlanStages {
   const LimbModel& model;
@@ -388,6 +389,54 @@ struct PlanStages {
     }
     if (tr.points.empty() && !late.points.empty()) tr = std::move(late);
     return tr;
+  }
+
+  // The path's check meets the target within kReachTolerance (the path ends at a cell centre, and
+  // retiming delays it past the instant the front met the ball there), so the hand may pass a few
+  // mm from the ball and never touch it. `exact` poses the objects with the planner's own target
+  // margin: when the hand does not truly touch the target before anything forbidden, the end of
+  // the path (with its wait there) is moved towards the ball by the gap plus kReachTolerance, aimed
+  // at where the ball is when the hand arrives and a few ms later (a falling ball moves on while
+  // the hand reaches in), retimed, and taken when it then truly touches the target first. H2, H3.
+  void reach_into_target(Trajectory& tr, ExtendedObjects& exact) const {
+    if (tr.points.size() < 2 || tr.target_object < 0 || lat.distal_axes() > 1) return;
+    const auto check_exact = [&](const Trajectory& t) {
+      return check_path(model, t, exact, 0.0, t.contact_time + kContactSlack, WaitOptions{}.dt);
+    };
+    if (check_exact(tr).catches()) return;
+    const PathPoint end = tr.points.back();
+    size_t first = tr.points.size() - 1;  // the end and its wait: the points where the path stays
+    while (first > 0 && (tr.points[first - 1].xh - end.xh).norm() < 1e-9 && tr.points[first - 1].alpha == end.alpha) --first;
+    const IkResult ik = inverse_kinematics(model, end.xh, end.alpha);
+    if (!ik.ok()) return;
+    const LimbPose lp = forward_kinematics(model, ik.q);
+    const double reach = model.radius + exact.options().target_margin;
+    for (const double lead : {0.0, 0.005, 0.01, 0.02}) {
+      exact.set_time(tr.points[first].t + lead);
+      if (!exact.present(tr.target_object)) break;
+      const PlacedShape& ball = exact.placed(tr.target_object);
+      const double gap = segment_shape_distance(lp.wrist, lp.tip, ball) - reach;
+      const Vec2 ab = lp.tip - lp.wrist;
+      const double u = std::clamp((ball.center - lp.wrist).dot(ab) / std::max(ab.squaredNorm(), 1e-18), 0.0, 1.0);
+      const Vec2 to = ball.center - (lp.wrist + u * ab);
+      const double shift = std::max(gap, 0.0) + kReachTolerance;
+      if (!(to.norm() > 1e-9) || shift > kMaxReachIn) continue;
+      Trajectory moved = tr;
+      bool ok = true;
+      for (size_t i = first; i < moved.points.size() && ok; ++i) {
+        PathPoint& pt = moved.points[i];
+        pt.xh += shift * to.normalized();
+        const IkResult r = inverse_kinematics(model, pt.xh, pt.alpha);
+        ok = r.ok();
+        pt.q = r.q;
+      }
+      if (!ok) continue;
+      retime(moved, model, lat.h3(), timing);
+      if (check_exact(moved).catches() && safe(check(moved))) {
+        tr = std::move(moved);
+        return;
+      }
+    }
   }
 
   // A target that comes, earlier than any the front met, to a cell the front already passed: the
@@ -543,6 +592,12 @@ Plan plan_gcm(const GcmModel& gm, GcmData& data, const JointVec& q0, const std::
   p.descend_ms = PlanStages::ms_since(w0);
   const double t_stop = horizon;
   if (extended && (tr.points.empty() || ps.policy == TargetPolicy::earliest)) st.late_target(tr, t_stop);
+  if (extended && !tr.points.empty()) {
+    ExtendedOptions xo = vo;  // the path check's objects with the planner's own reach to the target
+    xo.target_margin = eo.target_margin;
+    ExtendedObjects exact(model, objects, gravity, xo);
+    st.reach_into_target(tr, exact);
+  }
   if (!tr.points.empty()) {
     p.trajectory = std::move(tr);
     p.status = PlanStatus::ok;
