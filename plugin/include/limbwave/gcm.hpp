@@ -283,8 +283,9 @@ class GcmModel {
 };
 
 /// One plan: the wave of eq. 19 from configuration q0 against objects anchored at this instant
-/// (see advance()), then the descent, and in extended mode late targets and refuges. `data` must
-/// have been made for `model`'s lattice (GcmData(model)).
+/// (see advance()), then the descent, and in extended mode late targets, refuges, and a path end
+/// moved into the ball when the hand would otherwise pass within the check's 5 mm of it without
+/// touching (H2, H3). `data` must have been made for `model`'s lattice (GcmData(model)).
 Plan plan_gcm(const GcmModel& model, GcmData& data, const JointVec& q0, const std::vector<Object>& objects, double gravity,
               double horizon, double ground_z = -std::numeric_limits<double>::infinity(), const GcmOptions& opt = {});
 
