@@ -416,9 +416,7 @@ struct PlanStages {
       if (!exact.present(tr.target_object)) break;
       const PlacedShape& ball = exact.placed(tr.target_object);
       const double gap = segment_shape_distance(lp.wrist, lp.tip, ball) - reach;
-      const Vec2 ab = lp.tip - lp.wrist;
-      const double u = std::clamp((ball.center - lp.wrist).dot(ab) / std::max(ab.squaredNorm(), 1e-18), 0.0, 1.0);
-      const Vec2 to = ball.center - (lp.wrist + u * ab);
+      const Vec2 to = ball.center - closest_on_segment(ball.center, lp.wrist, lp.tip);
       const double shift = std::max(gap, 0.0) + kReachTolerance;
       if (!(to.norm() > 1e-9) || shift > kMaxReachIn) continue;
       Trajectory moved = tr;

@@ -7,13 +7,7 @@ namespace limbwave {
 
 static double cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
 
-double point_segment_distance(const Vec2& p, const Vec2& a, const Vec2& b) {
-  const Vec2 ab = b - a;
-  const double L2 = ab.squaredNorm();
-  double s = L2 > 0 ? (p - a).dot(ab) / L2 : 0.0;
-  s = std::clamp(s, 0.0, 1.0);
-  return (p - (a + s * ab)).norm();
-}
+double point_segment_distance(const Vec2& p, const Vec2& a, const Vec2& b) { return (p - closest_on_segment(p, a, b)).norm(); }
 
 static bool segments_cross(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d) {
   const double d1 = cross(b - a, c - a), d2 = cross(b - a, d - a);

@@ -23,12 +23,7 @@ double signed_distance(const Vec2& p, const PlacedShape& s, Vec2& n) {
   };
   switch (s.type) {
     case ShapeType::sphere: return away(s.center, s.radius);
-    case ShapeType::capsule: {
-      const Vec2 ab = s.cap_b - s.cap_a;
-      const double L2 = ab.squaredNorm();
-      const double u = L2 > 0 ? std::clamp((p - s.cap_a).dot(ab) / L2, 0.0, 1.0) : 0.0;
-      return away(s.cap_a + u * ab, s.radius);
-    }
+    case ShapeType::capsule: return away(closest_on_segment(p, s.cap_a, s.cap_b), s.radius);
     case ShapeType::box:
     case ShapeType::polygon: {
       const std::vector<Vec2>& P = s.polygon;

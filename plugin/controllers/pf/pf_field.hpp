@@ -165,15 +165,6 @@ struct Closest {
   Vec2 normal{0, 1};    ///< unit, from the shape towards the limb point (the direction of repulsion)
 };
 
-/// Closest point of [a, b] to p; `frac` ∈ [0, 1] its position along the segment.
-inline Vec2 closest_on_segment(const Vec2& p, const Vec2& a, const Vec2& b, double* frac = nullptr) {
-  const Vec2 ab = b - a;
-  const double L2 = ab.squaredNorm();
-  const double s = L2 > 0 ? std::clamp((p - a).dot(ab) / L2, 0.0, 1.0) : 0.0;
-  if (frac) *frac = s;
-  return a + s * ab;
-}
-
 namespace detail {
 inline Vec2 unit_or(const Vec2& v, const Vec2& fallback) {
   const double n = v.norm();

@@ -3,6 +3,7 @@
 // 3-D distances FCL computes (tests/test_extended.cpp checks that they agree).
 #pragma once
 
+#include <algorithm>
 #include <vector>
 
 #include "limbwave/limb.hpp"
@@ -18,6 +19,14 @@ struct Aabb2 {
   Aabb2 inflated(double m) const { return {lo - Vec2(m, m), hi + Vec2(m, m)}; }
 };
 
+/// Closest point of [a, b] to p; `frac` ∈ [0, 1] its position along the segment.
+inline Vec2 closest_on_segment(const Vec2& p, const Vec2& a, const Vec2& b, double* frac = nullptr) {
+  const Vec2 ab = b - a;
+  const double L2 = ab.squaredNorm();
+  const double s = L2 > 0 ? std::clamp((p - a).dot(ab) / L2, 0.0, 1.0) : 0.0;
+  if (frac) *frac = s;
+  return a + s * ab;
+}
 /// Distance from point p to segment [a, b], m.
 double point_segment_distance(const Vec2& p, const Vec2& a, const Vec2& b);
 /// Distance between segments [a, b] and [c, d] (0 if they cross), m.
