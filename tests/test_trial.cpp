@@ -31,6 +31,14 @@ Scenario load(const std::string& name, const std::vector<std::string>& sets = {}
   return *r.scenario;
 }
 
+// One row of a trial's trace (TrialResult::trace_csv): its comma-separated numbers.
+std::vector<double> trace_row(const std::string& line) {
+  std::vector<double> v;
+  std::stringstream ls(line);
+  for (std::string f; std::getline(ls, f, ',');) v.push_back(std::stod(f));
+  return v;
+}
+
 // fig2's limb holding its start pose (−60°, 100°, 0°): hand from (0.433, −0.157) to (0.545, −0.116),
 // forearm from (0.150, −0.260) to the wrist. A ball dropped above a point falls onto it.
 Scenario drop_at(double x) {
@@ -639,9 +647,7 @@ TEST(Trial, TraceHasARowPerControlTickThatAgreesWithPhysicsAndKinematics) {
   int rows = 0;
   double last_t = -1;
   while (std::getline(in, line)) {
-    std::vector<double> v;
-    std::stringstream ls(line);
-    for (std::string f; std::getline(ls, f, ',');) v.push_back(std::stod(f));
+    const std::vector<double> v = trace_row(line);
     ASSERT_EQ(v.size(), 26u) << line;
     // One row per control tick (100 Hz), in order.
     EXPECT_NEAR(v[0], rows / s.world.control_rate, 1e-9);
@@ -955,12 +961,7 @@ TEST(Trial, ALimbOnItsWayToARefugeGoesOnRatherThanHoldStillHalfway) {
   std::string line;
   std::getline(in, line);
   std::vector<std::vector<double>> rows;
-  while (std::getline(in, line)) {
-    std::vector<double> v;
-    std::stringstream ls(line);
-    for (std::string f; std::getline(ls, f, ',');) v.push_back(std::stod(f));
-    rows.push_back(v);
-  }
+  while (std::getline(in, line)) rows.push_back(trace_row(line));
   ASSERT_GT(rows.size(), 11u);
   // Columns 7–9: the commanded joints, at t = 0.05 s and 0.10 s (rows 5 and 10 at 100 Hz). A
   // refuge 6 m/s away moves the elbow by tenths of a radian in 50 ms; holding still moves nothing.
