@@ -399,7 +399,7 @@ struct PlanStages {
   // at where the ball is when the hand arrives and a few ms later (a falling ball moves on while
   // the hand reaches in), retimed, and taken when it then truly touches the target first. H2, H3.
   void reach_into_target(Trajectory& tr, ExtendedObjects& exact) const {
-    if (tr.points.size() < 2 || tr.target_object < 0 || lat.distal_axes() > 1) return;
+    if (tr.points.size() < 2 || tr.target_object < 0) return;
     const auto check_exact = [&](const Trajectory& t) {
       return check_path(model, t, exact, 0.0, t.contact_time + kContactSlack, WaitOptions{}.dt);
     };
@@ -590,7 +590,7 @@ Plan plan_gcm(const GcmModel& gm, GcmData& data, const JointVec& q0, const std::
   p.descend_ms = PlanStages::ms_since(w0);
   const double t_stop = horizon;
   if (extended && (tr.points.empty() || ps.policy == TargetPolicy::earliest)) st.late_target(tr, t_stop);
-  if (extended && !tr.points.empty()) {
+  if (extended && !tr.points.empty() && lat.distal_axes() <= 1) {  // H2, H3 (reach_into_target moves x_h at fixed α)
     ExtendedOptions xo = vo;  // the path check's objects with the planner's own reach to the target
     xo.target_margin = eo.target_margin;
     ExtendedObjects exact(model, objects, gravity, xo);
